@@ -1,0 +1,1 @@
+//! Steering-wheel-angle inputs (ramp, sweep, weave, sine with dwell) and the test plan.

@@ -1,0 +1,3 @@
+//! Physics of one car: tyres (Magic Formula + relaxation), vehicle (two-track + roll),
+//! steering (rack, torsion bar, LuGre friction) and the ECU. Each subsystem owns its state
+//! and advances it by one step; `sim` orders the calls.

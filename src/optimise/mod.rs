@@ -1,0 +1,1 @@
+//! Kriging (Gaussian process), EGO ask/tell, cost J, weights, studies, sensitivity.

@@ -1,0 +1,9 @@
+//! Preset types (serde), validation with field paths, load/save (atomic), `.tir` reader.
+
+pub mod params;
+pub mod plan;
+pub mod tyre;
+
+pub use params::*;
+pub use plan::*;
+pub use tyre::{MfCoefficients, MfVersion, TyreSource};

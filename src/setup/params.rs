@@ -1,0 +1,334 @@
+//! The preset's parameter structs: plain serde data, one struct per subsystem, units in every
+//! key. Nothing here computes physics; `model` turns these into SI quantities once per run.
+
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+use super::plan::TestPlan;
+use super::tyre::TyreSource;
+
+/// The current preset format number. A preset with another `format` is rejected.
+pub const PRESET_FORMAT: u32 = 1;
+
+/// One complete setup: vehicle, tyres, steering hardware, ECU calibration, test plan, targets.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Setup {
+    /// Preset format version; must equal [`PRESET_FORMAT`].
+    pub format: u32,
+    /// Display name, e.g. "MidSedan-1800".
+    pub name: String,
+    /// Free text: where the numbers come from.
+    #[serde(default)]
+    pub description: String,
+    pub vehicle: VehicleParams,
+    pub tyres: TyreSetup,
+    pub steering: SteeringParams,
+    pub ecu: EcuParams,
+    /// Model switches for reference checks (linear mode, rigid steering, …). Defaults: full model.
+    #[serde(default)]
+    pub options: ModelOptions,
+    /// The manoeuvres of one evaluation.
+    #[serde(default)]
+    pub test_plan: TestPlan,
+    /// Target range per metric id (e.g. "T1"). Metrics without a target do not enter the cost.
+    #[serde(default)]
+    pub targets: BTreeMap<String, Target>,
+}
+
+/// A desired range for one metric; the cost (seed eq. 4) uses its middle as M_d.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Target {
+    pub min: f64,
+    pub max: f64,
+    /// Weight ω_i in the cost; 0 keeps the metric out of J but still reports within/outside.
+    #[serde(default = "one")]
+    pub weight: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// Chassis: planar two-track with a roll degree of freedom (MODEL.md §2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleParams {
+    pub mass_kg: f64,
+    pub wheelbase_m: f64,
+    /// a: CoG to front axle.
+    pub cog_to_front_axle_m: f64,
+    pub cog_height_m: f64,
+    pub track_front_m: f64,
+    pub track_rear_m: f64,
+    pub yaw_inertia_kgm2: f64,
+    /// Sprung-mass roll inertia about its own CoG.
+    pub roll_inertia_kgm2: f64,
+    pub unsprung_mass_front_kg: f64,
+    pub unsprung_mass_rear_kg: f64,
+    /// Unsprung CoG (≈ wheel-centre) height.
+    pub unsprung_cog_height_m: f64,
+    pub roll_centre_height_front_m: f64,
+    pub roll_centre_height_rear_m: f64,
+    pub roll_stiffness_front_nm_per_rad: f64,
+    pub roll_stiffness_rear_nm_per_rad: f64,
+    pub roll_damping_front_nms_per_rad: f64,
+    pub roll_damping_rear_nms_per_rad: f64,
+    /// Lateral-force compliance steer, understeer-positive (front: toe-out of the loaded wheel).
+    pub compliance_steer_front_deg_per_kn: f64,
+    pub compliance_steer_rear_deg_per_kn: f64,
+    /// Roll steer, understeer-positive.
+    pub roll_steer_front_deg_per_deg: f64,
+    pub roll_steer_rear_deg_per_deg: f64,
+    pub drag_area_m2: f64,
+    pub air_density_kg_per_m3: f64,
+    /// PI speed controller for the constant-speed manoeuvres (drive force on the front axle).
+    pub speed_controller: SpeedControllerParams,
+}
+
+/// PI speed controller gains.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpeedControllerParams {
+    pub kp_n_per_mps: f64,
+    pub ki_n_per_m: f64,
+    /// Drive-force magnitude limit.
+    pub max_force_n: f64,
+}
+
+/// Which tyre sits on each axle, and how the measured offsets are treated.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TyreSetup {
+    pub front: TyreSource,
+    pub rear: TyreSource,
+    /// `zeroed` (default: symmetric car, clean on-centre metrics) or `as_measured`.
+    #[serde(default)]
+    pub offsets: TyreOffsets,
+}
+
+/// How the asymmetric shift/offset coefficients of a tyre file are used (MODEL.md §1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TyreOffsets {
+    #[default]
+    Zeroed,
+    AsMeasured,
+}
+
+/// Rack-type EPAS hardware (MODEL.md §4.3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SteeringParams {
+    pub torsion_bar_stiffness_nm_per_deg: f64,
+    pub torsion_bar_damping_nms_per_rad: f64,
+    /// c-factor: rack travel per pinion revolution.
+    pub rack_travel_per_rev_mm: f64,
+    /// Steering-arm length from the rack to the kingpin; with the pinion radius it sets the ratio.
+    pub steering_arm_m: f64,
+    pub rack_mass_kg: f64,
+    pub pinion_inertia_kgm2: f64,
+    /// Wheel + knuckle inertia about the kingpin, per side.
+    pub kingpin_inertia_kgm2: f64,
+    pub motor_inertia_kgm2: f64,
+    pub belt_ratio: f64,
+    pub ballscrew_lead_mm: f64,
+    /// Efficiency of the motor-to-rack path (1 when friction is modelled separately).
+    pub assist_efficiency: f64,
+    pub rack_damping_ns_per_m: f64,
+    pub motor_damping_nms_per_rad: f64,
+    pub caster_trail_m: f64,
+    pub scrub_radius_m: f64,
+    /// KPI/caster jacking moment per unit load and steer angle.
+    pub jacking_m_per_rad: f64,
+    pub friction: LuGreParams,
+    /// Upper column above the torsion bar, for the torque at the rim. Off by default.
+    #[serde(default)]
+    pub column: ColumnParams,
+}
+
+/// LuGre rack friction (MODEL.md §4.4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LuGreParams {
+    pub coulomb_n: f64,
+    pub static_n: f64,
+    pub stribeck_velocity_mps: f64,
+    pub bristle_stiffness_n_per_m: f64,
+    pub bristle_damping_ns_per_m: f64,
+    pub bristle_damping_velocity_mps: f64,
+    pub viscous_ns_per_m: f64,
+}
+
+/// Steering wheel and upper column, added to the torsion-bar torque to give the rim torque.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ColumnParams {
+    pub enabled: bool,
+    pub steering_wheel_inertia_kgm2: f64,
+    pub friction_nm: f64,
+    /// Velocity scale of the smooth column friction.
+    pub friction_velocity_rad_s: f64,
+    pub damping_nms_per_rad: f64,
+}
+
+impl Default for ColumnParams {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            steering_wheel_inertia_kgm2: 0.035,
+            friction_nm: 0.2,
+            friction_velocity_rad_s: 0.01,
+            damping_nms_per_rad: 0.0,
+        }
+    }
+}
+
+/// The ECU calibration (MODEL.md §4.5). All torques are pinion-equivalent N·m.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EcuParams {
+    pub torque_sensor_filter_s: f64,
+    pub bst: BstParams,
+    pub compensator: CompensatorParams,
+    pub active_return: ActiveReturnParams,
+    pub active_damping: ActiveDampingParams,
+    pub motor: MotorParams,
+}
+
+/// Which form the BST curves take.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BstForm {
+    /// Seed eq. 5 per curve: driver torque = A·F_rack^B (F in N, torque in N·m).
+    PowerLaw,
+    /// Assist torque vs torsion-bar torque, a table per curve.
+    Table,
+}
+
+/// Velocity-dependent basic steering torque: one curve per speed (V0…V6), interpolated in speed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BstParams {
+    pub form: BstForm,
+    /// Sorted by strictly increasing `speed_kph`.
+    pub curves: Vec<BstCurve>,
+}
+
+/// One BST curve. The power-law fields are used with `form = power_law`, the table with `table`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BstCurve {
+    pub speed_kph: f64,
+    /// Power law A [N·m / N^B].
+    #[serde(default)]
+    pub a: f64,
+    /// Power law B [-], in (0, 1).
+    #[serde(default)]
+    pub b: f64,
+    /// Table abscissa: torsion-bar torque magnitude, strictly increasing from 0.
+    #[serde(default)]
+    pub swt_nm: Vec<f64>,
+    /// Table ordinate: assist torque (pinion-equivalent), non-decreasing, same length.
+    #[serde(default)]
+    pub assist_nm: Vec<f64>,
+}
+
+/// Gradient-scaled derivative compensator that keeps the assist loop stable (MODEL.md §6.3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CompensatorParams {
+    pub enabled: bool,
+    pub lead_time_s: f64,
+    pub derivative_filter_s: f64,
+}
+
+/// Active return: a spring around the centre, faded out by hands-on torque.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActiveReturnParams {
+    /// Overall multiplier on the stiffness table (the optimiser's "active-return gain").
+    pub gain: f64,
+    pub speeds_kph: Vec<f64>,
+    pub stiffness_nm_per_deg: Vec<f64>,
+    /// Return-rate damping around the target return speed (0 = off).
+    pub rate_damping_nms_per_rad: f64,
+    pub fade_torque_nm: f64,
+    pub max_torque_nm: f64,
+}
+
+/// Active damping: opposes pinion rate, faded out by hands-on torque.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActiveDampingParams {
+    /// Overall multiplier on the damping table (the optimiser's "active-damping gain").
+    pub gain: f64,
+    pub speeds_kph: Vec<f64>,
+    pub damping_nms_per_rad: Vec<f64>,
+    pub fade_torque_nm: f64,
+}
+
+/// Servo motor: torque limit with speed derating, first-order torque lag.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotorParams {
+    pub torque_limit_nm: f64,
+    pub base_speed_rad_s: f64,
+    pub max_speed_rad_s: f64,
+    pub time_constant_s: f64,
+    pub torque_constant_nm_per_a: f64,
+}
+
+/// Tyre force law used by the engine.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TyreForceModel {
+    #[default]
+    MagicFormula,
+    /// Fy = Kyα·tan α at the static load, Mz = 0 (for the closed-form bicycle checks).
+    Linear,
+}
+
+/// Steering plant detail.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SteeringModel {
+    /// Torsion bar, rack, motor, friction and ECU in the loop.
+    #[default]
+    Full,
+    /// Road-wheel angle = SWA / overall ratio; SWT is not computed (reference checks only).
+    Rigid,
+}
+
+/// Model switches. The defaults are the full model; the others exist for reference checks.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ModelOptions {
+    pub tyre_model: TyreForceModel,
+    pub steering_model: SteeringModel,
+    /// Lateral and longitudinal load transfer (off: static loads, no roll coupling).
+    pub load_transfer: bool,
+    /// Tyre relaxation (off: slip acts at once).
+    pub relaxation: bool,
+    /// Lateral-force compliance steer and roll steer.
+    pub compliance_steer: bool,
+    /// Plant step; the ECU still runs at 1 kHz, so it must divide 1 ms.
+    pub step_s: f64,
+    /// Trace sample interval (decimation); a multiple of `step_s`, at least 1 ms.
+    pub record_interval_s: f64,
+}
+
+impl Default for ModelOptions {
+    fn default() -> Self {
+        Self {
+            tyre_model: TyreForceModel::MagicFormula,
+            steering_model: SteeringModel::Full,
+            load_transfer: true,
+            relaxation: true,
+            compliance_steer: true,
+            step_s: 0.001,
+            record_interval_s: 0.001,
+        }
+    }
+}

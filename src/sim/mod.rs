@@ -1,0 +1,6 @@
+//! The fixed-step engine that advances the model under an imposed steering-wheel angle, and the
+//! `Trace` it records.
+
+pub mod trace;
+
+pub use trace::{Trace, ch};
