@@ -21,6 +21,7 @@
 //! Dependency direction: `gui`, `main` → `optimise` → `evaluation`, `metrics`, `manoeuvre` →
 //! `sim` → `model` → `setup`. The core never prints and never blocks on I/O.
 
+pub mod evaluation;
 pub mod manoeuvre;
 pub mod metrics;
 pub mod model;
