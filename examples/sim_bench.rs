@@ -1,1 +1,55 @@
-fn main(){}
+//! Benchmark of the simulation core (DESIGN.md §5): the median cost of one 1 ms step of the
+//! full plant + ECU, and of a 30 s on-centre weave at 100 km/h, on one thread.
+//!
+//! `cargo run --release --example sim_bench [-- --runs N]`
+
+use std::time::Instant;
+
+use epas_tuner::manoeuvre::inputs::Weave;
+use epas_tuner::setup::Setup;
+use epas_tuner::sim::engine::{Model, RunSpec, simulate};
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() -> anyhow::Result<()> {
+    let runs: usize = std::env::args()
+        .skip_while(|a| a != "--runs")
+        .nth(1)
+        .map(|s| s.parse())
+        .transpose()?
+        .unwrap_or(21);
+    let setup: Setup = serde_json::from_str(include_str!("../presets/sedan.json"))?;
+    let model = Model::new(&setup, None)?;
+    let spec = RunSpec::at_speed(100.0);
+    let mut times = Vec::with_capacity(runs);
+    let mut samples = 0;
+    for _ in 0..runs {
+        // 6 cycles at 0.2 Hz = 30 s of weave (plus 0.5 s at rest), the nominal amplitude.
+        let mut input = Weave {
+            amplitude_deg: 13.6,
+            freq_hz: 0.2,
+            cycles: 6,
+            fade_in_cycles: 1,
+            settle_s: 0.0,
+        };
+        let start = Instant::now();
+        let trace = simulate(&model, &spec, &mut input)?;
+        times.push(start.elapsed().as_secs_f64());
+        samples = trace.len();
+    }
+    let weave_s = median(times);
+    let steps = samples as f64 * setup.options.record_interval_s / setup.options.step_s;
+    println!(
+        "30 s weave at 100 km/h: median {:.2} ms over {runs} runs ({} steps)",
+        weave_s * 1e3,
+        steps
+    );
+    println!(
+        "one 1 ms step (plant + 4 tyres + steering + ECU, recording included): median {:.3} µs",
+        weave_s / steps * 1e6
+    );
+    Ok(())
+}

@@ -123,5 +123,7 @@ pub fn evaluate(
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<Evaluation, EvalError> {
     let _ = (setup, options, progress);
-    Err(EvalError::Plan("the evaluation pipeline is not built yet".into()))
+    Err(EvalError::Plan(
+        "the evaluation pipeline is not built yet".into(),
+    ))
 }

@@ -1,1 +1,4 @@
 //! Steering-wheel-angle inputs (ramp, sweep, weave, sine with dwell) and the test plan.
+
+pub mod inputs;
+pub mod plan;

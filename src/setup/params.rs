@@ -205,6 +205,8 @@ pub enum BstForm {
     PowerLaw,
     /// Assist torque vs torsion-bar torque, a table per curve.
     Table,
+    /// MODEL.md §4.5 boost law: assist = A·max(|T| − T0, 0)^B (A in N·m^(1−B)).
+    Boost,
 }
 
 /// Velocity-dependent basic steering torque: one curve per speed (V0…V6), interpolated in speed.
@@ -216,7 +218,7 @@ pub struct BstParams {
     pub curves: Vec<BstCurve>,
 }
 
-/// One BST curve. The power-law fields are used with `form = power_law`, the table with `table`.
+/// One BST curve. `a`/`b` serve `power_law` and `boost` (with `t0_nm`), the table `table`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BstCurve {
@@ -224,9 +226,12 @@ pub struct BstCurve {
     /// Power law A [N·m / N^B].
     #[serde(default)]
     pub a: f64,
-    /// Power law B [-], in (0, 1).
+    /// Power law B [-], in (0, 1); for `boost` the exponent (e.g. 2).
     #[serde(default)]
     pub b: f64,
+    /// Boost law threshold T0 (only `form = boost`).
+    #[serde(default)]
+    pub t0_nm: f64,
     /// Table abscissa: torsion-bar torque magnitude, strictly increasing from 0.
     #[serde(default)]
     pub swt_nm: Vec<f64>,

@@ -1,6 +1,7 @@
 //! The fixed-step engine that advances the model under an imposed steering-wheel angle, and the
 //! `Trace` it records.
 
+pub mod engine;
 pub mod trace;
 
 pub use trace::{Trace, ch};

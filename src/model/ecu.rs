@@ -1,0 +1,319 @@
+//! The EPAS ECU at 1 kHz (MODEL.md §4.5): basic steering torque (power law or table, in speed),
+//! the stability compensator, active return, active damping, and the servo motor with its
+//! limits and lag. All torques here are pinion-equivalent N·m unless named `motor_`.
+
+use super::util::{DEG_PER_RAD, bracket, interp_clamped};
+use crate::setup::{BstForm, EcuParams};
+
+/// One BST curve, ready to evaluate.
+#[derive(Debug, Clone)]
+enum Curve {
+    /// Seed eq. 5: the driver torque for a total rack force is A·F^B; the assist supplies the rest.
+    PowerLaw { a: f64, inv_b: f64 },
+    /// Assist vs torsion-bar torque; extrapolated with the last slope.
+    Table {
+        swt_nm: Vec<f64>,
+        assist_nm: Vec<f64>,
+    },
+    /// A·max(|T| − T0, 0)^B.
+    Boost { a: f64, b: f64, t0: f64 },
+}
+
+impl Curve {
+    /// Assist magnitude and its gradient d(assist)/d|T| at torque magnitude `t_abs`.
+    fn assist(&self, t_abs: f64, pinion_radius_m: f64) -> (f64, f64) {
+        match self {
+            Curve::PowerLaw { a, inv_b } => {
+                if t_abs <= 0.0 {
+                    return (0.0, 0.0);
+                }
+                // F_total = (T/A)^(1/B); assist = r_p·F_total − T, never negative.
+                let force = (t_abs / a).powf(*inv_b);
+                let assist = pinion_radius_m * force - t_abs;
+                if assist <= 0.0 {
+                    (0.0, 0.0)
+                } else {
+                    (assist, pinion_radius_m * inv_b * force / t_abs - 1.0)
+                }
+            }
+            Curve::Boost { a, b, t0 } => {
+                let excess = t_abs - t0;
+                if excess <= 0.0 {
+                    (0.0, 0.0)
+                } else {
+                    (a * excess.powf(*b), a * b * excess.powf(b - 1.0))
+                }
+            }
+            Curve::Table { swt_nm, assist_nm } => {
+                let n = swt_nm.len();
+                if n < 2 {
+                    return (0.0, 0.0);
+                }
+                let (i, w) = if t_abs >= swt_nm[n - 1] {
+                    (
+                        n - 2,
+                        (t_abs - swt_nm[n - 2]) / (swt_nm[n - 1] - swt_nm[n - 2]),
+                    )
+                } else {
+                    bracket(swt_nm, t_abs)
+                };
+                let slope = (assist_nm[i + 1] - assist_nm[i]) / (swt_nm[i + 1] - swt_nm[i]);
+                let value = assist_nm[i] + w * (assist_nm[i + 1] - assist_nm[i]);
+                (value.max(0.0), slope.max(0.0))
+            }
+        }
+    }
+}
+
+/// The velocity-dependent boost: curves at increasing speeds, blended linearly in speed.
+#[derive(Debug, Clone)]
+pub struct Bst {
+    speeds_mps: Vec<f64>,
+    curves: Vec<Curve>,
+    pinion_radius_m: f64,
+}
+
+impl Bst {
+    /// Builds the boost from validated parameters.
+    pub fn new(params: &crate::setup::BstParams, pinion_radius_m: f64) -> Self {
+        let curves = params
+            .curves
+            .iter()
+            .map(|c| match params.form {
+                BstForm::PowerLaw => Curve::PowerLaw {
+                    a: c.a,
+                    inv_b: 1.0 / c.b,
+                },
+                BstForm::Boost => Curve::Boost {
+                    a: c.a,
+                    b: c.b,
+                    t0: c.t0_nm,
+                },
+                BstForm::Table => Curve::Table {
+                    swt_nm: c.swt_nm.clone(),
+                    assist_nm: c.assist_nm.clone(),
+                },
+            })
+            .collect();
+        Self {
+            speeds_mps: params.curves.iter().map(|c| c.speed_kph / 3.6).collect(),
+            curves,
+            pinion_radius_m,
+        }
+    }
+
+    /// Signed assist torque and its gradient ∂T_bst/∂T_s at torsion-bar torque `t_nm`, speed `v`.
+    pub fn evaluate(&self, t_nm: f64, speed_mps: f64) -> (f64, f64) {
+        let t_abs = t_nm.abs();
+        let (assist, gradient) = match self.curves.len() {
+            0 => (0.0, 0.0),
+            1 => self.curves[0].assist(t_abs, self.pinion_radius_m),
+            _ => {
+                let (i, w) = bracket(&self.speeds_mps, speed_mps);
+                let (a0, g0) = self.curves[i].assist(t_abs, self.pinion_radius_m);
+                let (a1, g1) = self.curves[i + 1].assist(t_abs, self.pinion_radius_m);
+                ((1.0 - w) * a0 + w * a1, (1.0 - w) * g0 + w * g1)
+            }
+        };
+        (assist.copysign(t_nm), gradient)
+    }
+}
+
+/// What the ECU sees each tick.
+#[derive(Debug, Clone, Copy)]
+pub struct EcuInputs {
+    /// Filtered torsion-bar torque T_s.
+    pub torque_nm: f64,
+    /// Pinion angle θ_p.
+    pub pinion_angle_rad: f64,
+    /// Pinion rate ω_s (from the motor position).
+    pub pinion_rate_rad_s: f64,
+    pub speed_mps: f64,
+}
+
+/// The individual contributions of one tick (for traces and tests).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct EcuOutput {
+    pub bst_nm: f64,
+    pub compensator_nm: f64,
+    pub damping_nm: f64,
+    pub return_nm: f64,
+    /// Total requested assist, pinion-equivalent.
+    pub command_nm: f64,
+}
+
+/// ECU calibration in SI, plus its filter states.
+#[derive(Debug, Clone)]
+pub struct Ecu {
+    bst: Bst,
+    torsion_bar_stiffness_nm_per_rad: f64,
+    sample_s: f64,
+    compensator_on: bool,
+    lead_time_s: f64,
+    derivative_decay: f64,
+    return_gain: f64,
+    return_speeds_mps: Vec<f64>,
+    return_stiffness_nm_per_deg: Vec<f64>,
+    return_rate_damping: f64,
+    return_fade_nm: f64,
+    return_max_nm: f64,
+    damping_gain: f64,
+    damping_speeds_mps: Vec<f64>,
+    damping_nms_per_rad: Vec<f64>,
+    damping_fade_nm: f64,
+    // state
+    previous_torque_nm: Option<f64>,
+    torque_rate_nm_s: f64,
+}
+
+impl Ecu {
+    /// Builds the ECU for a given plant (pinion radius, torsion-bar stiffness) and sample time.
+    pub fn new(
+        p: &EcuParams,
+        pinion_radius_m: f64,
+        torsion_bar_stiffness_nm_per_rad: f64,
+        sample_s: f64,
+    ) -> Self {
+        let filter_s = p.compensator.derivative_filter_s.max(0.0);
+        Self {
+            bst: Bst::new(&p.bst, pinion_radius_m),
+            torsion_bar_stiffness_nm_per_rad,
+            sample_s,
+            compensator_on: p.compensator.enabled,
+            lead_time_s: p.compensator.lead_time_s,
+            derivative_decay: if filter_s > 0.0 {
+                (-sample_s / filter_s).exp()
+            } else {
+                0.0
+            },
+            return_gain: p.active_return.gain,
+            return_speeds_mps: p.active_return.speeds_kph.iter().map(|v| v / 3.6).collect(),
+            return_stiffness_nm_per_deg: p.active_return.stiffness_nm_per_deg.clone(),
+            return_rate_damping: p.active_return.rate_damping_nms_per_rad,
+            return_fade_nm: p.active_return.fade_torque_nm,
+            return_max_nm: p.active_return.max_torque_nm,
+            damping_gain: p.active_damping.gain,
+            damping_speeds_mps: p
+                .active_damping
+                .speeds_kph
+                .iter()
+                .map(|v| v / 3.6)
+                .collect(),
+            damping_nms_per_rad: p.active_damping.damping_nms_per_rad.clone(),
+            damping_fade_nm: p.active_damping.fade_torque_nm,
+            previous_torque_nm: None,
+            torque_rate_nm_s: 0.0,
+        }
+    }
+
+    /// The boost map (for plots and tests).
+    pub fn bst(&self) -> &Bst {
+        &self.bst
+    }
+
+    /// One ECU tick: the requested assist torque (pinion-equivalent).
+    pub fn tick(&mut self, input: &EcuInputs) -> EcuOutput {
+        let t_s = input.torque_nm;
+        let (bst_nm, gradient) = self.bst.evaluate(t_s, input.speed_mps);
+
+        // Filtered derivative of the sensed torque: the phase lead that stabilises the loop.
+        let raw_rate = match self.previous_torque_nm {
+            Some(prev) => (t_s - prev) / self.sample_s,
+            None => 0.0,
+        };
+        self.previous_torque_nm = Some(t_s);
+        self.torque_rate_nm_s =
+            raw_rate + (self.torque_rate_nm_s - raw_rate) * self.derivative_decay;
+        let compensator_nm = if self.compensator_on {
+            gradient * self.lead_time_s * self.torque_rate_nm_s
+        } else {
+            0.0
+        };
+
+        let damping = self.damping_gain
+            * interp_clamped(
+                &self.damping_speeds_mps,
+                &self.damping_nms_per_rad,
+                input.speed_mps,
+            );
+        let damping_fade = 1.0 / (1.0 + (t_s / self.damping_fade_nm).powi(2));
+        let damping_nm = -damping * input.pinion_rate_rad_s * damping_fade;
+
+        // SWA estimate: pinion angle plus torsion-bar twist.
+        let swa_estimate_deg =
+            (input.pinion_angle_rad + t_s / self.torsion_bar_stiffness_nm_per_rad) * DEG_PER_RAD;
+        let return_stiffness = self.return_gain
+            * interp_clamped(
+                &self.return_speeds_mps,
+                &self.return_stiffness_nm_per_deg,
+                input.speed_mps,
+            );
+        let return_fade = (1.0 - t_s.abs() / self.return_fade_nm).max(0.0);
+        let return_nm = (-return_stiffness * swa_estimate_deg * return_fade)
+            .clamp(-self.return_max_nm, self.return_max_nm)
+            - self.return_rate_damping * input.pinion_rate_rad_s * return_fade;
+
+        EcuOutput {
+            bst_nm,
+            compensator_nm,
+            damping_nm,
+            return_nm,
+            command_nm: bst_nm + compensator_nm + damping_nm + return_nm,
+        }
+    }
+}
+
+/// The servo motor: torque limit with linear speed derating, first-order torque response.
+#[derive(Debug, Clone)]
+pub struct Motor {
+    torque_limit_nm: f64,
+    base_speed_rad_s: f64,
+    max_speed_rad_s: f64,
+    decay: f64,
+    /// Delivered motor torque.
+    pub torque_nm: f64,
+    /// Commanded (limited) motor torque the lag follows.
+    pub target_nm: f64,
+}
+
+impl Motor {
+    /// A motor stepped every `step_s`.
+    pub fn new(p: &crate::setup::MotorParams, step_s: f64) -> Self {
+        Self {
+            torque_limit_nm: p.torque_limit_nm,
+            base_speed_rad_s: p.base_speed_rad_s,
+            max_speed_rad_s: p.max_speed_rad_s,
+            decay: if p.time_constant_s > 0.0 {
+                (-step_s / p.time_constant_s).exp()
+            } else {
+                0.0
+            },
+            torque_nm: 0.0,
+            target_nm: 0.0,
+        }
+    }
+
+    /// Torque available at rotor speed `omega` (linear derating from base to max speed).
+    pub fn limit_at(&self, omega_rad_s: f64) -> f64 {
+        let w = omega_rad_s.abs();
+        if w <= self.base_speed_rad_s {
+            self.torque_limit_nm
+        } else if w >= self.max_speed_rad_s {
+            0.0
+        } else {
+            self.torque_limit_nm * (self.max_speed_rad_s - w)
+                / (self.max_speed_rad_s - self.base_speed_rad_s)
+        }
+    }
+
+    /// Latches a new command (clamped to the limit at the current rotor speed).
+    pub fn command(&mut self, motor_torque_nm: f64, omega_rad_s: f64) {
+        let limit = self.limit_at(omega_rad_s);
+        self.target_nm = motor_torque_nm.clamp(-limit, limit);
+    }
+
+    /// Advances the torque lag by one plant step.
+    pub fn step(&mut self) {
+        self.torque_nm = self.target_nm + (self.torque_nm - self.target_nm) * self.decay;
+    }
+}

@@ -1,0 +1,166 @@
+//! The rack-type EPAS mechanics (MODEL.md §4): one rack degree of freedom carrying the pinion,
+//! the reflected motor inertia and the wheels about their kingpins; the torsion bar between the
+//! imposed input-shaft angle and the pinion; LuGre rack friction; kingpin moments from the tyres.
+
+use crate::setup::{LuGreParams, SteeringParams};
+
+/// Steering hardware in SI, derived once from the preset.
+#[derive(Debug, Clone)]
+pub struct SteeringGeometry {
+    pub pinion_radius_m: f64,
+    pub steering_arm_m: f64,
+    /// Overall ratio i_s = l_sa / r_p (SWA per road-wheel angle, rigid).
+    pub overall_ratio: f64,
+    /// Motor angle per rack travel, i_m = 2π·i_belt / lead [rad/m].
+    pub motor_ratio_rad_per_m: f64,
+    /// m_eq = m_rack + J_m i_m² + J_p / r_p² + 2 J_kp / l_sa².
+    pub equivalent_mass_kg: f64,
+    pub torsion_bar_stiffness_nm_per_rad: f64,
+    pub torsion_bar_damping_nms_per_rad: f64,
+    /// c_r + b_m i_m², viscous damping seen at the rack.
+    pub rack_damping_ns_per_m: f64,
+    pub assist_efficiency: f64,
+    pub caster_trail_m: f64,
+    pub scrub_radius_m: f64,
+    pub jacking_m_per_rad: f64,
+    pub friction: LuGre,
+}
+
+impl SteeringGeometry {
+    /// Derives the SI quantities from validated parameters.
+    pub fn new(p: &SteeringParams) -> Self {
+        let pinion_radius_m = p.rack_travel_per_rev_mm * 1e-3 / (2.0 * std::f64::consts::PI);
+        let motor_ratio = 2.0 * std::f64::consts::PI * p.belt_ratio / (p.ballscrew_lead_mm * 1e-3);
+        let equivalent_mass_kg = p.rack_mass_kg
+            + p.motor_inertia_kgm2 * motor_ratio * motor_ratio
+            + p.pinion_inertia_kgm2 / (pinion_radius_m * pinion_radius_m)
+            + 2.0 * p.kingpin_inertia_kgm2 / (p.steering_arm_m * p.steering_arm_m);
+        Self {
+            pinion_radius_m,
+            steering_arm_m: p.steering_arm_m,
+            overall_ratio: p.steering_arm_m / pinion_radius_m,
+            motor_ratio_rad_per_m: motor_ratio,
+            equivalent_mass_kg,
+            torsion_bar_stiffness_nm_per_rad: p.torsion_bar_stiffness_nm_per_deg
+                * crate::model::util::DEG_PER_RAD,
+            torsion_bar_damping_nms_per_rad: p.torsion_bar_damping_nms_per_rad,
+            rack_damping_ns_per_m: p.rack_damping_ns_per_m
+                + p.motor_damping_nms_per_rad * motor_ratio * motor_ratio,
+            assist_efficiency: p.assist_efficiency,
+            caster_trail_m: p.caster_trail_m,
+            scrub_radius_m: p.scrub_radius_m,
+            jacking_m_per_rad: p.jacking_m_per_rad,
+            friction: LuGre::new(&p.friction),
+        }
+    }
+
+    /// Torsion-bar torque (what the sensor and the robot measure) for the input shaft and rack.
+    #[inline]
+    pub fn torsion_bar_torque(&self, input_rad: f64, input_rate: f64, rack: &RackState) -> f64 {
+        let pinion = rack.position_m / self.pinion_radius_m;
+        let pinion_rate = rack.velocity_mps / self.pinion_radius_m;
+        self.torsion_bar_stiffness_nm_per_rad * (input_rad - pinion)
+            + self.torsion_bar_damping_nms_per_rad * (input_rate - pinion_rate)
+    }
+
+    /// Road-wheel steer angle of the rack (linear linkage).
+    #[inline]
+    pub fn rack_steer_rad(&self, rack: &RackState) -> f64 {
+        rack.position_m / self.steering_arm_m
+    }
+
+    /// Kingpin moment of one front wheel (s = +1 left, −1 right), MODEL.md §4.2 linearised.
+    #[inline]
+    pub fn kingpin_moment(
+        &self,
+        side: f64,
+        fy_n: f64,
+        mz_nm: f64,
+        fx_n: f64,
+        fz_n: f64,
+        steer_rad: f64,
+    ) -> f64 {
+        mz_nm
+            - self.caster_trail_m * fy_n
+            - side * self.scrub_radius_m * fx_n
+            - self.jacking_m_per_rad * fz_n * steer_rad
+    }
+
+    /// Advances the rack one step (semi-implicit Euler) under the given forces at the rack:
+    /// torsion-bar torque, assist force and tyre force. Returns the friction force used.
+    pub fn step_rack(
+        &self,
+        rack: &mut RackState,
+        torsion_bar_nm: f64,
+        assist_force_n: f64,
+        tyre_force_n: f64,
+        step_s: f64,
+    ) -> f64 {
+        let friction_n = self
+            .friction
+            .update(&mut rack.bristle_m, rack.velocity_mps, step_s);
+        let force = torsion_bar_nm / self.pinion_radius_m + assist_force_n + tyre_force_n
+            - friction_n
+            - self.rack_damping_ns_per_m * rack.velocity_mps;
+        rack.velocity_mps += force / self.equivalent_mass_kg * step_s;
+        rack.position_m += rack.velocity_mps * step_s;
+        friction_n
+    }
+}
+
+/// The rack's state: position, velocity and the LuGre bristle deflection.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RackState {
+    pub position_m: f64,
+    pub velocity_mps: f64,
+    pub bristle_m: f64,
+}
+
+/// LuGre friction with the exact bristle update for a velocity frozen over the step.
+#[derive(Debug, Clone)]
+pub struct LuGre {
+    coulomb_n: f64,
+    static_n: f64,
+    stribeck_velocity_mps: f64,
+    sigma0: f64,
+    sigma1: f64,
+    damping_velocity_mps: f64,
+    viscous: f64,
+}
+
+impl LuGre {
+    /// From validated parameters.
+    pub fn new(p: &LuGreParams) -> Self {
+        Self {
+            coulomb_n: p.coulomb_n,
+            static_n: p.static_n,
+            stribeck_velocity_mps: p.stribeck_velocity_mps,
+            sigma0: p.bristle_stiffness_n_per_m,
+            sigma1: p.bristle_damping_ns_per_m,
+            damping_velocity_mps: p.bristle_damping_velocity_mps,
+            viscous: p.viscous_ns_per_m,
+        }
+    }
+
+    /// Updates the bristle state `z` over one step at velocity `v` and returns the force.
+    #[inline]
+    pub fn update(&self, z: &mut f64, v: f64, step_s: f64) -> f64 {
+        if self.sigma0 <= 0.0 || self.coulomb_n <= 0.0 && self.static_n <= 0.0 {
+            return self.viscous * v;
+        }
+        let vr = v / self.stribeck_velocity_mps;
+        let g = self.coulomb_n + (self.static_n - self.coulomb_n) * (-vr * vr).exp();
+        let z_old = *z;
+        let z_ss = if v == 0.0 {
+            0.0
+        } else {
+            v.signum() * g / self.sigma0
+        };
+        let decay = (-self.sigma0 * v.abs() * step_s / g).exp();
+        let z_new = z_ss + (z_old - z_ss) * decay;
+        *z = z_new;
+        let z_rate = (z_new - z_old) / step_s;
+        let vd = v / self.damping_velocity_mps;
+        self.sigma0 * z_new + self.sigma1 * (-vd * vd).exp() * z_rate + self.viscous * v
+    }
+}

@@ -1,0 +1,520 @@
+//! The fixed-step engine (MODEL.md §6): advances chassis, tyres, steering, ECU and motor under
+//! an imposed input-shaft angle, in the order of §6.1, and records a `Trace`. The prepared
+//! `Model` is immutable and shared by all cases; each run owns its state.
+
+use std::path::Path;
+
+use super::trace::{Trace, ch};
+use crate::evaluation::Cancel;
+use crate::model::ecu::{Ecu, EcuInputs, Motor};
+use crate::model::steering::{RackState, SteeringGeometry};
+use crate::model::tyre::MfTyre;
+use crate::model::util::{DEG_PER_RAD, G};
+use crate::model::vehicle::{Accelerations, BodyForces, BodyState, FL, FR, RL, RR, VehicleModel};
+use crate::setup::{
+    ColumnParams, EcuParams, MfCoefficients, ModelOptions, Setup, SpeedControllerParams,
+    SteeringModel, TyreForceModel, TyreOffsets, TyreSource,
+};
+
+/// Why a model could not be built from a setup.
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    #[error("tyres.{axle}: {message}")]
+    Tyre { axle: &'static str, message: String },
+    #[error("options.step_s = {0}: must divide the 1 ms ECU period")]
+    Step(f64),
+}
+
+/// Why a run stopped without a trace.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    #[error("simulation diverged at t = {t_s:.3} s: {state} = {value:.4e} ({why})")]
+    Diverged {
+        t_s: f64,
+        state: &'static str,
+        value: f64,
+        why: &'static str,
+    },
+    #[error("simulation cancelled")]
+    Cancelled,
+}
+
+/// The steering-wheel angle the robot imposes, possibly reacting to the car (ramp stop rule).
+pub trait SteerInput {
+    /// Angle [rad] and rate [rad/s] at time `t_s`, given what the car did in the last step.
+    fn sample(&mut self, t_s: f64, feedback: &Feedback) -> (f64, f64);
+    /// True once the manoeuvre is complete at `t_s`.
+    fn finished(&self, t_s: f64) -> bool;
+    /// Upper bound of the run length (for pre-allocating the trace).
+    fn max_duration_s(&self) -> f64;
+}
+
+/// What the input may react to.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Feedback {
+    pub ay_g: f64,
+}
+
+/// How the longitudinal speed is controlled.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SpeedMode {
+    /// PI speed controller holding the initial speed throughout.
+    Hold,
+    /// Hold until `t_s`, then release the throttle (FMVSS 126: coast from the start of steer).
+    CoastFrom { t_s: f64 },
+}
+
+/// What loads the rack.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RackLoad {
+    /// The car: kingpin moments from the front tyres.
+    Vehicle,
+    /// Steering bench (MODEL.md §9.3): a linear spring F = −k·x at the rack, no car.
+    Spring { stiffness_n_per_m: f64 },
+}
+
+/// One run's conditions.
+#[derive(Debug, Clone)]
+pub struct RunSpec {
+    pub speed_kph: f64,
+    pub speed_mode: SpeedMode,
+    pub rack_load: RackLoad,
+    /// False turns the ECU off (manual steering through the same hardware).
+    pub assist: bool,
+    pub cancel: Option<Cancel>,
+}
+
+impl RunSpec {
+    /// Constant speed, car on the rack, ECU on.
+    pub fn at_speed(speed_kph: f64) -> Self {
+        Self {
+            speed_kph,
+            speed_mode: SpeedMode::Hold,
+            rack_load: RackLoad::Vehicle,
+            assist: true,
+            cancel: None,
+        }
+    }
+}
+
+/// A tyre as the engine uses it.
+#[derive(Debug, Clone)]
+struct AxleTyre {
+    mf: MfTyre,
+    rolling_resistance: f64,
+    vx_low_mps: f64,
+}
+
+/// Everything derived from a setup that does not change during a run.
+#[derive(Debug, Clone)]
+pub struct Model {
+    pub vehicle: VehicleModel,
+    pub steering: SteeringGeometry,
+    ecu_params: EcuParams,
+    column: ColumnParams,
+    speed_controller: SpeedControllerParams,
+    options: ModelOptions,
+    tyres: [AxleTyre; 2],
+    /// Linear-mode cornering stiffness per wheel at the static load (N/rad, ISO sign).
+    linear_stiffness: [f64; 4],
+    torque_sensor_filter_s: f64,
+    ecu_substeps: usize,
+}
+
+fn axle_tyre(
+    source: &TyreSource,
+    offsets: TyreOffsets,
+    base_dir: Option<&Path>,
+    axle: &'static str,
+) -> Result<AxleTyre, ModelError> {
+    let mut coefficients: MfCoefficients = match source {
+        TyreSource::Coefficients(c) => (**c).clone(),
+        TyreSource::TirFile(path) => {
+            let resolved = match base_dir {
+                Some(dir) => dir.join(path),
+                None => Path::new(path).to_path_buf(),
+            };
+            crate::setup::tir::load_tir(&resolved).map_err(|e| ModelError::Tyre {
+                axle,
+                message: e.to_string(),
+            })?
+        }
+    };
+    if offsets == TyreOffsets::Zeroed {
+        crate::model::tyre::zero_offsets(&mut coefficients);
+    }
+    let mf = MfTyre::new(&coefficients).map_err(|e| ModelError::Tyre {
+        axle,
+        message: e.to_string(),
+    })?;
+    Ok(AxleTyre {
+        mf,
+        rolling_resistance: coefficients.qsy1,
+        vx_low_mps: coefficients.vxlow.max(0.1),
+    })
+}
+
+impl Model {
+    /// Prepares a validated setup. `base_dir` resolves relative `.tir` paths.
+    pub fn new(setup: &Setup, base_dir: Option<&Path>) -> Result<Self, ModelError> {
+        let options = setup.options.clone();
+        let ratio = 1e-3 / options.step_s;
+        let ecu_substeps = ratio.round() as usize;
+        if !(ratio.is_finite() && ecu_substeps >= 1 && (ratio - ecu_substeps as f64).abs() < 1e-6) {
+            return Err(ModelError::Step(options.step_s));
+        }
+        let front = axle_tyre(&setup.tyres.front, setup.tyres.offsets, base_dir, "front")?;
+        let rear = axle_tyre(&setup.tyres.rear, setup.tyres.offsets, base_dir, "rear")?;
+        let vehicle = VehicleModel::new(&setup.vehicle);
+        let linear_stiffness = [
+            front
+                .mf
+                .cornering_stiffness_n_per_rad(vehicle.static_load_n[FL]),
+            front
+                .mf
+                .cornering_stiffness_n_per_rad(vehicle.static_load_n[FR]),
+            rear.mf
+                .cornering_stiffness_n_per_rad(vehicle.static_load_n[RL]),
+            rear.mf
+                .cornering_stiffness_n_per_rad(vehicle.static_load_n[RR]),
+        ];
+        Ok(Self {
+            vehicle,
+            steering: SteeringGeometry::new(&setup.steering),
+            ecu_params: setup.ecu.clone(),
+            column: setup.steering.column.clone(),
+            speed_controller: setup.vehicle.speed_controller.clone(),
+            torque_sensor_filter_s: setup.ecu.torque_sensor_filter_s,
+            options,
+            tyres: [front, rear],
+            linear_stiffness,
+            ecu_substeps,
+        })
+    }
+
+    /// The model switches in force.
+    pub fn options(&self) -> &ModelOptions {
+        &self.options
+    }
+
+    /// Cornering stiffness of each wheel at its static load [N/rad] (ISO sign, negative).
+    pub fn static_cornering_stiffness(&self) -> [f64; 4] {
+        self.linear_stiffness
+    }
+
+    /// A fresh ECU for this model (for plots of the boost curves and tests).
+    pub fn ecu(&self) -> Ecu {
+        Ecu::new(
+            &self.ecu_params,
+            self.steering.pinion_radius_m,
+            self.steering.torsion_bar_stiffness_nm_per_rad,
+            1e-3,
+        )
+    }
+}
+
+/// The channels every run records, in CSV order.
+pub const CHANNELS: [&str; 17] = [
+    ch::T_S,
+    ch::SWA_DEG,
+    ch::SWT_NM,
+    ch::AY_G,
+    ch::YAW_RATE_DPS,
+    ch::SPEED_KPH,
+    ch::ROLL_DEG,
+    ch::SIDESLIP_DEG,
+    ch::RACK_POS_MM,
+    ch::ASSIST_TORQUE_NM,
+    ch::RIM_TORQUE_NM,
+    ch::MOTOR_TORQUE_NM,
+    ch::MOTOR_SPEED_RAD_S,
+    ch::MOTOR_CURRENT_A,
+    ch::RACK_FORCE_N,
+    ch::LATERAL_POSITION_M,
+    ch::ROAD_WHEEL_ANGLE_DEG,
+];
+
+/// Largest torsion-bar torque a run may reach before it counts as diverged: far above any
+/// steering robot's capability (FMVSS S6.3.5 asks for 40–60 N·m).
+const MAX_SWT_NM: f64 = 200.0;
+/// Rack travel beyond which the state is a runaway (real racks stop near ±80 mm).
+const MAX_RACK_M: f64 = 0.25;
+/// Yaw rate beyond which the state is a runaway.
+const MAX_YAW_RATE_RAD_S: f64 = 6.0;
+
+/// Runs one manoeuvre and records every `record_interval_s`.
+pub fn simulate(
+    model: &Model,
+    run: &RunSpec,
+    input: &mut dyn SteerInput,
+) -> Result<Trace, SimError> {
+    let h = model.options.step_s;
+    let record_every = ((model.options.record_interval_s / h).round() as usize).max(1);
+    let capacity = (input.max_duration_s() / (h * record_every as f64)).ceil() as usize + 4;
+    let mut trace = Trace::with_channels(&CHANNELS, capacity);
+
+    let geo = &model.steering;
+    let veh = &model.vehicle;
+    let rigid = model.options.steering_model == SteeringModel::Rigid;
+    let linear_tyres = model.options.tyre_model == TyreForceModel::Linear;
+    let on_car = run.rack_load == RackLoad::Vehicle;
+
+    let target_speed = run.speed_kph / 3.6;
+    let mut body = BodyState {
+        vx_mps: target_speed,
+        ..BodyState::default()
+    };
+    let mut rack = RackState::default();
+    let mut ecu = Ecu::new(
+        &model.ecu_params,
+        geo.pinion_radius_m,
+        geo.torsion_bar_stiffness_nm_per_rad,
+        1e-3,
+    );
+    let mut motor = Motor::new(&model.ecu_params.motor, h);
+    let motor_scale = geo.assist_efficiency * geo.motor_ratio_rad_per_m * geo.pinion_radius_m;
+    let torque_constant = model.ecu_params.motor.torque_constant_nm_per_a;
+    let sensor_decay = if model.torque_sensor_filter_s > 0.0 {
+        (-h / model.torque_sensor_filter_s).exp()
+    } else {
+        0.0
+    };
+
+    // Speed controller: integral pre-loaded with the steady resistance at the target speed.
+    let sc = &model.speed_controller;
+    let resistance = veh.drag_coefficient * target_speed * target_speed
+        + veh
+            .static_load_n
+            .iter()
+            .enumerate()
+            .map(|(i, fz)| fz * model.tyres[i / 2].rolling_resistance)
+            .sum::<f64>();
+    let mut speed_integral = if sc.ki_n_per_m > 0.0 {
+        resistance / sc.ki_n_per_m
+    } else {
+        0.0
+    };
+
+    let mut tan_alpha = [0.0_f64; 4];
+    let mut fy_prev = [0.0_f64; 4];
+    let mut acc = Accelerations::default();
+    let mut sensed_torque = 0.0;
+    let mut delayed_command = 0.0;
+    let mut prev_input_rate = 0.0;
+    let mut feedback = Feedback::default();
+
+    let mut step: usize = 0;
+    loop {
+        let t = step as f64 * h;
+        if input.finished(t) {
+            break;
+        }
+        if step.is_multiple_of(1000) && run.cancel.as_ref().is_some_and(Cancel::is_cancelled) {
+            return Err(SimError::Cancelled);
+        }
+        let (theta_in, theta_in_rate) = input.sample(t, &feedback);
+        let theta_in_acc = if step == 0 {
+            0.0
+        } else {
+            (theta_in_rate - prev_input_rate) / h
+        };
+        prev_input_rate = theta_in_rate;
+
+        // 1. Torsion bar and torque sensor.
+        let torsion_bar_nm = if rigid {
+            0.0
+        } else {
+            geo.torsion_bar_torque(theta_in, theta_in_rate, &rack)
+        };
+        sensed_torque = torsion_bar_nm + (sensed_torque - torsion_bar_nm) * sensor_decay;
+
+        // 2. ECU tick: the motor receives the previous tick's command (one-sample delay).
+        let motor_speed = rack.velocity_mps * geo.motor_ratio_rad_per_m;
+        if !rigid && run.assist && step.is_multiple_of(model.ecu_substeps) {
+            motor.command(delayed_command, motor_speed);
+            let out = ecu.tick(&EcuInputs {
+                torque_nm: sensed_torque,
+                pinion_angle_rad: rack.position_m / geo.pinion_radius_m,
+                pinion_rate_rad_s: rack.velocity_mps / geo.pinion_radius_m,
+                speed_mps: body.vx_mps,
+            });
+            delayed_command = out.command_nm / motor_scale;
+        }
+        motor.step();
+        let assist_force = geo.assist_efficiency * geo.motor_ratio_rad_per_m * motor.torque_nm;
+
+        // 3–4. Loads, wheel steer, tyres.
+        let rack_steer = if rigid {
+            theta_in / geo.overall_ratio
+        } else {
+            geo.rack_steer_rad(&rack)
+        };
+        let mut body_forces = BodyForces::default();
+        let mut tyre_rack_force = 0.0;
+        let mut front_fy_total = 0.0;
+        let mut road_wheel_mean = rack_steer;
+        if on_car {
+            let loads = if model.options.load_transfer {
+                veh.normal_loads(&body, acc.vx_dot, acc.ay)
+            } else {
+                veh.static_load_n
+            };
+            let (comp_f, comp_r, roll_f, roll_r) = if model.options.compliance_steer {
+                (
+                    veh.compliance_front_rad_per_n,
+                    veh.compliance_rear_rad_per_n,
+                    veh.roll_steer_front,
+                    veh.roll_steer_rear,
+                )
+            } else {
+                (0.0, 0.0, 0.0, 0.0)
+            };
+            let steer = [
+                rack_steer - comp_f * fy_prev[FL] - roll_f * body.roll_rad,
+                rack_steer - comp_f * fy_prev[FR] - roll_f * body.roll_rad,
+                comp_r * fy_prev[RL] + roll_r * body.roll_rad,
+                comp_r * fy_prev[RR] + roll_r * body.roll_rad,
+            ];
+            road_wheel_mean = 0.5 * (steer[FL] + steer[FR]);
+
+            // Drive force on the front axle (FWD); none while coasting.
+            let coasting = matches!(run.speed_mode, SpeedMode::CoastFrom { t_s } if t >= t_s);
+            let drive = if coasting {
+                0.0
+            } else {
+                let err = target_speed - body.vx_mps;
+                speed_integral += err * h;
+                (sc.kp_n_per_mps * err + sc.ki_n_per_m * speed_integral)
+                    .clamp(-sc.max_force_n, sc.max_force_n)
+            };
+
+            let mut sum_fx = -veh.drag_coefficient * body.vx_mps * body.vx_mps.abs();
+            let mut sum_fy = 0.0;
+            let mut sum_mz = 0.0;
+            for i in 0..4 {
+                let axle = &model.tyres[i / 2];
+                let (x_i, y_i) = veh.wheel_xy_m[i];
+                let vx_i = body.vx_mps - body.yaw_rate_rad_s * y_i;
+                let vy_i = body.vy_mps + body.yaw_rate_rad_s * x_i;
+                let (sd, cd) = steer[i].sin_cos();
+                let vcx = vx_i * cd + vy_i * sd;
+                let vcy = -vx_i * sd + vy_i * cd;
+                let tan_kin = vcy / vcx.abs().max(axle.vx_low_mps);
+                let fz = loads[i];
+                tan_alpha[i] = if model.options.relaxation {
+                    let sigma = axle.mf.relaxation_length_m(fz).max(1e-3);
+                    crate::model::tyre::relax_tan_alpha(tan_alpha[i], tan_kin, vcx.abs(), sigma, h)
+                } else {
+                    tan_kin
+                };
+                let (fy, mz) = if linear_tyres {
+                    (model.linear_stiffness[i] * tan_alpha[i], 0.0)
+                } else {
+                    let f = axle.mf.forces(fz, tan_alpha[i]);
+                    (f.fy_n, f.mz_nm)
+                };
+                let fx = if i < 2 { 0.5 * drive } else { 0.0 }
+                    - axle.rolling_resistance * fz * vcx.signum();
+                fy_prev[i] = fy;
+                let fxb = fx * cd - fy * sd;
+                let fyb = fx * sd + fy * cd;
+                sum_fx += fxb;
+                sum_fy += fyb;
+                sum_mz += x_i * fyb - y_i * fxb + mz;
+                if i < 2 {
+                    let side = if i == FL { 1.0 } else { -1.0 };
+                    tyre_rack_force += geo.kingpin_moment(side, fy, mz, fx, fz, steer[i]);
+                    front_fy_total += fy;
+                }
+            }
+            tyre_rack_force /= geo.steering_arm_m;
+            body_forces = BodyForces {
+                fx_n: sum_fx,
+                fy_n: sum_fy,
+                mz_nm: sum_mz,
+            };
+            acc = veh.accelerations(&body, &body_forces, model.options.load_transfer);
+        } else if let RackLoad::Spring { stiffness_n_per_m } = run.rack_load {
+            tyre_rack_force = -stiffness_n_per_m * rack.position_m;
+        }
+        let _ = (front_fy_total, body_forces);
+
+        // Record the state at t with this step's accelerations.
+        if step.is_multiple_of(record_every) {
+            let column = &model.column;
+            let rim_nm = if column.enabled {
+                torsion_bar_nm
+                    + column.steering_wheel_inertia_kgm2 * theta_in_acc
+                    + column.friction_nm * (theta_in_rate / column.friction_velocity_rad_s).tanh()
+                    + column.damping_nms_per_rad * theta_in_rate
+            } else {
+                torsion_bar_nm
+            };
+            let values = [
+                t,
+                theta_in * DEG_PER_RAD,
+                rim_nm,
+                acc.ay / G,
+                body.yaw_rate_rad_s * DEG_PER_RAD,
+                body.vx_mps * 3.6,
+                body.roll_rad * DEG_PER_RAD,
+                body.vy_mps.atan2(body.vx_mps.abs().max(0.1)) * DEG_PER_RAD,
+                rack.position_m * 1e3,
+                motor.torque_nm * motor_scale,
+                rim_nm,
+                motor.torque_nm,
+                motor_speed,
+                motor.torque_nm / torque_constant,
+                tyre_rack_force,
+                body.y_m,
+                road_wheel_mean * DEG_PER_RAD,
+            ];
+            for (k, v) in values.iter().enumerate() {
+                trace.push(k, *v);
+            }
+        }
+        feedback.ay_g = acc.ay / G;
+
+        // 5–6. Rack and body, semi-implicit Euler.
+        if !rigid {
+            geo.step_rack(&mut rack, torsion_bar_nm, assist_force, tyre_rack_force, h);
+        }
+        if on_car {
+            veh.integrate(&mut body, &acc, h);
+        }
+
+        check_state(t, &body, &rack, torsion_bar_nm)?;
+        step += 1;
+    }
+    Ok(trace)
+}
+
+fn check_state(t_s: f64, body: &BodyState, rack: &RackState, swt_nm: f64) -> Result<(), SimError> {
+    let checks: [(&'static str, f64, f64); 6] = [
+        ("swt_nm", swt_nm, MAX_SWT_NM),
+        ("rack_position_m", rack.position_m, MAX_RACK_M),
+        ("rack_velocity_mps", rack.velocity_mps, 10.0),
+        ("yaw_rate_rad_s", body.yaw_rate_rad_s, MAX_YAW_RATE_RAD_S),
+        ("vx_mps", body.vx_mps, 150.0),
+        ("roll_rad", body.roll_rad, 0.5),
+    ];
+    for (state, value, limit) in checks {
+        if !value.is_finite() {
+            return Err(SimError::Diverged {
+                t_s,
+                state,
+                value,
+                why: "not a finite number",
+            });
+        }
+        if value.abs() > limit {
+            return Err(SimError::Diverged {
+                t_s,
+                state,
+                value,
+                why: "runaway beyond the physical range",
+            });
+        }
+    }
+    Ok(())
+}
