@@ -170,3 +170,32 @@ mf_coefficients! {
     // rolling resistance
     qsy1: "QSY1" = 0.01,
 }
+
+impl MfCoefficients {
+    /// Zeroes the asymmetric shift/offset terms (MODEL.md §1) that this struct holds:
+    /// PHY1..3, PVY1..4, QHZ1..4, QDZ6..9. A measured tyre has conicity and ply-steer in these;
+    /// zeroed, left and right tyres behave alike and on-centre metrics are not polluted.
+    /// (The longitudinal and combined-slip offsets of the same list, PHX/PVX/RHX/RHY/RVY/SSZ,
+    /// are not held here: the pure-slip lateral model does not use them.)
+    pub fn zero_offsets(&mut self) {
+        for v in [
+            &mut self.phy1,
+            &mut self.phy2,
+            &mut self.phy3,
+            &mut self.pvy1,
+            &mut self.pvy2,
+            &mut self.pvy3,
+            &mut self.pvy4,
+            &mut self.qhz1,
+            &mut self.qhz2,
+            &mut self.qhz3,
+            &mut self.qhz4,
+            &mut self.qdz6,
+            &mut self.qdz7,
+            &mut self.qdz8,
+            &mut self.qdz9,
+        ] {
+            *v = 0.0;
+        }
+    }
+}
