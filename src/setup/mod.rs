@@ -2,6 +2,7 @@
 
 pub mod params;
 pub mod plan;
+pub mod tir;
 pub mod tyre;
 
 pub use params::*;
