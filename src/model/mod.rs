@@ -1,3 +1,5 @@
 //! Physics of one car: tyres (Magic Formula + relaxation), vehicle (two-track + roll),
 //! steering (rack, torsion bar, LuGre friction) and the ECU. Each subsystem owns its state
 //! and advances it by one step; `sim` orders the calls.
+
+pub mod tyre;

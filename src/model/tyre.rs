@@ -1,0 +1,527 @@
+//! Tyre: Magic Formula pure-slip lateral force and aligning moment, relaxation length and the
+//! first-order slip lag (MODEL.md §3.2–§3.4), plus the linear tyre of linear mode.
+//!
+//! This module owns the tyre's force law only; the slip state `tan α′` belongs to the caller
+//! (vehicle model), which advances it with [`relax_tan_alpha`] and passes it to
+//! [`MfTyre::forces`].
+//!
+//! Conventions (MODEL.md §1): ISO-W axes. The slip input is α* = tan α · sgn(Vcx); with
+//! PKY1 < 0 the lateral force opposes the slip (Fy < 0 for α > 0) and the aligning moment
+//! Mz = −t·Fy + Mzr turns the wheel toward its velocity (Mz > 0 for α > 0).
+//!
+//! Scope: camber γ = 0 and inflation-pressure deviation dpi = 0, so every γ and dpi term is
+//! folded away at construction. Both variants share the PAC2002 equations except the
+//! cornering stiffness (MF 6.x: PKY4 exponent) and the relaxation length (MF 6.x: from the
+//! carcass lateral stiffness).
+//!
+//! Units: N, m, rad, N m. Dimensionless coefficients keep their `.tir` names in comments.
+
+use std::f64::consts::FRAC_2_PI;
+
+use crate::setup::{MfCoefficients, MfVersion};
+
+/// Keeps By finite when Cy·Dy → 0. Tiny on purpose: Chrono's +0.1 visibly lowers By.
+const EPS_BY: f64 = 1e-12;
+
+/// Why a set of coefficients cannot make a tyre.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TyreError {
+    #[error("tyre `{tyre}`: {key} = {value} is invalid: {why}")]
+    Invalid {
+        /// `MfCoefficients::source`, to say which tyre.
+        tyre: String,
+        key: &'static str,
+        value: f64,
+        why: &'static str,
+    },
+    #[error("tyre `{tyre}`: coefficient {key} is not finite ({value})")]
+    NotFinite {
+        tyre: String,
+        key: &'static str,
+        value: f64,
+    },
+}
+
+/// Forces of one tyre at one instant (ISO-W, contact-patch axes).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TyreForces {
+    /// Lateral force.
+    pub fy_n: f64,
+    /// Aligning moment about the wheel's z axis.
+    pub mz_nm: f64,
+    /// Cornering stiffness at this load (diagnostics; < 0 in ISO-W).
+    pub kya_n_per_rad: f64,
+}
+
+/// The load-dependent Magic Formula factors of the lateral force at one Fz (diagnostics and
+/// tests: By·Cy·Dy = Kyα is the slope at zero slip).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LateralFactors {
+    pub kya_n_per_rad: f64,
+    pub mu_y: f64,
+    pub by: f64,
+    pub cy: f64,
+    pub dy_n: f64,
+    /// Horizontal shift SHy (in tan α units).
+    pub shy: f64,
+    pub svy_n: f64,
+}
+
+/// Relaxation-length law of the variant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Relaxation {
+    /// σα = scale · sin(2 atan(Fz·inv_den)), scale = PTY1·R0·LFZO·LSGAL, inv_den = 1/(PTY2·Fz0').
+    Pac2002 { scale_m: f64, inv_den: f64 },
+    /// σα = |Kyα| / (C_Fy (1 + PCFY1 dfz + PCFY2 dfz²)).
+    Mf6 {
+        cfy_n_per_m: f64,
+        pcfy1: f64,
+        pcfy2: f64,
+    },
+}
+
+/// A Magic Formula tyre with every load-independent product precomputed (γ = 0, dpi = 0).
+/// Evaluate with [`MfTyre::forces`]; it does not allocate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MfTyre {
+    /// Fz0' = FNOMIN·LFZO.
+    fz0_n: f64,
+    inv_fz0: f64,
+    /// PKY1·Fz0'·LKY.
+    kya_scale: f64,
+    /// 1/(PKY2·Fz0').
+    kya_inv_den: f64,
+    /// Exponent of the sine in Kyα: 2 for PAC2002; PKY4 for MF 6.x.
+    kya_exp: f64,
+    cy: f64,
+    /// μy = mu0 + mu1·dfz (LMUY folded in).
+    mu0: f64,
+    mu1: f64,
+    /// Ey = (ey0 + ey1·dfz)(1 − PEY3·sgn αy), LEY folded in.
+    ey0: f64,
+    ey1: f64,
+    pey3: f64,
+    /// SHy = shy0 + shy1·dfz (LHY folded in).
+    shy0: f64,
+    shy1: f64,
+    /// SVy/Fz = svy0 + svy1·dfz (LVY·LMUY folded in).
+    svy0: f64,
+    svy1: f64,
+    /// SHt = sht0 + sht1·dfz.
+    sht0: f64,
+    sht1: f64,
+    /// Bt = bt0 + bt1·dfz + bt2·dfz² (LKY/LMUY folded in).
+    bt0: f64,
+    bt1: f64,
+    bt2: f64,
+    ct: f64,
+    /// Dt/Fz = dt0 + dt1·dfz (R0/Fz0'·LTR folded in).
+    dt0: f64,
+    dt1: f64,
+    /// Et polynomial = et0 + et1·dfz + et2·dfz²; times (1 + et_atan·atan(Bt·Ct·αt)).
+    et0: f64,
+    et1: f64,
+    et2: f64,
+    /// QEZ4·2/π.
+    et_atan: f64,
+    /// Br = br0 + QBZ10·By·Cy (br0 = QBZ9·LKY/LMUY).
+    br0: f64,
+    qbz10: f64,
+    /// Dr/Fz = dr0 + dr1·dfz (LRES·R0·LMUY folded in).
+    dr0: f64,
+    dr1: f64,
+    relaxation: Relaxation,
+}
+
+impl MfTyre {
+    /// Validates the coefficients and precomputes the load-independent products.
+    pub fn new(c: &MfCoefficients) -> Result<Self, TyreError> {
+        for &key in MfCoefficients::KEYS {
+            if let Some(value) = c.get(key)
+                && !value.is_finite()
+            {
+                return Err(TyreError::NotFinite {
+                    tyre: c.source.clone(),
+                    key,
+                    value,
+                });
+            }
+        }
+        let check = |key: &'static str, value: f64, ok: bool, why: &'static str| {
+            if ok {
+                Ok(())
+            } else {
+                Err(TyreError::Invalid {
+                    tyre: c.source.clone(),
+                    key,
+                    value,
+                    why,
+                })
+            }
+        };
+        check("FNOMIN", c.fnomin, c.fnomin > 0.0, "must be > 0")?;
+        check(
+            "UNLOADED_RADIUS",
+            c.unloaded_radius,
+            c.unloaded_radius > 0.0,
+            "must be > 0",
+        )?;
+        check("LFZO", c.lfzo, c.lfzo > 0.0, "must be > 0")?;
+        check("PCY1", c.pcy1, c.pcy1 > 0.0, "shape factor Cy must be > 0")?;
+        check("LCY", c.lcy, c.lcy > 0.0, "must be > 0")?;
+        check("PDY1", c.pdy1, c.pdy1 > 0.0, "friction μy must be > 0")?;
+        // Bt and Br divide by LMUY.
+        check("LMUY", c.lmuy, c.lmuy > 0.0, "must be > 0")?;
+        check(
+            "PKY1",
+            c.pky1,
+            c.pky1 < 0.0,
+            "must be < 0 (ISO-W: the force opposes the slip); is this an SAE-sign file?",
+        )?;
+        check("PKY2", c.pky2, c.pky2 > 0.0, "must be > 0")?;
+        check(
+            "QCZ1",
+            c.qcz1,
+            c.qcz1 > 0.0,
+            "trail shape factor Ct must be > 0",
+        )?;
+        if c.version == MfVersion::Mf61 {
+            check("PKY4", c.pky4, c.pky4 > 0.0, "must be > 0")?;
+        }
+
+        let fz0 = c.fnomin * c.lfzo;
+        let r0 = c.unloaded_radius;
+        let relaxation = match c.version {
+            MfVersion::Pac2002 => {
+                check(
+                    "PTY1",
+                    c.pty1,
+                    c.pty1 > 0.0,
+                    "PAC2002 relaxation needs PTY1 > 0",
+                )?;
+                check(
+                    "PTY2",
+                    c.pty2,
+                    c.pty2 > 0.0,
+                    "PAC2002 relaxation needs PTY2 > 0",
+                )?;
+                check("LSGAL", c.lsgal, c.lsgal > 0.0, "must be > 0")?;
+                Relaxation::Pac2002 {
+                    scale_m: c.pty1 * r0 * c.lfzo * c.lsgal,
+                    inv_den: 1.0 / (c.pty2 * fz0),
+                }
+            }
+            MfVersion::Mf61 => {
+                check(
+                    "LATERAL_STIFFNESS",
+                    c.lateral_stiffness,
+                    c.lateral_stiffness > 0.0,
+                    "MF 6.x relaxation needs LATERAL_STIFFNESS > 0",
+                )?;
+                Relaxation::Mf6 {
+                    cfy_n_per_m: c.lateral_stiffness,
+                    pcfy1: c.pcfy1,
+                    pcfy2: c.pcfy2,
+                }
+            }
+        };
+        let kya_exp = match c.version {
+            MfVersion::Pac2002 => 2.0,
+            MfVersion::Mf61 => c.pky4,
+        };
+        let ky_over_mu = c.lky / c.lmuy;
+
+        Ok(Self {
+            fz0_n: fz0,
+            inv_fz0: 1.0 / fz0,
+            kya_scale: c.pky1 * fz0 * c.lky,
+            kya_inv_den: 1.0 / (c.pky2 * fz0),
+            kya_exp,
+            cy: c.pcy1 * c.lcy,
+            mu0: c.pdy1 * c.lmuy,
+            mu1: c.pdy2 * c.lmuy,
+            ey0: c.pey1 * c.ley,
+            ey1: c.pey2 * c.ley,
+            pey3: c.pey3,
+            shy0: c.phy1 * c.lhy,
+            shy1: c.phy2 * c.lhy,
+            svy0: c.pvy1 * c.lvy * c.lmuy,
+            svy1: c.pvy2 * c.lvy * c.lmuy,
+            sht0: c.qhz1,
+            sht1: c.qhz2,
+            bt0: c.qbz1 * ky_over_mu,
+            bt1: c.qbz2 * ky_over_mu,
+            bt2: c.qbz3 * ky_over_mu,
+            ct: c.qcz1,
+            dt0: c.qdz1 * r0 / fz0 * c.ltr,
+            dt1: c.qdz2 * r0 / fz0 * c.ltr,
+            et0: c.qez1,
+            et1: c.qez2,
+            et2: c.qez3,
+            et_atan: c.qez4 * FRAC_2_PI,
+            br0: c.qbz9 * ky_over_mu,
+            qbz10: c.qbz10,
+            dr0: c.qdz6 * c.lres * r0 * c.lmuy,
+            dr1: c.qdz7 * c.lres * r0 * c.lmuy,
+            relaxation,
+        })
+    }
+
+    /// Fz0' = FNOMIN·LFZO, the load the coefficients are normalised to.
+    pub fn nominal_load_n(&self) -> f64 {
+        self.fz0_n
+    }
+
+    #[inline]
+    fn dfz(&self, fz_n: f64) -> f64 {
+        (fz_n - self.fz0_n) * self.inv_fz0
+    }
+
+    /// Cornering stiffness Kyα(Fz) [N/rad] (< 0 in ISO-W). PAC2002: PKY1 Fz0' sin(2 atan(Fz /
+    /// (PKY2 Fz0'))); MF 6.x: the sine's factor 2 becomes PKY4. 0 for Fz ≤ 0.
+    #[inline]
+    pub fn cornering_stiffness(&self, fz_n: f64) -> f64 {
+        if !is_positive(fz_n) {
+            return 0.0;
+        }
+        let x = fz_n * self.kya_inv_den;
+        let sine = if self.kya_exp == 2.0 {
+            // sin(2 atan x) = 2x/(1+x²): saves two transcendental calls on the common path.
+            2.0 * x / (1.0 + x * x)
+        } else {
+            (self.kya_exp * x.atan()).sin()
+        };
+        self.kya_scale * sine
+    }
+
+    /// Lateral friction μy(Fz) = (PDY1 + PDY2 dfz) LMUY, not below 0 (a large negative PDY2
+    /// far outside the fit range would otherwise reverse the force).
+    #[inline]
+    pub fn mu_y(&self, fz_n: f64) -> f64 {
+        (self.mu0 + self.mu1 * self.dfz(fz_n)).max(0.0)
+    }
+
+    /// Peak pneumatic trail Dt(Fz) [m] (= t at zero slip with zero offsets). 0 for Fz ≤ 0.
+    pub fn peak_trail_m(&self, fz_n: f64) -> f64 {
+        if !is_positive(fz_n) {
+            return 0.0;
+        }
+        fz_n * (self.dt0 + self.dt1 * self.dfz(fz_n))
+    }
+
+    /// By, Cy, Dy, Kyα, μy, SHy, SVy at this load. For Fz ≤ 0 everything load-scaled is 0.
+    pub fn lateral_factors(&self, fz_n: f64) -> LateralFactors {
+        let fz = if fz_n > 0.0 { fz_n } else { 0.0 };
+        let dfz = self.dfz(fz);
+        let kya = self.cornering_stiffness(fz);
+        let mu_y = self.mu_y(fz);
+        let dy = mu_y * fz;
+        LateralFactors {
+            kya_n_per_rad: kya,
+            mu_y,
+            by: kya / (self.cy * dy + EPS_BY),
+            cy: self.cy,
+            dy_n: dy,
+            shy: self.shy0 + self.shy1 * dfz,
+            svy_n: fz * (self.svy0 + self.svy1 * dfz),
+        }
+    }
+
+    /// Relaxation length σα(Fz) [m]. PAC2002: PTY1 sin(2 atan(Fz/(PTY2 Fz0'))) R0 LFZO LSGAL;
+    /// MF 6.x: |Kyα| / C_Fy(Fz). 0 for Fz ≤ 0 (and for a C_Fy that the PCFY terms drive to
+    /// ≤ 0 far outside the fit range), which [`relax_tan_alpha`] treats as "no lag".
+    pub fn relaxation_length_m(&self, fz_n: f64) -> f64 {
+        if !is_positive(fz_n) {
+            return 0.0;
+        }
+        match self.relaxation {
+            Relaxation::Pac2002 { scale_m, inv_den } => {
+                let x = fz_n * inv_den;
+                scale_m * 2.0 * x / (1.0 + x * x)
+            }
+            Relaxation::Mf6 {
+                cfy_n_per_m,
+                pcfy1,
+                pcfy2,
+            } => {
+                let dfz = self.dfz(fz_n);
+                let cfy = cfy_n_per_m * (1.0 + pcfy1 * dfz + pcfy2 * dfz * dfz);
+                if cfy > 0.0 {
+                    self.cornering_stiffness(fz_n).abs() / cfy
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+
+    /// Pure-slip Fy and Mz at load `fz_n` and slip `tan_alpha` (= α* = tan α·sgn Vcx, usually
+    /// the relaxed state tan α′). Fz ≤ 0 (wheel lift) or NaN gives zero forces.
+    #[inline]
+    pub fn forces(&self, fz_n: f64, tan_alpha: f64) -> TyreForces {
+        if !is_positive(fz_n) {
+            return TyreForces::default();
+        }
+        let dfz = self.dfz(fz_n);
+
+        // Lateral force.
+        let kya = self.cornering_stiffness(fz_n);
+        let dy = (self.mu0 + self.mu1 * dfz).max(0.0) * fz_n;
+        let by = kya / (self.cy * dy + EPS_BY);
+        let shy = self.shy0 + self.shy1 * dfz;
+        let svy = fz_n * (self.svy0 + self.svy1 * dfz);
+        let alpha_y = tan_alpha + shy;
+        let ey = ((self.ey0 + self.ey1 * dfz) * (1.0 - self.pey3 * signum0(alpha_y))).min(1.0);
+        let bx = by * alpha_y;
+        let arg_y = if ey != 0.0 {
+            bx - ey * (bx - bx.atan())
+        } else {
+            bx
+        };
+        let fy = dy * (self.cy * arg_y.atan()).sin() + svy;
+
+        // Aligning moment: pneumatic trail times force, plus residual moment.
+        // cos α from the tan α state, no trig call.
+        let cos_alpha = 1.0 / (1.0 + tan_alpha * tan_alpha).sqrt();
+        let alpha_t = tan_alpha + self.sht0 + self.sht1 * dfz;
+        let bt = self.bt0 + dfz * (self.bt1 + self.bt2 * dfz);
+        let dt = fz_n * (self.dt0 + self.dt1 * dfz);
+        let et_poly = self.et0 + dfz * (self.et1 + self.et2 * dfz);
+        let btat = bt * alpha_t;
+        let arg_t = if et_poly != 0.0 {
+            let et = if self.et_atan != 0.0 {
+                et_poly * (1.0 + self.et_atan * (bt * self.ct * alpha_t).atan())
+            } else {
+                et_poly
+            }
+            .min(1.0);
+            btat - et * (btat - btat.atan())
+        } else {
+            btat
+        };
+        let trail = dt * (self.ct * arg_t.atan()).cos() * cos_alpha;
+
+        let dr = fz_n * (self.dr0 + self.dr1 * dfz);
+        let mzr = if dr != 0.0 {
+            // SHf = SHy + SVy/Kyα; kya is < 0 for Fz > 0 (validated PKY1 < 0), guard anyway.
+            let shf = if kya != 0.0 { shy + svy / kya } else { shy };
+            let br = self.br0 + self.qbz10 * by * self.cy;
+            let bar = br * (tan_alpha + shf);
+            // cos(atan x) = 1/√(1+x²)
+            dr * cos_alpha / (1.0 + bar * bar).sqrt()
+        } else {
+            0.0
+        };
+
+        TyreForces {
+            fy_n: fy,
+            mz_nm: -trail * fy + mzr,
+            kya_n_per_rad: kya,
+        }
+    }
+}
+
+/// x > 0, false for NaN: a NaN load or relaxation length takes the "no tyre" branch.
+#[inline]
+fn is_positive(x: f64) -> bool {
+    x > 0.0
+}
+
+/// sgn with sgn(0) = 0, as the MF equations use it.
+#[inline]
+fn signum0(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+/// One step of the first-order slip lag (σα/|Vcx|)·d(tan α′)/dt + tan α′ = tan α_kin
+/// (MODEL.md §3.3), with the implicit-Euler factor c = |Vcx|·h/σα, which is stable for any
+/// speed and step. σα ≤ 0 (or NaN) means no lag: the kinematic slip is returned.
+#[inline]
+pub fn relax_tan_alpha(
+    prev: f64,
+    kinematic: f64,
+    vcx_abs_mps: f64,
+    sigma_m: f64,
+    dt_s: f64,
+) -> f64 {
+    if !is_positive(sigma_m) {
+        return kinematic;
+    }
+    let c = vcx_abs_mps.abs() * dt_s / sigma_m;
+    (prev + c * kinematic) / (1.0 + c)
+}
+
+/// Linear-mode tyre: Fy = Kyα(Fz_static)·tan α, Mz = 0. The stiffness is frozen at the static
+/// load so linear references (bicycle model, MODEL.md §9.2) hold exactly.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearTyre {
+    /// Cornering stiffness (< 0 in ISO-W).
+    pub kya_n_per_rad: f64,
+}
+
+impl LinearTyre {
+    /// Freezes the Magic Formula cornering stiffness at `fz_static_n`.
+    pub fn from_mf(tyre: &MfTyre, fz_static_n: f64) -> Self {
+        Self {
+            kya_n_per_rad: tyre.cornering_stiffness(fz_static_n),
+        }
+    }
+
+    /// Fy = Kyα·tan α, Mz = 0; zero when the wheel lifts (Fz ≤ 0), like the MF tyre.
+    #[inline]
+    pub fn forces(&self, fz_n: f64, tan_alpha: f64) -> TyreForces {
+        if !is_positive(fz_n) {
+            return TyreForces::default();
+        }
+        TyreForces {
+            fy_n: self.kya_n_per_rad * tan_alpha,
+            mz_nm: 0.0,
+            kya_n_per_rad: self.kya_n_per_rad,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wheel_lift_and_nan_load_give_zero() {
+        let t = MfTyre::new(&MfCoefficients {
+            pty1: 1.0,
+            pty2: 1.0,
+            ..MfCoefficients::default()
+        })
+        .unwrap();
+        for fz in [0.0, -100.0, f64::NAN] {
+            assert_eq!(t.forces(fz, 0.1), TyreForces::default());
+            assert_eq!(t.relaxation_length_m(fz), 0.0);
+        }
+    }
+
+    #[test]
+    fn invalid_coefficients_are_named() {
+        let c = MfCoefficients {
+            pky1: 15.0,
+            source: "x".into(),
+            ..MfCoefficients::default()
+        };
+        let e = MfTyre::new(&c).unwrap_err();
+        assert!(e.to_string().contains("PKY1"), "{e}");
+        // Default is PAC2002 without PTY1: relaxation would silently vanish.
+        let e = MfTyre::new(&MfCoefficients::default()).unwrap_err();
+        assert!(e.to_string().contains("PTY1"), "{e}");
+    }
+
+    #[test]
+    fn no_lag_without_relaxation_length() {
+        assert_eq!(relax_tan_alpha(0.0, 0.1, 20.0, 0.0, 0.001), 0.1);
+        assert_eq!(relax_tan_alpha(0.05, 0.1, 0.0, 0.5, 0.001), 0.05);
+    }
+}
