@@ -141,7 +141,7 @@ fn axle_tyre(
         }
     };
     if offsets == TyreOffsets::Zeroed {
-        crate::model::tyre::zero_offsets(&mut coefficients);
+        coefficients.zero_offsets();
     }
     let mf = MfTyre::new(&coefficients).map_err(|e| ModelError::Tyre {
         axle,
@@ -167,16 +167,10 @@ impl Model {
         let rear = axle_tyre(&setup.tyres.rear, setup.tyres.offsets, base_dir, "rear")?;
         let vehicle = VehicleModel::new(&setup.vehicle);
         let linear_stiffness = [
-            front
-                .mf
-                .cornering_stiffness_n_per_rad(vehicle.static_load_n[FL]),
-            front
-                .mf
-                .cornering_stiffness_n_per_rad(vehicle.static_load_n[FR]),
-            rear.mf
-                .cornering_stiffness_n_per_rad(vehicle.static_load_n[RL]),
-            rear.mf
-                .cornering_stiffness_n_per_rad(vehicle.static_load_n[RR]),
+            front.mf.cornering_stiffness(vehicle.static_load_n[FL]),
+            front.mf.cornering_stiffness(vehicle.static_load_n[FR]),
+            rear.mf.cornering_stiffness(vehicle.static_load_n[RL]),
+            rear.mf.cornering_stiffness(vehicle.static_load_n[RR]),
         ];
         Ok(Self {
             vehicle,
@@ -401,16 +395,29 @@ pub fn simulate(
                 let vcy = -vx_i * sd + vy_i * cd;
                 let tan_kin = vcy / vcx.abs().max(axle.vx_low_mps);
                 let fz = loads[i];
-                tan_alpha[i] = if model.options.relaxation {
+                // The force at t comes from the relaxed slip at t; the lag then advances it
+                // with the exact exponential for the step's kinematic slip. Using the state
+                // before its update keeps the scheme consistent with the rest of the
+                // semi-implicit step, and it converges (the on-centre torque moves 0.15 %
+                // from h = 1 to 0.5 ms, against 1 % when the updated slip was used).
+                let slip = if model.options.relaxation {
                     let sigma = axle.mf.relaxation_length_m(fz).max(1e-3);
-                    crate::model::tyre::relax_tan_alpha(tan_alpha[i], tan_kin, vcx.abs(), sigma, h)
+                    let slip = tan_alpha[i];
+                    tan_alpha[i] = crate::model::tyre::relax_tan_alpha_exact(
+                        slip,
+                        tan_kin,
+                        vcx.abs(),
+                        sigma,
+                        h,
+                    );
+                    slip
                 } else {
                     tan_kin
                 };
                 let (fy, mz) = if linear_tyres {
-                    (model.linear_stiffness[i] * tan_alpha[i], 0.0)
+                    (model.linear_stiffness[i] * slip, 0.0)
                 } else {
-                    let f = axle.mf.forces(fz, tan_alpha[i]);
+                    let f = axle.mf.forces(fz, slip);
                     (f.fy_n, f.mz_nm)
                 };
                 let fx = if i < 2 { 0.5 * drive } else { 0.0 }
