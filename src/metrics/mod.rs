@@ -1,2 +1,12 @@
 //! Objective steering metrics: extraction blocks (loops, harmonics, frequency response,
 //! FMVSS 126 post-processing) and the 32-metric catalogue. Works on `Trace`s only.
+//!
+//! The blocks (METRICS.md §2.4 A1–A8) take plain uniformly sampled `&[f64]` slices, so they run
+//! on simulated and measured data alike, and return `Result<_, Refusal>`: a block that cannot
+//! produce a trustworthy value says why instead of returning a silent zero.
+
+pub mod filter;
+pub mod refusal;
+
+pub use filter::{Biquad, Butterworth, central_diff, moving_average_centered};
+pub use refusal::{BlockResult, Refusal, sample_interval_s};
