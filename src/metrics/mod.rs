@@ -6,7 +6,19 @@
 //! produce a trustworthy value says why instead of returning a silent zero.
 
 pub mod filter;
+pub mod harmonic;
+pub mod loops;
+pub mod ramp;
 pub mod refusal;
 
 pub use filter::{Biquad, Butterworth, central_diff, moving_average_centered};
+pub use harmonic::{Harmonic, first_harmonic, single_bin};
+pub use loops::{
+    BranchRule, BranchSlopes, Crossings, SymmetricGradient, Window, branch_crossings,
+    branch_crossings_with, branch_gradient, branch_gradient_symmetric, branch_slopes, cycle_window,
+};
+pub use ramp::{
+    LinearFit, Passage, first_passage, local_gradient, ols, ols_slices, range_fit, range_gradient,
+    value_at_time,
+};
 pub use refusal::{BlockResult, Refusal, sample_interval_s};
