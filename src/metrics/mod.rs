@@ -6,12 +6,17 @@
 //! produce a trustworthy value says why instead of returning a silent zero.
 
 pub mod filter;
+pub mod freq;
 pub mod harmonic;
 pub mod loops;
 pub mod ramp;
 pub mod refusal;
 
 pub use filter::{Biquad, Butterworth, central_diff, moving_average_centered};
+pub use freq::{
+    Bandwidth, EtfeOptions, FreqResponse, Resonance, WelchOptions, WelchResponse, default_grid_hz,
+    etfe, etfe_with, welch_h1,
+};
 pub use harmonic::{Harmonic, first_harmonic, single_bin};
 pub use loops::{
     BranchRule, BranchSlopes, Crossings, SymmetricGradient, Window, branch_crossings,
