@@ -4,15 +4,29 @@
 //! The blocks (METRICS.md §2.4 A1–A8) take plain uniformly sampled `&[f64]` slices, so they run
 //! on simulated and measured data alike, and return `Result<_, Refusal>`: a block that cannot
 //! produce a trustworthy value says why instead of returning a silent zero.
+//!
+//! | block | module |
+//! |---|---|
+//! | A1 cycle window, A3 branch crossings, A4 branch gradients | [`loops`] |
+//! | A2 first harmonic | [`harmonic`] |
+//! | A5 first passage, A7 ramp regression, interpolation | [`ramp`] |
+//! | A6 ETFE, bandwidth, resonance, H1 Welch | [`freq`] |
+//! | Butterworth, `filtfilt`, moving average | [`filter`] |
+//! | FMVSS 126 S7.11 post-processing | [`fmvss`] |
+//! | SWD steering profile generator | [`swd_profile`] |
+//! | A8 refusals and input checks | [`refusal`] |
 
 pub mod filter;
+pub mod fmvss;
 pub mod freq;
 pub mod harmonic;
 pub mod loops;
 pub mod ramp;
 pub mod refusal;
+pub mod swd_profile;
 
 pub use filter::{Biquad, Butterworth, central_diff, moving_average_centered};
+pub use fmvss::{SwdResult, double_integral, fmvss_swd};
 pub use freq::{
     Bandwidth, EtfeOptions, FreqResponse, Resonance, WelchOptions, WelchResponse, default_grid_hz,
     etfe, etfe_with, welch_h1,
@@ -27,3 +41,4 @@ pub use ramp::{
     value_at_time,
 };
 pub use refusal::{BlockResult, Refusal, sample_interval_s};
+pub use swd_profile::{SteerDirection, SwdTiming, swd_profile, swd_time_to_level_s, swd_timing};
