@@ -1,13 +1,33 @@
 //! The test plan as data (METRICS.md §4): a list of case groups. A group expands into one or
 //! more cases (e.g. a ramp in both directions, or an SWD series of multipliers).
 
-use serde::{Deserialize, Serialize};
+use serde::de::{self, DeserializeOwned, MapAccess, Visitor};
+use serde::{Deserialize, Deserializer, Serialize};
+use std::fmt;
 
 /// The manoeuvres of one evaluation, in execution order of their dependencies.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TestPlan {
     pub groups: Vec<CaseGroup>,
+}
+
+impl TestPlan {
+    /// Number of cases the plan expands to when every SWD multiplier runs.
+    ///
+    /// A ramp gives one case per direction, an SWD group one per multiplier (the real count can
+    /// be lower: the seed series stops at `stop_at_deg`, which needs "A" from the ramps), the
+    /// other manoeuvres one each. The default plan gives 46.
+    pub fn nominal_case_count(&self) -> usize {
+        self.groups
+            .iter()
+            .map(|group| match group {
+                CaseGroup::RampSteer(s) => s.directions.len(),
+                CaseGroup::SineWithDwell(s) => s.multipliers.len(),
+                CaseGroup::FrequencySweep(_) | CaseGroup::Weave(_) => 1,
+            })
+            .sum()
+    }
 }
 
 /// Steering direction of the first motion.
@@ -49,7 +69,10 @@ pub enum SwdSeries {
 }
 
 /// One group of cases. `id` is the case id, or the prefix when the group expands.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+///
+/// JSON: `{ "manoeuvre": "weave", "id": ..., ... }` (internally tagged). Deserialize is written
+/// by hand (`CaseGroupVisitor`) so errors inside a group keep their full field path.
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "manoeuvre", rename_all = "snake_case")]
 pub enum CaseGroup {
     /// Slowly increasing steer; expands to `{id}-L` / `{id}-R` per direction.
@@ -72,6 +95,86 @@ impl CaseGroup {
             CaseGroup::SineWithDwell(s) => &s.id,
         }
     }
+}
+
+/// The values of the `manoeuvre` tag.
+#[derive(Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum ManoeuvreTag {
+    RampSteer,
+    FrequencySweep,
+    Weave,
+    SineWithDwell,
+}
+
+impl<'de> Deserialize<'de> for CaseGroup {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        deserializer.deserialize_map(CaseGroupVisitor)
+    }
+}
+
+/// Reads a case group without losing the field path of errors inside it.
+///
+/// serde's derived internally tagged enums buffer the whole object before choosing the variant,
+/// so `serde_path_to_error` only sees `test_plan.groups[3]` for a bad key deep inside. (The
+/// variant structs' `deny_unknown_fields` does work there; only the path is lost.) When the tag
+/// comes first, as the serializer writes it, the rest of the map is handed on unbuffered and
+/// errors keep their full path, e.g. `test_plan.groups[3].amplitude.tolerance`. Otherwise the
+/// object is buffered and the inner path goes into the message.
+struct CaseGroupVisitor;
+
+impl<'de> Visitor<'de> for CaseGroupVisitor {
+    type Value = CaseGroup;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a case group object with a `manoeuvre` key")
+    }
+
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<CaseGroup, A::Error> {
+        let Some(first) = map.next_key::<String>()? else {
+            return Err(de::Error::missing_field("manoeuvre"));
+        };
+        if first == "manoeuvre" {
+            let tag: ManoeuvreTag = map.next_value()?;
+            let rest = de::value::MapAccessDeserializer::new(map);
+            return match tag {
+                ManoeuvreTag::RampSteer => RampSpec::deserialize(rest).map(CaseGroup::RampSteer),
+                ManoeuvreTag::FrequencySweep => {
+                    SweepSpec::deserialize(rest).map(CaseGroup::FrequencySweep)
+                }
+                ManoeuvreTag::Weave => WeaveSpec::deserialize(rest).map(CaseGroup::Weave),
+                ManoeuvreTag::SineWithDwell => {
+                    SwdSpec::deserialize(rest).map(CaseGroup::SineWithDwell)
+                }
+            };
+        }
+        let mut object = serde_json::Map::new();
+        object.insert(first, map.next_value()?);
+        while let Some(key) = map.next_key::<String>()? {
+            let value = map.next_value()?;
+            object.insert(key, value);
+        }
+        let tag = object
+            .remove("manoeuvre")
+            .ok_or_else(|| de::Error::missing_field("manoeuvre"))?;
+        let tag = ManoeuvreTag::deserialize(tag)
+            .map_err(|e| de::Error::custom(format!("at `manoeuvre`: {e}")))?;
+        let rest = serde_json::Value::Object(object);
+        match tag {
+            ManoeuvreTag::RampSteer => buffered(rest).map(CaseGroup::RampSteer),
+            ManoeuvreTag::FrequencySweep => buffered(rest).map(CaseGroup::FrequencySweep),
+            ManoeuvreTag::Weave => buffered(rest).map(CaseGroup::Weave),
+            ManoeuvreTag::SineWithDwell => buffered(rest).map(CaseGroup::SineWithDwell),
+        }
+    }
+}
+
+/// Deserializes a buffered group body, putting the path inside the group into the message.
+fn buffered<T: DeserializeOwned, E: de::Error>(value: serde_json::Value) -> Result<T, E> {
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = e.path().to_string();
+        E::custom(format!("at `{path}` inside the group: {}", e.into_inner()))
+    })
 }
 
 /// Ramp steer (METRICS.md §3.1).
@@ -152,4 +255,71 @@ pub struct SwdSpec {
     pub settle_s: f64,
     /// Simulated time after the completion of steer.
     pub after_s: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const WEAVE: &str = r#"{"groups":[{"manoeuvre":"weave","id":"OC","speed_kph":100,"freq_hz":0.2,
+        "cycles":6,"fade_in_cycles":1,"settle_s":3,"direction":"left",
+        "amplitude":{"from":"RS","target_ay_g":0.2,"correct_iterations":1,"tolerance":0.15}}]}"#;
+
+    fn parse(json: &str) -> Result<TestPlan, String> {
+        let de = &mut serde_json::Deserializer::from_str(json);
+        serde_path_to_error::deserialize(de).map_err(|e| format!("{} | {}", e.path(), e.inner()))
+    }
+
+    #[test]
+    fn weave_round_trips_with_the_tag_first() {
+        let plan = parse(WEAVE).unwrap();
+        let json = serde_json::to_string(&plan).unwrap();
+        assert!(
+            json.starts_with(r#"{"groups":[{"manoeuvre":"weave","#),
+            "{json}"
+        );
+        assert_eq!(parse(&json).unwrap(), plan);
+        assert_eq!(plan.nominal_case_count(), 1);
+    }
+
+    #[test]
+    fn unknown_key_in_a_weave_is_rejected_with_its_path() {
+        let bad = WEAVE.replace(r#""tolerance":0.15"#, r#""tolerance":0.15,"extra":1"#);
+        let err = parse(&bad).unwrap_err();
+        assert!(
+            err.starts_with("groups[0].amplitude.extra | unknown field `extra`"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn tag_not_first_still_rejects_unknown_keys_and_names_the_inner_path() {
+        let bad = WEAVE
+            .replace(
+                r#""manoeuvre":"weave","id":"OC""#,
+                r#""id":"OC","manoeuvre":"weave""#,
+            )
+            .replace(r#""cycles""#, r#""cyclez""#);
+        let err = parse(&bad).unwrap_err();
+        assert!(
+            err.starts_with("groups[0] | at `cyclez` inside the group: unknown field"),
+            "{err}"
+        );
+        let ok = WEAVE.replace(
+            r#""manoeuvre":"weave","id":"OC""#,
+            r#""id":"OC","manoeuvre":"weave""#,
+        );
+        assert_eq!(parse(&ok).unwrap(), parse(WEAVE).unwrap());
+    }
+
+    #[test]
+    fn unknown_or_missing_manoeuvre_is_rejected() {
+        let err = parse(&WEAVE.replace(r#""weave""#, r#""weav""#)).unwrap_err();
+        assert!(
+            err.starts_with("groups[0].manoeuvre | unknown variant `weav`"),
+            "{err}"
+        );
+        let err = parse(&WEAVE.replace(r#""manoeuvre":"weave","#, "")).unwrap_err();
+        assert!(err.contains("missing field `manoeuvre`"), "{err}");
+    }
 }
