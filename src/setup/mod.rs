@@ -1,9 +1,11 @@
 //! Preset types (serde), validation with field paths, load/save (atomic), `.tir` reader.
 
+pub mod load;
 pub mod params;
 pub mod plan;
 pub mod tyre;
 
+pub use load::*;
 pub use params::*;
 pub use plan::*;
 pub use tyre::{MfCoefficients, MfVersion, TyreSource};

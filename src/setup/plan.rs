@@ -158,7 +158,7 @@ impl<'de> Visitor<'de> for CaseGroupVisitor {
             .remove("manoeuvre")
             .ok_or_else(|| de::Error::missing_field("manoeuvre"))?;
         let tag = ManoeuvreTag::deserialize(tag)
-            .map_err(|e| de::Error::custom(format!("at `manoeuvre`: {e}")))?;
+            .map_err(|e| de::Error::custom(inner_path_message("manoeuvre", &e)))?;
         let rest = serde_json::Value::Object(object);
         match tag {
             ManoeuvreTag::RampSteer => buffered(rest).map(CaseGroup::RampSteer),
@@ -171,10 +171,23 @@ impl<'de> Visitor<'de> for CaseGroupVisitor {
 
 /// Deserializes a buffered group body, putting the path inside the group into the message.
 fn buffered<T: DeserializeOwned, E: de::Error>(value: serde_json::Value) -> Result<T, E> {
-    serde_path_to_error::deserialize(value).map_err(|e| {
-        let path = e.path().to_string();
-        E::custom(format!("at `{path}` inside the group: {}", e.into_inner()))
-    })
+    serde_path_to_error::deserialize(value)
+        .map_err(|e| E::custom(inner_path_message(&e.path().to_string(), e.inner())))
+}
+
+const INNER_PATH_START: &str = "at `";
+const INNER_PATH_END: &str = "` inside the group: ";
+
+fn inner_path_message(path: &str, error: &dyn fmt::Display) -> String {
+    format!("{INNER_PATH_START}{path}{INNER_PATH_END}{error}")
+}
+
+/// Splits a buffered group error into the path inside the group and the rest of the message,
+/// so the loader can report one complete path (`test_plan.groups[3].amplitude.tolerance`).
+pub(crate) fn split_inner_path(message: &str) -> Option<(&str, &str)> {
+    let rest = message.strip_prefix(INNER_PATH_START)?;
+    let end = rest.find(INNER_PATH_END)?;
+    Some((&rest[..end], &rest[end + INNER_PATH_END.len()..]))
 }
 
 /// Ramp steer (METRICS.md §3.1).
