@@ -21,7 +21,7 @@ fn main() -> anyhow::Result<()> {
         .map(|s| s.parse())
         .transpose()?
         .unwrap_or(21);
-    let setup: Setup = serde_json::from_str(include_str!("../presets/sedan.json"))?;
+    let setup: Setup = epas_tuner::setup::load::default_setup()?;
     let model = Model::new(&setup, None)?;
     let spec = RunSpec::at_speed(100.0);
     let mut times = Vec::with_capacity(runs);

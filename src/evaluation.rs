@@ -2,13 +2,23 @@
 //! targets and compute the cost J (seed eq. 4). This is the function the CLI, the GUI and the
 //! optimiser all call.
 
+use std::collections::BTreeMap;
+use std::path::PathBuf;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::setup::{Setup, Target};
+use crate::manoeuvre::plan::{CaseRun, ManoeuvreKind, PreEvents, expand, run_plan};
+use crate::metrics::catalogue::{
+    CATALOGUE, Extracted, SwdRun, gain_linearity, ramp_metrics, swd_metrics, sweep_metrics,
+    weave_metrics,
+};
+use crate::metrics::refusal::Refusal;
+use crate::setup::{CaseGroup, Setup, Target};
 use crate::sim::Trace;
+use crate::sim::engine::Model;
 
 /// A metric's outcome: a value, or a refusal with its reason (never a silent zero).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -103,6 +113,8 @@ pub enum EvalError {
     Cancelled,
     #[error("test plan: {0}")]
     Plan(String),
+    #[error("model: {0}")]
+    Model(#[from] crate::sim::engine::ModelError),
 }
 
 /// How to run an evaluation.
@@ -113,7 +125,12 @@ pub struct EvalOptions {
     /// Run only these case groups (by group id, e.g. "OC-100-ay3"), plus the pre-events they
     /// need. `None` runs the whole plan. Metrics whose cases did not run are refused.
     pub only_groups: Option<Vec<String>>,
+    /// Folder that relative `.tir` paths in the preset are resolved against.
+    pub base_dir: Option<PathBuf>,
 }
+
+/// The groups the GUI runs first: the nominal ramp and on-centre weave.
+pub const QUICK_GROUPS: [&str; 2] = ["RS-100", "OC-100-ay3"];
 
 /// Runs the test plan of `setup` and extracts every metric. `progress` is called from worker
 /// threads as each case finishes.
@@ -122,8 +139,253 @@ pub fn evaluate(
     options: &EvalOptions,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<Evaluation, EvalError> {
-    let _ = (setup, options, progress);
-    Err(EvalError::Plan(
-        "the evaluation pipeline is not built yet".into(),
-    ))
+    let started = Instant::now();
+    let model = Model::new(setup, options.base_dir.as_deref())?;
+    let only = options.only_groups.as_deref();
+    let total = expand(&setup.test_plan)
+        .iter()
+        .filter(|c| only.is_none_or(|o| o.contains(&c.group)) || needed_by(setup, only, &c.group))
+        .count();
+    let done = AtomicUsize::new(0);
+    let on_case = |run: &CaseRun| {
+        let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+        progress(Progress::CaseFinished {
+            id: run.info.id.clone(),
+            ok: run.result.is_ok(),
+            done: n,
+            total,
+        });
+    };
+    let (runs, pre) = run_plan(&model, &setup.test_plan, only, &options.cancel, &on_case);
+    if options.cancel.is_cancelled() {
+        return Err(EvalError::Cancelled);
+    }
+    let extracted = extract_nominal(setup, &runs, &pre);
+    let metrics = report_metrics(&extracted, &setup.targets);
+    let cost = cost_j(&metrics, &setup.targets);
+    let cases = runs
+        .into_iter()
+        .map(|r| CaseOutcome {
+            id: r.info.id.clone(),
+            manoeuvre: r.info.kind.name().to_string(),
+            speed_kph: r.info.speed_kph,
+            ok: r.result.is_ok(),
+            error: r.result.as_ref().err().cloned(),
+            trace: r.result.ok(),
+        })
+        .collect();
+    Ok(Evaluation {
+        preset: setup.name.clone(),
+        cost,
+        metrics,
+        cases,
+        timing: Timing {
+            wall_ms: started.elapsed().as_secs_f64() * 1e3,
+        },
+    })
+}
+
+/// True when `group` is a ramp some requested group takes its amplitude from.
+fn needed_by(setup: &Setup, only: Option<&[String]>, group: &str) -> bool {
+    let Some(only) = only else { return true };
+    setup
+        .test_plan
+        .groups
+        .iter()
+        .filter(|g| only.iter().any(|o| o == g.id()))
+        .any(|g| match g {
+            CaseGroup::FrequencySweep(s) => s.amplitude.from == group,
+            CaseGroup::Weave(s) => s.amplitude.from == group,
+            CaseGroup::SineWithDwell(s) => s.reference_from == group,
+            CaseGroup::RampSteer(_) => false,
+        })
+}
+
+/// Nominal cases of the catalogue (METRICS.md §4–5).
+const NOMINAL_WEAVE: &str = "OC-100-ay3";
+const NOMINAL_RAMP: &str = "RS-100";
+const NOMINAL_SWEEP: &str = "FS-100-ay3";
+const REFERENCE_RAMP: &str = "RS-080";
+const LINEARITY_HIGH: &str = "OC-100-ay4";
+const LINEARITY_LOW: &str = "OC-100-ay2";
+
+/// Extracts all 32 metrics from the plan's runs.
+pub fn extract_nominal(
+    setup: &Setup,
+    runs: &[CaseRun],
+    pre: &PreEvents,
+) -> BTreeMap<&'static str, Result<f64, Refusal>> {
+    let mut out: BTreeMap<&'static str, Result<f64, Refusal>> = BTreeMap::new();
+    let mut put = |list: Vec<Extracted>| {
+        for (id, r) in list {
+            out.insert(id, r);
+        }
+    };
+    let trace_of = |id: &str| -> Result<&Trace, Refusal> {
+        match runs.iter().find(|r| r.info.id == id) {
+            None => Err(Refusal::new(format!("case {id} was not run"))),
+            Some(r) => r
+                .result
+                .as_deref()
+                .map_err(|e| Refusal::new(format!("case {id} failed: {e}"))),
+        }
+    };
+    let all_err = |ids: &[&'static str], e: Refusal| {
+        ids.iter()
+            .map(|id| (*id, Err(e.clone())))
+            .collect::<Vec<_>>()
+    };
+
+    // On-centre weave.
+    let weave_spec = setup.test_plan.groups.iter().find_map(|g| match g {
+        CaseGroup::Weave(s) if s.id == NOMINAL_WEAVE => Some(s),
+        _ => None,
+    });
+    const WEAVE_IDS: [&str; 14] = [
+        "T1", "T2", "T3", "T4", "T5", "T6", "T7", "T8", "R1", "R2", "R3", "R4", "R6", "R7",
+    ];
+    match (trace_of(NOMINAL_WEAVE), weave_spec) {
+        (Ok(t), Some(s)) => put(weave_metrics(
+            t,
+            s.freq_hz,
+            Some(s.speed_kph),
+            Some(s.amplitude.target_ay_g),
+        )),
+        (Err(e), _) => put(all_err(&WEAVE_IDS, e)),
+        (_, None) => put(all_err(
+            &WEAVE_IDS,
+            Refusal::new(format!("the plan has no weave {NOMINAL_WEAVE}")),
+        )),
+    }
+
+    // Ramp steer, both directions.
+    let ramp_ids = [format!("{NOMINAL_RAMP}-L"), format!("{NOMINAL_RAMP}-R")];
+    let ramps: Result<Vec<&Trace>, Refusal> = ramp_ids.iter().map(|id| trace_of(id)).collect();
+    match ramps {
+        Ok(t) => put(ramp_metrics(&t)),
+        Err(e) => put(all_err(&["T9", "T10", "T11", "S1", "S2", "S3"], e)),
+    }
+
+    // Frequency sweep.
+    match trace_of(NOMINAL_SWEEP) {
+        Ok(t) => put(sweep_metrics(t)),
+        Err(e) => put(all_err(&["T12", "R8", "R9", "R10", "R11", "S4", "S5"], e)),
+    }
+
+    // Gain linearity from two weave levels.
+    let freq = weave_spec.map_or(0.2, |s| s.freq_hz);
+    put(vec![(
+        "R5",
+        trace_of(LINEARITY_HIGH)
+            .and_then(|hi| trace_of(LINEARITY_LOW).and_then(|lo| gain_linearity(hi, lo, freq))),
+    )]);
+
+    // FMVSS 126: "A" and the SWD series.
+    let e1 = pre
+        .fmvss_a_deg
+        .iter()
+        .find(|(g, _)| g == REFERENCE_RAMP)
+        .map(|(_, a)| a.clone().map_err(Refusal::new))
+        .unwrap_or_else(|| {
+            Err(Refusal::new(format!(
+                "the plan has no ramp {REFERENCE_RAMP}"
+            )))
+        });
+    put(vec![("E1", e1)]);
+    let swd: Vec<&CaseRun> = runs
+        .iter()
+        .filter(|r| r.info.kind == ManoeuvreKind::SineWithDwell)
+        .collect();
+    if swd.is_empty() {
+        put(all_err(
+            &["E2", "E3", "E4"],
+            Refusal::new("no sine-with-dwell case was run"),
+        ));
+    } else if let Some(failed) = swd
+        .iter()
+        .find(|r| r.result.as_ref().is_err_and(|e| !e.starts_with("skipped")))
+    {
+        let why = failed.result.as_ref().err().cloned().unwrap_or_default();
+        put(all_err(
+            &["E2", "E3", "E4"],
+            Refusal::new(format!("case {} failed: {why}", failed.info.id)),
+        ));
+    } else {
+        let series: Vec<SwdRun<'_>> = swd
+            .iter()
+            .filter_map(|r| {
+                r.result.as_ref().ok().map(|t| SwdRun {
+                    trace: t,
+                    sign: r.info.sign,
+                    multiplier: r.info.multiplier,
+                })
+            })
+            .collect();
+        put(swd_metrics(&series));
+    }
+    out
+}
+
+/// The report rows in catalogue order, with targets and within flags.
+pub fn report_metrics(
+    extracted: &BTreeMap<&'static str, Result<f64, Refusal>>,
+    targets: &BTreeMap<String, Target>,
+) -> Vec<MetricResult> {
+    CATALOGUE
+        .iter()
+        .map(|def| {
+            let r = extracted
+                .get(def.id)
+                .cloned()
+                .unwrap_or_else(|| Err(Refusal::new("not extracted")));
+            let r = r.and_then(|v| {
+                if v.is_finite() {
+                    Ok(v)
+                } else {
+                    Err(Refusal::new(format!("non-finite value {v}")))
+                }
+            });
+            let target = targets.get(def.id);
+            let (value, refused) = match r {
+                Ok(v) => (Some(v), None),
+                Err(e) => (None, Some(e.reason)),
+            };
+            MetricResult {
+                id: def.id.to_string(),
+                name: def.name.to_string(),
+                unit: def.unit.to_string(),
+                value,
+                refused,
+                target: target.map(TargetRange::from),
+                within: match (value, target) {
+                    (Some(v), Some(t)) => Some(v >= t.min && v <= t.max),
+                    _ => None,
+                },
+            }
+        })
+        .collect()
+}
+
+/// Seed eq. 4: J = √((1/n) Σ ω_i ((M_a − M_d)/M_a)²) over the metrics with a target and a
+/// positive weight, M_d the middle of the target range. `None` when a weighted metric has no
+/// value (a refused metric is infeasible, never zero).
+pub fn cost_j(metrics: &[MetricResult], targets: &BTreeMap<String, Target>) -> Option<f64> {
+    let mut sum = 0.0;
+    let mut n = 0usize;
+    for m in metrics {
+        let Some(t) = targets.get(&m.id) else {
+            continue;
+        };
+        if t.weight <= 0.0 {
+            continue;
+        }
+        let actual = m.value?;
+        if actual.abs() < 1e-12 {
+            return None;
+        }
+        let desired = 0.5 * (t.min + t.max);
+        sum += t.weight * ((actual - desired) / actual).powi(2);
+        n += 1;
+    }
+    (n > 0).then(|| (sum / n as f64).sqrt())
 }

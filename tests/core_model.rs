@@ -7,7 +7,7 @@ use epas_tuner::sim::Trace;
 use epas_tuner::sim::engine::{Feedback, Model, RackLoad, RunSpec, SimError, SteerInput, simulate};
 
 fn sedan() -> Setup {
-    serde_json::from_str(include_str!("../presets/sedan.json")).expect("embedded preset parses")
+    epas_tuner::setup::load::default_setup().expect("embedded preset is valid")
 }
 
 fn col<'a>(trace: &'a Trace, name: &str) -> &'a [f64] {

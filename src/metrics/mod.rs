@@ -16,6 +16,7 @@
 //! | SWD steering profile generator | [`swd_profile`] |
 //! | A8 refusals and input checks | [`refusal`] |
 
+pub mod catalogue;
 pub mod filter;
 pub mod fmvss;
 pub mod freq;

@@ -233,8 +233,8 @@ pub const CHANNELS: [&str; 17] = [
 const MAX_SWT_NM: f64 = 200.0;
 /// Rack travel beyond which the state is a runaway (real racks stop near ±80 mm).
 const MAX_RACK_M: f64 = 0.25;
-/// Yaw rate beyond which the state is a runaway.
-const MAX_YAW_RATE_RAD_S: f64 = 6.0;
+/// Yaw rate beyond which the state is a runaway (a spinning car stays well below 20 rad/s).
+const MAX_YAW_RATE_RAD_S: f64 = 20.0;
 
 /// Runs one manoeuvre and records every `record_interval_s`.
 pub fn simulate(

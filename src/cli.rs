@@ -1,0 +1,485 @@
+//! Command-line parsing (clap) and the headless subcommands. Every error is reported once, here,
+//! with its exit code: 2 for bad input, 1 for a runtime failure.
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context as _, anyhow};
+use clap::{Parser, Subcommand, ValueEnum};
+
+use epas_tuner::evaluation::{
+    EvalOptions, Evaluation, MetricResult, Progress, evaluate, report_metrics,
+};
+use epas_tuner::manoeuvre::inputs::{Hold, Ramp, Weave};
+use epas_tuner::manoeuvre::plan::{expand, run_plan};
+use epas_tuner::metrics::catalogue::{
+    SwdRun, ramp_metrics, reference_angle_metric, swd_metrics, sweep_metrics, weave_metrics,
+};
+use epas_tuner::setup::Setup;
+use epas_tuner::setup::load::{default_setup, load_setup};
+use epas_tuner::sim::engine::{Model, RunSpec, SteerInput, simulate};
+use epas_tuner::sim::{Trace, ch};
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "epas-tuner",
+    version,
+    about = "Tune EPAS steering ECU parameters in simulation"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Open the tuning GUI (the default with no subcommand).
+    Gui {
+        #[arg(long)]
+        preset: Option<PathBuf>,
+    },
+    /// Run the whole test plan and report the 32 metrics against their targets.
+    Evaluate {
+        #[arg(long)]
+        preset: Option<PathBuf>,
+        /// Print one JSON object instead of the table.
+        #[arg(long)]
+        json: bool,
+        /// Also write the JSON report to this file.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// List the expanded test plan.
+    Cases {
+        #[arg(long)]
+        preset: Option<PathBuf>,
+    },
+    /// Simulate one manoeuvre (or one plan case) and write its time series as CSV.
+    Simulate {
+        #[arg(long)]
+        preset: Option<PathBuf>,
+        /// A case of the test plan (see `cases`); replaces --manoeuvre.
+        #[arg(long, conflicts_with = "manoeuvre")]
+        case: Option<String>,
+        #[arg(long, value_enum, required_unless_present = "case")]
+        manoeuvre: Option<SimManoeuvre>,
+        #[arg(long, required_unless_present = "case")]
+        speed_kph: Option<f64>,
+        /// Final angle (hold, ramp) or amplitude (weave); negative steers right first.
+        #[arg(long, allow_hyphen_values = true, required_unless_present = "case")]
+        amplitude_deg: Option<f64>,
+        #[arg(long, default_value_t = 0.2)]
+        freq_hz: f64,
+        #[arg(long, default_value_t = 13.5)]
+        rate_dps: f64,
+        #[arg(long)]
+        duration_s: Option<f64>,
+        #[arg(long)]
+        csv: PathBuf,
+    },
+    /// Extract the metrics of one manoeuvre from an external (measured) CSV time series.
+    Measure {
+        #[arg(long)]
+        csv: PathBuf,
+        #[arg(long, value_enum)]
+        manoeuvre: MeasureManoeuvre,
+        /// Nominal speed: the speed band check of METRICS.md A8 uses it.
+        #[arg(long)]
+        speed_kph: Option<f64>,
+        /// Weave frequency.
+        #[arg(long, default_value_t = 0.2)]
+        freq_hz: f64,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum SimManoeuvre {
+    Hold,
+    Ramp,
+    Weave,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum MeasureManoeuvre {
+    Weave,
+    Ramp,
+    Sweep,
+    Swd,
+}
+
+/// A failure with its exit code.
+enum Failure {
+    BadInput(anyhow::Error),
+    Runtime(anyhow::Error),
+}
+
+type CliResult = Result<(), Failure>;
+
+fn bad(e: impl Into<anyhow::Error>) -> Failure {
+    Failure::BadInput(e.into())
+}
+
+fn runtime(e: impl Into<anyhow::Error>) -> Failure {
+    Failure::Runtime(e.into())
+}
+
+/// Parses the arguments, runs the command, prints any error once and returns the exit code.
+pub fn run() -> i32 {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() { 2 } else { 0 };
+        }
+    };
+    let result = match cli.command {
+        None => gui(None),
+        Some(Command::Gui { preset }) => gui(preset),
+        Some(Command::Evaluate { preset, json, out }) => {
+            evaluate_cmd(preset.as_deref(), json, out.as_deref())
+        }
+        Some(Command::Cases { preset }) => cases_cmd(preset.as_deref()),
+        Some(Command::Simulate {
+            preset,
+            case,
+            manoeuvre,
+            speed_kph,
+            amplitude_deg,
+            freq_hz,
+            rate_dps,
+            duration_s,
+            csv,
+        }) => simulate_cmd(
+            preset.as_deref(),
+            case,
+            manoeuvre,
+            speed_kph,
+            amplitude_deg,
+            freq_hz,
+            rate_dps,
+            duration_s,
+            &csv,
+        ),
+        Some(Command::Measure {
+            csv,
+            manoeuvre,
+            speed_kph,
+            freq_hz,
+            json,
+        }) => measure_cmd(&csv, manoeuvre, speed_kph, freq_hz, json),
+    };
+    match result {
+        Ok(()) => 0,
+        Err(Failure::BadInput(e)) => {
+            eprintln!("error: {e:#}");
+            2
+        }
+        Err(Failure::Runtime(e)) => {
+            eprintln!("error: {e:#}");
+            1
+        }
+    }
+}
+
+fn load(preset: Option<&Path>) -> Result<Setup, Failure> {
+    match preset {
+        Some(p) => load_setup(p).map_err(bad),
+        None => default_setup().map_err(bad),
+    }
+}
+
+fn base_dir(preset: Option<&Path>) -> Option<PathBuf> {
+    preset.and_then(|p| p.parent().map(Path::to_path_buf))
+}
+
+#[cfg(feature = "gui")]
+fn gui(preset: Option<PathBuf>) -> CliResult {
+    let setup = load(preset.as_deref())?;
+    epas_tuner::gui::run_gui(setup, preset).map_err(runtime)
+}
+
+#[cfg(not(feature = "gui"))]
+fn gui(_preset: Option<PathBuf>) -> CliResult {
+    Err(bad(anyhow!(
+        "this build has no GUI (built without the `gui` feature); use a subcommand, see --help"
+    )))
+}
+
+/// Writes text to a file atomically (temp file in the same folder, then rename).
+fn write_atomic(path: &Path, text: &str) -> anyhow::Result<()> {
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .ok_or_else(|| anyhow!("{}: not a file path", path.display()))?;
+    let tmp = dir.join(format!(
+        ".{}.tmp-{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(text.as_bytes())?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.with_context(|| format!("cannot write {}", path.display()))
+}
+
+fn evaluate_cmd(preset: Option<&Path>, json: bool, out: Option<&Path>) -> CliResult {
+    let setup = load(preset)?;
+    let options = EvalOptions {
+        base_dir: base_dir(preset),
+        ..EvalOptions::default()
+    };
+    let eval = evaluate(&setup, &options, &|_p: Progress| {}).map_err(runtime)?;
+    let text = serde_json::to_string_pretty(&eval).map_err(runtime)?;
+    if let Some(path) = out {
+        write_atomic(path, &text).map_err(runtime)?;
+    }
+    if json {
+        println!("{text}");
+    } else {
+        print_table(&eval.metrics);
+        print_cases(&eval);
+        match eval.cost {
+            Some(j) => println!("cost J = {j:.5} (seed eq. 4 over the weighted targets)"),
+            None => println!("cost J: not available (a weighted metric was refused)"),
+        }
+        println!("wall time {:.0} ms", eval.timing.wall_ms);
+    }
+    Ok(())
+}
+
+fn fmt_value(v: f64) -> String {
+    if v.abs() >= 100.0 {
+        format!("{v:.1}")
+    } else if v.abs() >= 1.0 {
+        format!("{v:.3}")
+    } else {
+        format!("{v:.4}")
+    }
+}
+
+fn print_table(metrics: &[MetricResult]) {
+    println!(
+        "{:<4} {:<52} {:>10} {:<12} {:>21} {:<6}",
+        "id", "metric", "value", "unit", "target", "within"
+    );
+    for m in metrics {
+        let value = m.value.map_or_else(|| "refused".to_string(), fmt_value);
+        let target = m.target.map_or_else(String::new, |t| {
+            format!("{} .. {}", fmt_value(t.min), fmt_value(t.max))
+        });
+        let within = match m.within {
+            Some(true) => "yes",
+            Some(false) => "NO",
+            None => "",
+        };
+        println!(
+            "{:<4} {:<52} {:>10} {:<12} {:>21} {:<6}",
+            m.id, m.name, value, m.unit, target, within
+        );
+        if let Some(reason) = &m.refused {
+            println!("     └ refused: {reason}");
+        }
+    }
+}
+
+fn print_cases(eval: &Evaluation) {
+    let failed: Vec<_> = eval.cases.iter().filter(|c| !c.ok).collect();
+    println!(
+        "{} cases, {} ok",
+        eval.cases.len(),
+        eval.cases.len() - failed.len()
+    );
+    for c in failed {
+        println!(
+            "  case {} failed: {}",
+            c.id,
+            c.error.as_deref().unwrap_or("?")
+        );
+    }
+}
+
+fn cases_cmd(preset: Option<&Path>) -> CliResult {
+    let setup = load(preset)?;
+    let cases = expand(&setup.test_plan);
+    println!(
+        "{:<14} {:<16} {:>10} {:<5} {:>10}",
+        "id", "manoeuvre", "speed_kph", "dir", "x A"
+    );
+    for c in &cases {
+        let dir = if c.sign > 0.0 { "L" } else { "R" };
+        let mult = c.multiplier.map_or_else(String::new, |m| format!("{m:.1}"));
+        println!(
+            "{:<14} {:<16} {:>10.1} {:<5} {:>10}",
+            c.id,
+            c.kind.name(),
+            c.speed_kph,
+            dir,
+            mult
+        );
+    }
+    println!("{} cases", cases.len());
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn simulate_cmd(
+    preset: Option<&Path>,
+    case: Option<String>,
+    manoeuvre: Option<SimManoeuvre>,
+    speed_kph: Option<f64>,
+    amplitude_deg: Option<f64>,
+    freq_hz: f64,
+    rate_dps: f64,
+    duration_s: Option<f64>,
+    csv: &Path,
+) -> CliResult {
+    let setup = load(preset)?;
+    let model = Model::new(&setup, base_dir(preset).as_deref()).map_err(bad)?;
+    let trace = if let Some(id) = case {
+        let cases = expand(&setup.test_plan);
+        let Some(info) = cases.iter().find(|c| c.id == id) else {
+            let known: Vec<&str> = cases.iter().map(|c| c.id.as_str()).collect();
+            return Err(bad(anyhow!(
+                "unknown case `{id}`; the plan has: {}",
+                known.join(", ")
+            )));
+        };
+        let only = vec![info.group.clone()];
+        let (runs, _) = run_plan(
+            &model,
+            &setup.test_plan,
+            Some(&only),
+            &Default::default(),
+            &|_| {},
+        );
+        let run = runs
+            .into_iter()
+            .find(|r| r.info.id == id)
+            .ok_or_else(|| runtime(anyhow!("case {id} did not run")))?;
+        run.result
+            .map_err(|e| runtime(anyhow!("case {id} failed: {e}")))?
+            .as_ref()
+            .clone()
+    } else {
+        let (Some(m), Some(speed), Some(amp)) = (manoeuvre, speed_kph, amplitude_deg) else {
+            return Err(bad(anyhow!(
+                "--manoeuvre, --speed-kph and --amplitude-deg are required without --case"
+            )));
+        };
+        check_positive("--speed-kph", speed)?;
+        check_finite("--amplitude-deg", amp)?;
+        let mut input: Box<dyn SteerInput> = match m {
+            SimManoeuvre::Hold => Box::new(Hold::new(amp, duration_s.unwrap_or(8.0))),
+            SimManoeuvre::Ramp => {
+                check_positive("--rate-dps", rate_dps)?;
+                // Ramp to |A| at R deg/s (no ay stop), then hold 2 s; a duration cuts it short.
+                let mut r = Ramp::new(amp.signum(), rate_dps, 3.0, f64::INFINITY, amp.abs(), 2.0);
+                if let Some(d) = duration_s {
+                    r.hold_s = (d - 3.0 - amp.abs() / rate_dps).max(0.0);
+                }
+                Box::new(r)
+            }
+            SimManoeuvre::Weave => {
+                check_positive("--freq-hz", freq_hz)?;
+                let cycles = duration_s.map_or(6.0, |d| ((d - 3.0) * freq_hz).floor().max(1.0));
+                Box::new(Weave {
+                    amplitude_deg: amp,
+                    freq_hz,
+                    cycles: cycles as u32,
+                    fade_in_cycles: 1,
+                    settle_s: 3.0,
+                })
+            }
+        };
+        if let Some(d) = duration_s {
+            check_positive("--duration-s", d)?;
+        }
+        simulate(&model, &RunSpec::at_speed(speed), input.as_mut()).map_err(runtime)?
+    };
+    write_atomic(csv, &trace.to_csv()).map_err(runtime)?;
+    eprintln!("wrote {} samples to {}", trace.len(), csv.display());
+    Ok(())
+}
+
+fn check_finite(name: &str, v: f64) -> CliResult {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(bad(anyhow!("{name} = {v}: expected a finite number")))
+    }
+}
+
+fn check_positive(name: &str, v: f64) -> CliResult {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(bad(anyhow!("{name} = {v}: expected a positive number")))
+    }
+}
+
+fn measure_cmd(
+    csv: &Path,
+    manoeuvre: MeasureManoeuvre,
+    speed_kph: Option<f64>,
+    freq_hz: f64,
+    json: bool,
+) -> CliResult {
+    let trace = Trace::read_csv(csv, &ch::REQUIRED).map_err(bad)?;
+    if trace.len() < 10 {
+        return Err(bad(anyhow!(
+            "{}: needs at least 10 rows of data, found {}",
+            csv.display(),
+            trace.len()
+        )));
+    }
+    let extracted = match manoeuvre {
+        MeasureManoeuvre::Weave => weave_metrics(&trace, freq_hz, speed_kph, None),
+        MeasureManoeuvre::Ramp => {
+            let mut v = ramp_metrics(&[&trace]);
+            if speed_kph.is_some_and(|s| (s - 80.0).abs() < 1.0) {
+                v.push(reference_angle_metric(&[&trace]));
+            }
+            v
+        }
+        MeasureManoeuvre::Sweep => sweep_metrics(&trace),
+        MeasureManoeuvre::Swd => {
+            let sign = trace
+                .get(ch::SWA_DEG)
+                .and_then(|s| s.iter().find(|v| v.abs() > 5.0))
+                .map_or(1.0, |v| v.signum());
+            swd_metrics(&[SwdRun {
+                trace: &trace,
+                sign,
+                multiplier: None,
+            }])
+        }
+    };
+    let map = extracted.into_iter().collect();
+    let rows: Vec<MetricResult> = report_metrics(&map, &Default::default())
+        .into_iter()
+        .filter(|m| map.contains_key(m.id.as_str()))
+        .collect();
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(
+                &serde_json::json!({ "csv": csv.display().to_string(), "metrics": rows })
+            )
+            .map_err(runtime)?
+        );
+    } else {
+        print_table(&rows);
+    }
+    Ok(())
+}
