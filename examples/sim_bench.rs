@@ -9,6 +9,18 @@ use epas_tuner::manoeuvre::inputs::Weave;
 use epas_tuner::setup::Setup;
 use epas_tuner::sim::engine::{Model, RunSpec, simulate};
 
+/// CPU time (user + system) this thread has used [s], from /proc (10 ms ticks), so time spent
+/// waiting for a core on a shared machine is not counted. `None` off Linux.
+fn thread_cpu_s() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/thread-self/stat").ok()?;
+    // Fields after the parenthesised command name: state is field 3, utime 14, stime 15.
+    let rest = text.rsplit_once(')')?.1;
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let utime: f64 = fields.get(11)?.parse().ok()?;
+    let stime: f64 = fields.get(12)?.parse().ok()?;
+    Some((utime + stime) / 100.0)
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -25,6 +37,7 @@ fn main() -> anyhow::Result<()> {
     let model = Model::new(&setup, None)?;
     let spec = RunSpec::at_speed(100.0);
     let mut times = Vec::with_capacity(runs);
+    let cpu_start = thread_cpu_s();
     let mut samples = 0;
     for _ in 0..runs {
         // 6 cycles at 0.2 Hz = 30 s of weave (plus 0.5 s at rest), the nominal amplitude.
@@ -51,5 +64,13 @@ fn main() -> anyhow::Result<()> {
         "one 1 ms step (plant + 4 tyres + steering + ECU, recording included): median {:.3} µs",
         weave_s / steps * 1e6
     );
+    if let (Some(a), Some(b)) = (cpu_start, thread_cpu_s()) {
+        let cpu_s = (b - a) / runs as f64;
+        println!(
+            "  mean CPU time of this thread (excludes waiting for a core): weave {:.2} ms, step {:.3} µs",
+            cpu_s * 1e3,
+            cpu_s / steps * 1e6
+        );
+    }
     Ok(())
 }

@@ -110,9 +110,16 @@ impl Bst {
             1 => self.curves[0].assist(t_abs, self.pinion_radius_m),
             _ => {
                 let (i, w) = bracket(&self.speeds_mps, speed_mps);
-                let (a0, g0) = self.curves[i].assist(t_abs, self.pinion_radius_m);
-                let (a1, g1) = self.curves[i + 1].assist(t_abs, self.pinion_radius_m);
-                ((1.0 - w) * a0 + w * a1, (1.0 - w) * g0 + w * g1)
+                // At a curve's own speed only that curve counts (saves a powf per tick).
+                if w <= 0.0 {
+                    self.curves[i].assist(t_abs, self.pinion_radius_m)
+                } else if w >= 1.0 {
+                    self.curves[i + 1].assist(t_abs, self.pinion_radius_m)
+                } else {
+                    let (a0, g0) = self.curves[i].assist(t_abs, self.pinion_radius_m);
+                    let (a1, g1) = self.curves[i + 1].assist(t_abs, self.pinion_radius_m);
+                    ((1.0 - w) * a0 + w * a1, (1.0 - w) * g0 + w * g1)
+                }
             }
         };
         (assist.copysign(t_nm), gradient)

@@ -149,7 +149,7 @@ impl LuGre {
             return self.viscous * v;
         }
         let vr = v / self.stribeck_velocity_mps;
-        let g = self.coulomb_n + (self.static_n - self.coulomb_n) * (-vr * vr).exp();
+        let g = self.coulomb_n + (self.static_n - self.coulomb_n) * gauss(vr);
         let z_old = *z;
         let z_ss = if v == 0.0 {
             0.0
@@ -161,6 +161,13 @@ impl LuGre {
         *z = z_new;
         let z_rate = (z_new - z_old) / step_s;
         let vd = v / self.damping_velocity_mps;
-        self.sigma0 * z_new + self.sigma1 * (-vd * vd).exp() * z_rate + self.viscous * v
+        self.sigma0 * z_new + self.sigma1 * gauss(vd) * z_rate + self.viscous * v
     }
+}
+
+/// e^(−x²), skipping the exponential where it is below 1e-16 (most of a sliding rack's steps).
+#[inline]
+fn gauss(x: f64) -> f64 {
+    let x2 = x * x;
+    if x2 > 36.8 { 0.0 } else { (-x2).exp() }
 }
