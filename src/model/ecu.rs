@@ -71,6 +71,7 @@ pub struct Bst {
     speeds_mps: Vec<f64>,
     curves: Vec<Curve>,
     pinion_radius_m: f64,
+    gain: f64,
 }
 
 impl Bst {
@@ -98,6 +99,7 @@ impl Bst {
         Self {
             speeds_mps: params.curves.iter().map(|c| c.speed_kph / 3.6).collect(),
             curves,
+            gain: params.gain,
             pinion_radius_m,
         }
     }
@@ -122,7 +124,7 @@ impl Bst {
                 }
             }
         };
-        (assist.copysign(t_nm), gradient)
+        ((self.gain * assist).copysign(t_nm), self.gain * gradient)
     }
 }
 

@@ -744,6 +744,7 @@ fn check_bst(c: &mut Checker, bst: &BstParams) {
         c.push(p, "at least one BST curve", "an empty list");
         return;
     }
+    c.non_negative("ecu.bst.gain", bst.gain);
     let speeds: Vec<f64> = bst.curves.iter().map(|k| k.speed_kph).collect();
     for (i, curve) in bst.curves.iter().enumerate() {
         let cp = format!("{p}[{i}]");

@@ -214,6 +214,9 @@ pub enum BstForm {
 #[serde(deny_unknown_fields)]
 pub struct BstParams {
     pub form: BstForm,
+    /// Multiplier on the whole assist map (the paper's Figure 11 "BST × factor", 0…2).
+    #[serde(default = "one")]
+    pub gain: f64,
     /// Sorted by strictly increasing `speed_kph`.
     pub curves: Vec<BstCurve>,
 }
