@@ -89,6 +89,9 @@ enum Command {
         /// Weave frequency.
         #[arg(long, default_value_t = 0.2)]
         freq_hz: f64,
+        /// Torque deadband threshold (ramp); default: the embedded preset's.
+        #[arg(long)]
+        deadband_torque_nm: Option<f64>,
         #[arg(long)]
         json: bool,
     },
@@ -167,8 +170,16 @@ pub fn run() -> i32 {
             manoeuvre,
             speed_kph,
             freq_hz,
+            deadband_torque_nm,
             json,
-        }) => measure_cmd(&csv, manoeuvre, speed_kph, freq_hz, json),
+        }) => measure_cmd(
+            &csv,
+            manoeuvre,
+            speed_kph,
+            freq_hz,
+            deadband_torque_nm,
+            json,
+        ),
     };
     match result {
         Ok(()) => 0,
@@ -433,8 +444,14 @@ fn measure_cmd(
     manoeuvre: MeasureManoeuvre,
     speed_kph: Option<f64>,
     freq_hz: f64,
+    deadband_torque_nm: Option<f64>,
     json: bool,
 ) -> CliResult {
+    let mut metric_options = default_setup().map_err(runtime)?.metric_options;
+    if let Some(t) = deadband_torque_nm {
+        check_positive("--deadband-torque-nm", t)?;
+        metric_options.deadband_torque_nm = t;
+    }
     let trace = Trace::read_csv(csv, &ch::REQUIRED).map_err(bad)?;
     if trace.len() < 10 {
         return Err(bad(anyhow!(
@@ -446,7 +463,7 @@ fn measure_cmd(
     let extracted = match manoeuvre {
         MeasureManoeuvre::Weave => weave_metrics(&trace, freq_hz, speed_kph, None),
         MeasureManoeuvre::Ramp => {
-            let mut v = ramp_metrics(&[&trace]);
+            let mut v = ramp_metrics(&[&trace], &metric_options);
             if speed_kph.is_some_and(|s| (s - 80.0).abs() < 1.0) {
                 v.push(reference_angle_metric(&[&trace]));
             }

@@ -262,7 +262,7 @@ pub fn extract_nominal(
     let ramp_ids = [format!("{NOMINAL_RAMP}-L"), format!("{NOMINAL_RAMP}-R")];
     let ramps: Result<Vec<&Trace>, Refusal> = ramp_ids.iter().map(|id| trace_of(id)).collect();
     match ramps {
-        Ok(t) => put(ramp_metrics(&t)),
+        Ok(t) => put(ramp_metrics(&t, &setup.metric_options)),
         Err(e) => put(all_err(&["T9", "T10", "T11", "S1", "S2", "S3"], e)),
     }
 

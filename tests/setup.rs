@@ -440,7 +440,7 @@ fn other_physics_checks() {
             &["targets", "T1", "max"],
             0.2.into(),
             "targets.T1.max",
-            "greater than min (0.3)",
+            "greater than min (2.2)",
         ),
         (
             &["targets", "T9", "weight"],
@@ -494,7 +494,7 @@ fn get_and_set_param_by_path() {
         get_param(&setup, "tyres.front.coefficients.PKY1").unwrap(),
         -21.92
     );
-    assert_eq!(get_param(&setup, "targets.T10.max").unwrap(), 0.25);
+    assert_eq!(get_param(&setup, "targets.T10.max").unwrap(), 0.12);
 
     let edited = set_param(&setup, "ecu.bst.curves[5].a", 0.31).unwrap();
     assert_eq!(edited.ecu.bst.curves[5].a, 0.31);

@@ -8,6 +8,7 @@ use super::{
     branch_gradient_symmetric, cycle_window, etfe, etfe_with, first_harmonic, fmvss_swd,
     freq::default_grid_hz, ramp::ols, range_gradient,
 };
+use crate::setup::MetricOptions;
 use crate::sim::{Trace, ch};
 
 /// Static description of one metric.
@@ -224,10 +225,6 @@ pub fn definition(id: &str) -> Option<&'static MetricDef> {
 /// One extracted metric: its id and a value or a refusal.
 pub type Extracted = (&'static str, BlockResult<f64>);
 
-/// Torque threshold of the torque deadband T9 (METRICS.md: configurable, 0.5 N·m default).
-pub const DEADBAND_TORQUE_NM: f64 = 0.5;
-/// Lateral acceleration that ends the torque build-up fit T10.
-pub const BUILDUP_END_AY_G: f64 = 0.3;
 /// On-centre validity ceiling (A8).
 pub const OC_MAX_AY_G: f64 = 0.35;
 
@@ -443,7 +440,9 @@ fn ramp_part(trace: &Trace) -> BlockResult<RampPart<'_>> {
 }
 
 /// T9 and T10 of one ramp.
-fn deadband_and_buildup(trace: &Trace) -> BlockResult<(f64, f64)> {
+fn deadband_and_buildup(trace: &Trace, opts: &MetricOptions) -> BlockResult<(f64, f64)> {
+    let threshold = opts.deadband_torque_nm;
+    let end_ay = opts.buildup_end_ay_g;
     let r = ramp_part(trace)?;
     let pre: Vec<usize> = (0..r.start)
         .filter(|&i| r.t[i] >= r.t[r.start] - 1.0)
@@ -453,20 +452,20 @@ fn deadband_and_buildup(trace: &Trace) -> BlockResult<(f64, f64)> {
     let y = |i: usize| r.sign * (r.swt[i] - th0);
     let mut t_star = None;
     for i in r.start.max(1)..r.end {
-        if y(i) >= DEADBAND_TORQUE_NM && y(i - 1) < DEADBAND_TORQUE_NM {
-            let f = (DEADBAND_TORQUE_NM - y(i - 1)) / (y(i) - y(i - 1));
+        if y(i) >= threshold && y(i - 1) < threshold {
+            let f = (threshold - y(i - 1)) / (y(i) - y(i - 1));
             t_star = Some((i, (r.swa[i - 1] + f * (r.swa[i] - r.swa[i - 1]) - d0).abs()));
             break;
         }
     }
     let (i_star, deadband) = t_star.ok_or_else(|| {
         Refusal::new(format!(
-            "SWT never rises {DEADBAND_TORQUE_NM} N·m above its start on the ramp"
+            "SWT never rises {threshold} N·m above its start on the ramp"
         ))
     })?;
     let i_end = (i_star..r.end)
-        .find(|&i| r.ay[i].abs() >= BUILDUP_END_AY_G)
-        .ok_or_else(|| Refusal::new(format!("the ramp never reaches {BUILDUP_END_AY_G} g")))?;
+        .find(|&i| r.ay[i].abs() >= end_ay)
+        .ok_or_else(|| Refusal::new(format!("the ramp never reaches {end_ay} g")))?;
     let fit = ols((i_star..=i_end).map(|i| ((r.swa[i] - d0).abs(), y(i))))?;
     Ok((deadband, fit.slope))
 }
@@ -517,8 +516,11 @@ fn mean_of(values: Vec<BlockResult<f64>>) -> BlockResult<f64> {
 }
 
 /// Ramp metrics T9–T11, S1–S3 as the mean over the given runs (both directions).
-pub fn ramp_metrics(traces: &[&Trace]) -> Vec<Extracted> {
-    let db: Vec<BlockResult<(f64, f64)>> = traces.iter().map(|t| deadband_and_buildup(t)).collect();
+pub fn ramp_metrics(traces: &[&Trace], opts: &MetricOptions) -> Vec<Extracted> {
+    let db: Vec<BlockResult<(f64, f64)>> = traces
+        .iter()
+        .map(|t| deadband_and_buildup(t, opts))
+        .collect();
     let each =
         |f: &dyn Fn(&Trace) -> BlockResult<f64>| mean_of(traces.iter().map(|t| f(t)).collect());
     vec![

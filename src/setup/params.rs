@@ -34,6 +34,29 @@ pub struct Setup {
     /// Target range per metric id (e.g. "T1"). Metrics without a target do not enter the cost.
     #[serde(default)]
     pub targets: BTreeMap<String, Target>,
+    /// The configurable constants of the metric definitions.
+    #[serde(default)]
+    pub metric_options: MetricOptions,
+}
+
+/// Constants of the metric definitions that METRICS.md leaves configurable. Keep them fixed
+/// across a study: changing one changes what the metric measures.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MetricOptions {
+    /// T9 torque deadband: the SWT rise that ends the "nothing happens" zone of the ramp.
+    pub deadband_torque_nm: f64,
+    /// T10 torque build-up: the fit runs from the T9 point to this lateral acceleration.
+    pub buildup_end_ay_g: f64,
+}
+
+impl Default for MetricOptions {
+    fn default() -> Self {
+        Self {
+            deadband_torque_nm: 0.5,
+            buildup_end_ay_g: 0.3,
+        }
+    }
 }
 
 /// A desired range for one metric; the cost (seed eq. 4) uses its middle as M_d.
