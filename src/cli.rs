@@ -63,16 +63,18 @@ enum Command {
         case: Option<String>,
         #[arg(long, value_enum, required_unless_present = "case")]
         manoeuvre: Option<SimManoeuvre>,
-        #[arg(long, required_unless_present = "case")]
+        // Negative numbers are taken as values, so `--speed-kph -5` reaches the range check
+        // ("expected a positive number") instead of clap's "unexpected argument '-5'".
+        #[arg(long, allow_negative_numbers = true, required_unless_present = "case")]
         speed_kph: Option<f64>,
         /// Final angle (hold, ramp) or amplitude (weave); negative steers right first.
         #[arg(long, allow_hyphen_values = true, required_unless_present = "case")]
         amplitude_deg: Option<f64>,
-        #[arg(long, default_value_t = 0.2)]
+        #[arg(long, allow_negative_numbers = true, default_value_t = 0.2)]
         freq_hz: f64,
-        #[arg(long, default_value_t = 13.5)]
+        #[arg(long, allow_negative_numbers = true, default_value_t = 13.5)]
         rate_dps: f64,
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         duration_s: Option<f64>,
         #[arg(long)]
         csv: PathBuf,
@@ -84,10 +86,10 @@ enum Command {
         #[arg(long, value_enum)]
         manoeuvre: MeasureManoeuvre,
         /// Nominal speed: the speed band check of METRICS.md A8 uses it.
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         speed_kph: Option<f64>,
         /// Weave frequency.
-        #[arg(long, default_value_t = 0.2)]
+        #[arg(long, allow_negative_numbers = true, default_value_t = 0.2)]
         freq_hz: f64,
         #[arg(long)]
         json: bool,

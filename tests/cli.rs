@@ -682,6 +682,32 @@ fn a_negative_speed_is_bad_input_naming_the_option() {
 }
 
 #[test]
+fn other_negative_numbers_reach_the_range_check() {
+    let dir = TempDir::new("negative-options");
+    let cases = [
+        ("ramp", "--rate-dps"),
+        ("weave", "--freq-hz"),
+        ("hold", "--duration-s"),
+    ];
+    for (manoeuvre, option) in cases {
+        let args = [
+            "--manoeuvre",
+            manoeuvre,
+            "--speed-kph",
+            "100",
+            "--amplitude-deg",
+            "10",
+            option,
+            "-3",
+        ];
+        let (out, file) = simulate(&dir, "x.csv", &args);
+        let expected = format!("{option} = -3: expected a positive number");
+        assert_bad_input(&out, &args.join(" "), &[&expected]);
+        assert!(!file.exists(), "no CSV for bad input");
+    }
+}
+
+#[test]
 fn a_bad_manoeuvre_value_is_bad_input_listing_the_choices() {
     let dir = TempDir::new("bad-manoeuvre");
     let (out, _) = simulate(
