@@ -175,14 +175,29 @@ pub fn run() -> i32 {
     match result {
         Ok(()) => 0,
         Err(Failure::BadInput(e)) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_text(&e));
             2
         }
         Err(Failure::Runtime(e)) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_text(&e));
             1
         }
     }
+}
+
+/// The error and its causes as one line, like `{e:#}`, but a cause the text already holds is
+/// left out: the library's errors embed their `{source}` in the message and also expose it as
+/// the source, which printed "No such file or directory (os error 2)" twice.
+fn error_text(e: &anyhow::Error) -> String {
+    let mut text = e.to_string();
+    for cause in e.chain().skip(1) {
+        let cause = cause.to_string();
+        if !text.contains(&cause) {
+            text.push_str(": ");
+            text.push_str(&cause);
+        }
+    }
+    text
 }
 
 fn load(preset: Option<&Path>) -> Result<Setup, Failure> {
