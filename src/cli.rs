@@ -63,16 +63,18 @@ enum Command {
         case: Option<String>,
         #[arg(long, value_enum, required_unless_present = "case")]
         manoeuvre: Option<SimManoeuvre>,
-        #[arg(long, required_unless_present = "case")]
+        // Negative numbers are taken as values, so `--speed-kph -5` reaches the range check
+        // ("expected a positive number") instead of clap's "unexpected argument '-5'".
+        #[arg(long, allow_negative_numbers = true, required_unless_present = "case")]
         speed_kph: Option<f64>,
         /// Final angle (hold, ramp) or amplitude (weave); negative steers right first.
         #[arg(long, allow_hyphen_values = true, required_unless_present = "case")]
         amplitude_deg: Option<f64>,
-        #[arg(long, default_value_t = 0.2)]
+        #[arg(long, allow_negative_numbers = true, default_value_t = 0.2)]
         freq_hz: f64,
-        #[arg(long, default_value_t = 13.5)]
+        #[arg(long, allow_negative_numbers = true, default_value_t = 13.5)]
         rate_dps: f64,
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         duration_s: Option<f64>,
         #[arg(long)]
         csv: PathBuf,
@@ -84,10 +86,10 @@ enum Command {
         #[arg(long, value_enum)]
         manoeuvre: MeasureManoeuvre,
         /// Nominal speed: the speed band check of METRICS.md A8 uses it.
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         speed_kph: Option<f64>,
         /// Weave frequency.
-        #[arg(long, default_value_t = 0.2)]
+        #[arg(long, allow_negative_numbers = true, default_value_t = 0.2)]
         freq_hz: f64,
         /// Torque deadband threshold (ramp); default: the embedded preset's.
         #[arg(long)]
@@ -184,14 +186,29 @@ pub fn run() -> i32 {
     match result {
         Ok(()) => 0,
         Err(Failure::BadInput(e)) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_text(&e));
             2
         }
         Err(Failure::Runtime(e)) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_text(&e));
             1
         }
     }
+}
+
+/// The error and its causes as one line, like `{e:#}`, but a cause the text already holds is
+/// left out: the library's errors embed their `{source}` in the message and also expose it as
+/// the source, which printed "No such file or directory (os error 2)" twice.
+fn error_text(e: &anyhow::Error) -> String {
+    let mut text = e.to_string();
+    for cause in e.chain().skip(1) {
+        let cause = cause.to_string();
+        if !text.contains(&cause) {
+            text.push_str(": ");
+            text.push_str(&cause);
+        }
+    }
+    text
 }
 
 fn load(preset: Option<&Path>) -> Result<Setup, Failure> {
