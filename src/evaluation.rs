@@ -389,3 +389,31 @@ pub fn cost_j(metrics: &[MetricResult], targets: &BTreeMap<String, Target>) -> O
     }
     (n > 0).then(|| (sum / n as f64).sqrt())
 }
+
+/// The case groups a metric is read from (its nominal cases), so a study can run only those.
+pub fn groups_for_metric(id: &str) -> Vec<String> {
+    let groups: &[&str] = match id {
+        "T1" | "T2" | "T3" | "T4" | "T5" | "T6" | "T7" | "T8" | "R1" | "R2" | "R3" | "R4"
+        | "R6" | "R7" => &[NOMINAL_WEAVE],
+        "T9" | "T10" | "T11" | "S1" | "S2" | "S3" => &[NOMINAL_RAMP],
+        "T12" | "R8" | "R9" | "R10" | "R11" | "S4" | "S5" => &[NOMINAL_SWEEP],
+        "R5" => &[LINEARITY_HIGH, LINEARITY_LOW],
+        "E1" => &[REFERENCE_RAMP],
+        "E2" | "E3" | "E4" => &["SWD-L", "SWD-R"],
+        _ => &[],
+    };
+    groups.iter().map(|g| (*g).to_string()).collect()
+}
+
+/// The union of the groups of several metrics, in a stable order.
+pub fn groups_for_metrics<S: AsRef<str>>(ids: &[S]) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for id in ids {
+        for g in groups_for_metric(id.as_ref()) {
+            if !out.contains(&g) {
+                out.push(g);
+            }
+        }
+    }
+    out
+}

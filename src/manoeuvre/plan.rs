@@ -207,13 +207,19 @@ pub fn fmvss_a_deg(ramps: &[&Trace]) -> Result<f64, String> {
     Ok((mean * 10.0).round() / 10.0)
 }
 
-/// Peak |ay| [g] over the last `cycles` full cycles of a weave, the analysis part.
-fn weave_peak_ay(trace: &Trace, settle_s: f64, freq_hz: f64, cycles: u32) -> f64 {
+/// Peak |ay| [g] of a weave between the starts of cycles `from_cycle` and `to_cycle`.
+fn weave_peak_ay(
+    trace: &Trace,
+    settle_s: f64,
+    freq_hz: f64,
+    from_cycle: u32,
+    to_cycle: u32,
+) -> f64 {
     let (Some(t), Some(ay)) = (trace.get(ch::T_S), trace.get(ch::AY_G)) else {
         return 0.0;
     };
-    let start = settle_s + 1.0 / freq_hz;
-    let end = settle_s + f64::from(cycles) / freq_hz;
+    let start = settle_s + f64::from(from_cycle) / freq_hz;
+    let end = settle_s + f64::from(to_cycle) / freq_hz;
     t.iter()
         .zip(ay)
         .filter(|(ti, _)| **ti >= start && **ti <= end)
@@ -416,46 +422,69 @@ fn ramp_input(spec: &RampSpec, sign: f64) -> Ramp {
     )
 }
 
-/// Runs a weave, rescaling the amplitude by target/achieved until the peak ay is within 3 %
-/// or the correction budget is spent; fails when the final error exceeds the spec's tolerance.
+/// Runs a weave at the amplitude that gives the target peak ay. The ramp's quasi-static first
+/// guess is 3–50 % high at 0.2 Hz (lag and friction), so each correction is measured on a short
+/// pilot (fade-in plus two cycles, the second one read) instead of a whole weave; the final run
+/// is the full weave, and it fails when its error exceeds the spec's tolerance.
 fn run_weave(
     model: &Model,
     s: &crate::setup::WeaveSpec,
     first_guess_deg: f64,
     run: &RunSpec,
 ) -> (f64, Result<Trace, String>) {
+    let target = s.amplitude.target_ay_g;
+    let weave = |amplitude: f64, cycles: u32| Weave {
+        amplitude_deg: s.direction.sign() * amplitude,
+        freq_hz: s.freq_hz,
+        cycles,
+        fade_in_cycles: s.fade_in_cycles,
+        settle_s: s.settle_s,
+    };
     let mut amplitude = first_guess_deg;
-    let mut iterations_left = s.amplitude.correct_iterations;
-    loop {
-        let mut input = Weave {
-            amplitude_deg: s.direction.sign() * amplitude,
-            freq_hz: s.freq_hz,
-            cycles: s.cycles,
-            fade_in_cycles: s.fade_in_cycles,
-            settle_s: s.settle_s,
-        };
-        let trace = match simulate(model, run, &mut input) {
+    let pilot_cycles = s.fade_in_cycles + 2;
+    for _ in 0..s.amplitude.correct_iterations {
+        let trace = match simulate(model, run, &mut weave(amplitude, pilot_cycles)) {
             Ok(t) => t,
             Err(e) => return (amplitude, Err(e.to_string())),
         };
-        let achieved = weave_peak_ay(&trace, s.settle_s, s.freq_hz, s.cycles);
-        let target = s.amplitude.target_ay_g;
+        let achieved = weave_peak_ay(
+            &trace,
+            s.settle_s,
+            s.freq_hz,
+            pilot_cycles - 1,
+            pilot_cycles,
+        );
+        if achieved <= 0.0 {
+            break;
+        }
         let error = (achieved - target) / target;
-        if error.abs() <= 0.03 || iterations_left == 0 || achieved <= 0.0 {
-            if error.abs() > s.amplitude.tolerance {
-                return (
-                    amplitude,
-                    Err(format!(
-                        "weave reached {achieved:.3} g against a target of {target:.3} g (tolerance {:.0} %)",
-                        s.amplitude.tolerance * 100.0
-                    )),
-                );
-            }
-            return (amplitude, Ok(trace));
+        if error.abs() <= 0.02 {
+            break;
         }
         amplitude *= target / achieved;
-        iterations_left -= 1;
     }
+    let trace = match simulate(model, run, &mut weave(amplitude, s.cycles)) {
+        Ok(t) => t,
+        Err(e) => return (amplitude, Err(e.to_string())),
+    };
+    let achieved = weave_peak_ay(
+        &trace,
+        s.settle_s,
+        s.freq_hz,
+        s.fade_in_cycles.max(1),
+        s.cycles,
+    );
+    let error = (achieved - target) / target;
+    if !(error.abs() <= s.amplitude.tolerance) {
+        return (
+            amplitude,
+            Err(format!(
+                "weave reached {achieved:.3} g against a target of {target:.3} g (tolerance {:.0} %): the target cannot be reached",
+                s.amplitude.tolerance * 100.0
+            )),
+        );
+    }
+    (amplitude, Ok(trace))
 }
 
 /// Marks the groups to run: the requested ones plus the ramps they depend on.

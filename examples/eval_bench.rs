@@ -1,0 +1,53 @@
+//! Benchmark of one full evaluation (DESIGN.md §5: 46 cases + metrics ≤ 0.4 s wall on 2 cores),
+//! and of the quick pass the GUI shows first (RS-100 and OC-100-ay3), as medians.
+//!
+//! `cargo run --release --example eval_bench [-- --runs N --threads T]`
+
+use std::time::Instant;
+
+use epas_tuner::evaluation::{EvalOptions, QUICK_GROUPS, evaluate};
+use epas_tuner::setup::load::default_setup;
+
+fn arg(name: &str) -> Option<usize> {
+    std::env::args()
+        .skip_while(|a| a != name)
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() -> anyhow::Result<()> {
+    let runs = arg("--runs").unwrap_or(11);
+    let threads = arg("--threads").unwrap_or(2);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
+    let setup = default_setup()?;
+    let quick = EvalOptions {
+        only_groups: Some(QUICK_GROUPS.iter().map(|s| s.to_string()).collect()),
+        ..EvalOptions::default()
+    };
+    let (mut full, mut first) = (Vec::new(), Vec::new());
+    for _ in 0..runs {
+        let start = Instant::now();
+        let eval = pool.install(|| evaluate(&setup, &EvalOptions::default(), &|_| {}))?;
+        full.push(start.elapsed().as_secs_f64());
+        anyhow::ensure!(eval.cases.iter().all(|c| c.ok), "a case failed");
+        let start = Instant::now();
+        pool.install(|| evaluate(&setup, &quick, &|_| {}))?;
+        first.push(start.elapsed().as_secs_f64());
+    }
+    println!(
+        "full evaluation (46 cases + 32 metrics), {threads} threads: median {:.0} ms over {runs} runs",
+        median(full) * 1e3
+    );
+    println!(
+        "first on-centre result (RS-100 L/R + OC-100-ay3 + metrics): median {:.0} ms",
+        median(first) * 1e3
+    );
+    Ok(())
+}
