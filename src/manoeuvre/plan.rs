@@ -475,7 +475,7 @@ fn run_weave(
         s.cycles,
     );
     let error = (achieved - target) / target;
-    if !(error.abs() <= s.amplitude.tolerance) {
+    if error.is_nan() || error.abs() > s.amplitude.tolerance {
         return (
             amplitude,
             Err(format!(
