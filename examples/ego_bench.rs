@@ -1,1 +1,231 @@
-fn main(){}
+//! EGO benchmark of EGO.md: runs `optimise::Ego` from every `PROBLEM_seedNN.csv` design in a
+//! directory and reports success rate, median evaluations to tolerance, optimiser CPU time per
+//! iteration and a bit-for-bit determinism check (1-thread run vs 2-thread run of every seed).
+//!
+//! Conventions: evaluations to tolerance count the design; an unsolved run counts as
+//! design + budget + 1 (one more than the evaluations it was allowed). The time of an iteration
+//! is the optimiser's own work for it, objective excluded: the `tell` that refitted the
+//! surrogate it uses plus the `ask` that searched the infill; timed on a one-thread rayon pool.
+//!
+//! `cargo run --release --no-default-features --example ego_bench -- --problem branin --designs ../shared/data/ego-designs [--json]`
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, ValueEnum};
+use epas_tuner::optimise::{Ego, EgoConfig, InitialDesign, Kernel, Problem};
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum KernelArg {
+    Se,
+    Matern52,
+}
+
+#[derive(Parser, Debug)]
+#[command(about = "EGO benchmark (EGO.md protocol)")]
+struct Args {
+    /// branin | goldstein_price | hartmann3 | hartmann6
+    #[arg(long)]
+    problem: String,
+    /// Directory holding PROBLEM_seedNN.csv designs (unit-cube rows).
+    #[arg(long)]
+    designs: PathBuf,
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    json: bool,
+    /// Correlation kernel.
+    #[arg(long, value_enum, default_value = "matern52")]
+    kernel: KernelArg,
+    /// Model the log of the cost.
+    #[arg(long)]
+    log_transform: bool,
+    /// Only the first N seeds (all when omitted).
+    #[arg(long)]
+    seeds: Option<usize>,
+    /// Print one line per seed.
+    #[arg(long)]
+    verbose: bool,
+}
+
+struct RunResult {
+    evals_to_tol: Option<usize>,
+    best: f64,
+    iter_ms: Vec<f64>,
+    trace: Vec<u64>,
+}
+
+fn read_design(path: &Path, d: usize) -> Result<Vec<Vec<f64>>> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {path:?}"))?;
+    let mut rows = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() {
+            continue;
+        }
+        let parsed: Result<Vec<f64>, _> = line.split(',').map(|s| s.trim().parse()).collect();
+        match parsed {
+            Ok(r) if r.len() == d => rows.push(r),
+            // A header row is allowed on the first line only.
+            Err(_) if i == 0 => continue,
+            _ => bail!("{path:?} line {}: expected {d} numbers", i + 1),
+        }
+    }
+    if rows.is_empty() {
+        bail!("{path:?}: no design rows");
+    }
+    Ok(rows)
+}
+
+fn run(problem: &Problem, args: &Args, seed: u64, design_unit: &[Vec<f64>]) -> Result<RunResult> {
+    let mut config = EgoConfig::new(problem.bounds.clone(), seed);
+    config.initial_design =
+        InitialDesign::Given(design_unit.iter().map(|u| problem.from_unit(u)).collect());
+    config.kernel = match args.kernel {
+        KernelArg::Se => Kernel::SquaredExponential,
+        KernelArg::Matern52 => Kernel::Matern52,
+    };
+    config.log_transform = args.log_transform;
+    let total = design_unit.len() + problem.budget;
+    let mut ego = Ego::new(config)?;
+    let mut evals_to_tol = None;
+    let mut best = f64::INFINITY;
+    let mut iter_ms = Vec::new();
+    let mut trace = Vec::new();
+    let mut last_tell_ms = 0.0;
+    for k in 0..total {
+        let t0 = Instant::now();
+        let s = ego.ask()?;
+        let ask_ms = t0.elapsed().as_secs_f64() * 1e3;
+        if s.kind == epas_tuner::optimise::SuggestionKind::Infill {
+            iter_ms.push(last_tell_ms + ask_ms);
+        }
+        let y = problem.eval(&s.x);
+        let t1 = Instant::now();
+        let report = ego.tell(&s.x, y)?;
+        last_tell_ms = t1.elapsed().as_secs_f64() * 1e3;
+        best = best.min(y);
+        if evals_to_tol.is_none() && problem.solved(y) {
+            evals_to_tol = Some(k + 1);
+        }
+        trace.extend(s.x.iter().map(|v| v.to_bits()));
+        trace.push(y.to_bits());
+        trace.extend(report.theta.iter().map(|v| v.to_bits()));
+    }
+    Ok(RunResult {
+        evals_to_tol,
+        best,
+        iter_ms,
+        trace,
+    })
+}
+
+fn pool(threads: usize) -> Result<rayon::ThreadPool> {
+    Ok(rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?)
+}
+
+fn main() -> Result<()> {
+    let args = Args::parse();
+    let Some(problem) = Problem::by_name(&args.problem) else {
+        bail!(
+            "unknown problem {:?} (branin, goldstein_price, hartmann3, hartmann6)",
+            args.problem
+        );
+    };
+    let prefix = format!("{}_seed", problem.name);
+    let mut files: Vec<(u64, PathBuf)> = Vec::new();
+    for entry in std::fs::read_dir(&args.designs)
+        .with_context(|| format!("reading directory {:?}", args.designs))?
+    {
+        let path = entry?.path();
+        let Some(name) = path.file_name().and_then(|n| n.to_str()) else {
+            continue;
+        };
+        if let Some(rest) = name.strip_prefix(&prefix)
+            && let Some(num) = rest.strip_suffix(".csv")
+            && let Ok(seed) = num.parse::<u64>()
+        {
+            files.push((seed, path));
+        }
+    }
+    files.sort();
+    if let Some(n) = args.seeds {
+        files.truncate(n);
+    }
+    if files.is_empty() {
+        bail!("no {prefix}NN.csv files in {:?}", args.designs);
+    }
+    let one = pool(1)?;
+    let two = pool(2)?;
+    let mut evals = Vec::new();
+    let mut solved = 0usize;
+    let mut times = Vec::new();
+    let mut deterministic = true;
+    let design_len = read_design(&files[0].1, problem.dim())?.len();
+    let unsolved = design_len + problem.budget + 1;
+    for (seed, path) in &files {
+        let design = read_design(path, problem.dim())?;
+        let a = one.install(|| run(&problem, &args, *seed, &design))?;
+        let b = two.install(|| run(&problem, &args, *seed, &design))?;
+        let same = a.trace == b.trace;
+        deterministic &= same;
+        if let Some(e) = a.evals_to_tol {
+            solved += 1;
+            evals.push(e as f64);
+        } else {
+            evals.push((design.len() + problem.budget + 1) as f64);
+        }
+        if args.verbose {
+            eprintln!(
+                "seed {seed:02}: evals {:>4} best {:.6} (gap {:.2e}) mean {:.2} ms identical {same}",
+                a.evals_to_tol.map_or("-".to_string(), |e| e.to_string()),
+                a.best,
+                a.best - problem.f_star,
+                a.iter_ms.iter().sum::<f64>() / a.iter_ms.len().max(1) as f64
+            );
+        }
+        times.extend(a.iter_ms);
+    }
+    evals.sort_by(f64::total_cmp);
+    let m = evals.len();
+    let median = if m % 2 == 1 {
+        evals[m / 2]
+    } else {
+        0.5 * (evals[m / 2 - 1] + evals[m / 2])
+    };
+    times.sort_by(f64::total_cmp);
+    let cpu_mean = times.iter().sum::<f64>() / times.len().max(1) as f64;
+    let p95 = if times.is_empty() {
+        0.0
+    } else {
+        times[((0.95 * times.len() as f64).ceil() as usize).clamp(1, times.len()) - 1]
+    };
+    let success_rate = solved as f64 / m as f64;
+    if args.json {
+        let obj = serde_json::json!({
+            "problem": problem.name,
+            "seeds": m,
+            "success_rate": success_rate,
+            "median_evaluations": median,
+            "cpu_ms_mean": cpu_mean,
+            "cpu_ms_p95": p95,
+            "deterministic": deterministic,
+        });
+        println!("{obj}");
+    } else {
+        println!(
+            "problem {} ({} seeds, design {} + budget {}, unsolved counts {unsolved})",
+            problem.name, m, design_len, problem.budget
+        );
+        println!(
+            "success rate        {:.0} % ({solved}/{m})",
+            100.0 * success_rate
+        );
+        println!("median evaluations  {median}");
+        println!("cpu ms / iteration  mean {cpu_mean:.2}  p95 {p95:.2}");
+        println!("deterministic       {deterministic} (1 vs 2 rayon threads, full traces)");
+    }
+    Ok(())
+}

@@ -1,1 +1,12 @@
 //! Kriging (Gaussian process), EGO ask/tell, cost J, weights, studies, sensitivity.
+
+pub mod ego;
+pub mod gp;
+pub mod problems;
+
+pub use ego::{
+    Ego, EgoConfig, EgoError, Infill, InitialDesign, IterationReport, StopReason, Suggestion,
+    SuggestionKind, Surrogate,
+};
+pub use gp::{Gp, GpError, Kernel};
+pub use problems::Problem;

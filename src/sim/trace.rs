@@ -183,7 +183,10 @@ impl Trace {
 
     /// Parses CSV text (comma-separated, header row). `path` only labels errors.
     pub fn from_csv_str(text: &str, path: &str) -> Result<Self, CsvError> {
-        let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+        let mut lines = text
+            .lines()
+            .enumerate()
+            .filter(|(_, l)| !l.trim().is_empty());
         let Some((_, header)) = lines.next() else {
             return Err(CsvError::Empty {
                 path: path.to_string(),

@@ -1,0 +1,1097 @@
+//! EGO (Efficient Global Optimisation) as an ask/tell state machine.
+//!
+//! Owns the optimisation loop of EGO.md: box bounds mapped to the unit cube, the seeded initial
+//! design, the kriging refit policy (warm start plus Latin-hypercube starts, periodic full
+//! multistart), the infill criterion (LogEI by default, plain EI or a lower confidence bound),
+//! its search (space-filling candidates, then projected-BFGS refinement), failure handling and
+//! the stop rules. The surrogate itself lives in [`super::gp`].
+//!
+//! Determinism: the only randomness is one [`SplitMix64`] in the state, drawn on the calling
+//! thread; parallel work (hyper-parameter restarts, candidate scoring, refinements) is collected
+//! in index order, so a seed gives bit-identical traces for any rayon thread count.
+//!
+//! Units: everything public is in real units (the user's bounds) except where a name says
+//! `unit`. [`InitialDesign::Given`] takes real units.
+
+// Index loops mirror the matrix formulas they implement.
+#![allow(clippy::needless_range_loop)]
+
+use std::collections::VecDeque;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use super::gp::{Gp, GpError, Kernel, LikelihoodData, THETA_MAX, THETA_MIN, minimize_box};
+
+// ---------------------------------------------------------------------------------------------
+// Random numbers
+
+/// SplitMix64 (Steele, Lea & Flood 2014): tiny, fast and good enough for designs and restarts.
+#[derive(Debug, Clone)]
+pub struct SplitMix64 {
+    state: u64,
+}
+
+impl SplitMix64 {
+    pub fn new(seed: u64) -> Self {
+        Self { state: seed }
+    }
+
+    pub fn next_u64(&mut self) -> u64 {
+        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [0, 1) with 53 random bits.
+    pub fn next_f64(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+
+    /// Uniform integer in `0..n` (n > 0); the modulo bias is negligible for the small n used.
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n.max(1) as u64) as usize
+    }
+
+    /// Standard normal by Box–Muller.
+    pub fn normal(&mut self) -> f64 {
+        let u1 = 1.0 - self.next_f64();
+        let u2 = self.next_f64();
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    }
+}
+
+/// Random Latin hypercube of `n` points in `[0, 1]^d`.
+fn latin_hypercube(rng: &mut SplitMix64, n: usize, d: usize) -> Vec<Vec<f64>> {
+    let mut pts = vec![vec![0.0; d]; n];
+    for k in 0..d {
+        let mut perm: Vec<usize> = (0..n).collect();
+        for i in (1..n).rev() {
+            let j = rng.below(i + 1);
+            perm.swap(i, j);
+        }
+        for i in 0..n {
+            pts[i][k] = (perm[i] as f64 + rng.next_f64()) / n as f64;
+        }
+    }
+    pts
+}
+
+fn dist2(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
+}
+
+fn min_dist2(p: &[f64], set: &[Vec<f64>]) -> f64 {
+    set.iter()
+        .map(|q| dist2(p, q))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Best of several random Latin hypercubes by the maximin criterion, counting distances to the
+/// fixed points too.
+fn maximin_lhs(rng: &mut SplitMix64, n: usize, d: usize, fixed: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let mut best: Option<(f64, Vec<Vec<f64>>)> = None;
+    for _ in 0..50 {
+        let cand = latin_hypercube(rng, n, d);
+        let mut md = f64::INFINITY;
+        for i in 0..n {
+            md = md.min(min_dist2(&cand[i], fixed));
+            for j in (i + 1)..n {
+                md = md.min(dist2(&cand[i], &cand[j]));
+            }
+        }
+        if best.as_ref().is_none_or(|(b, _)| md > *b) {
+            best = Some((md, cand));
+        }
+    }
+    best.map(|b| b.1).unwrap_or_default()
+}
+
+fn first_primes(d: usize) -> Vec<u64> {
+    let mut primes = Vec::with_capacity(d);
+    let mut c = 2u64;
+    while primes.len() < d {
+        if primes.iter().all(|p| !c.is_multiple_of(*p)) {
+            primes.push(c);
+        }
+        c += 1;
+    }
+    primes
+}
+
+fn radical_inverse(mut i: u64, base: u64) -> f64 {
+    let inv = 1.0 / base as f64;
+    let mut f = inv;
+    let mut r = 0.0;
+    while i > 0 {
+        r += f * (i % base) as f64;
+        i /= base;
+        f *= inv;
+    }
+    r
+}
+
+// ---------------------------------------------------------------------------------------------
+// Normal distribution and (log) expected improvement
+
+const INV_SQRT_PI: f64 = 0.564_189_583_547_756_3;
+const INV_SQRT_2PI: f64 = 0.398_942_280_401_432_7;
+
+/// Scaled complementary error function `erfcx(x) = exp(x²) erfc(x)` for `x ≥ 0`:
+/// a positive-term series for erf below 2 (no cancellation there), Laplace's continued fraction
+/// above (converged to rounding from 2 on with 60 terms).
+fn erfcx_nonneg(x: f64) -> f64 {
+    if x < 2.0 {
+        let x2 = x * x;
+        let mut term = x;
+        let mut sum = x;
+        let mut n = 0.0;
+        while term > 1e-17 * sum {
+            n += 1.0;
+            term *= 2.0 * x2 / (2.0 * n + 1.0);
+            sum += term;
+        }
+        let erf = 2.0 * INV_SQRT_PI * (-x2).exp() * sum;
+        (1.0 - erf) * x2.exp()
+    } else {
+        let terms = if x < 4.0 { 60 } else { 25 };
+        let mut t = x;
+        for k in (1..=terms).rev() {
+            t = x + 0.5 * k as f64 / t;
+        }
+        INV_SQRT_PI / t
+    }
+}
+
+/// Complementary error function, accurate in relative terms for large positive x.
+pub fn erfc(x: f64) -> f64 {
+    if x.is_nan() {
+        return f64::NAN;
+    }
+    if x >= 0.0 {
+        if x > 27.3 {
+            return 0.0;
+        }
+        (-x * x).exp() * erfcx_nonneg(x)
+    } else {
+        2.0 - erfc(-x)
+    }
+}
+
+/// Standard normal density.
+pub fn norm_pdf(z: f64) -> f64 {
+    INV_SQRT_2PI * (-0.5 * z * z).exp()
+}
+
+/// Standard normal distribution function.
+pub fn norm_cdf(z: f64) -> f64 {
+    0.5 * erfc(-z * std::f64::consts::FRAC_1_SQRT_2)
+}
+
+/// `h(z) e^{z²/2}` for `z ≤ −1`, where `h(z) = φ(z) + zΦ(z)`. Written via erfcx so nothing
+/// underflows; beyond |z| = 25 the asymptotic series (2k−1)!!/z^{2k} replaces the cancelling
+/// difference (8 terms: relative truncation error < 1e-15 there).
+fn h_scaled_neg(z: f64) -> f64 {
+    let a = -z;
+    if a > 25.0 {
+        let inv = 1.0 / (a * a);
+        let mut s = 0.0;
+        let mut term = 1.0;
+        for k in 1..=9 {
+            s += term;
+            term *= -((2 * k + 1) as f64) * inv;
+        }
+        INV_SQRT_2PI * inv * s
+    } else {
+        INV_SQRT_2PI - 0.5 * a * erfcx_nonneg(a * std::f64::consts::FRAC_1_SQRT_2)
+    }
+}
+
+/// `log h(z)` with `h(z) = φ(z) + zΦ(z)`: the standardised expected improvement, finite for
+/// every finite z (Ament et al. 2023 "LogEI").
+pub fn log_h(z: f64) -> f64 {
+    if z.is_nan() {
+        return f64::NAN;
+    }
+    if z > -1.0 {
+        (norm_pdf(z) + z * norm_cdf(z)).ln()
+    } else if z == f64::NEG_INFINITY {
+        f64::NEG_INFINITY
+    } else {
+        -0.5 * z * z + h_scaled_neg(z).ln()
+    }
+}
+
+/// `d log h / dz = Φ(z) / h(z)`, computed without underflow.
+pub fn d_log_h(z: f64) -> f64 {
+    if z > -1.0 {
+        norm_cdf(z) / (norm_pdf(z) + z * norm_cdf(z))
+    } else {
+        let a = -z;
+        // Φ(z) e^{z²/2} = ½ erfcx(a/√2)
+        let phi_scaled = if a > 25.0 {
+            // erfcx(u) ≈ 1/(u√π) (1 − 1/(2u²) + 3/(4u⁴) …); with u = a/√2 that is √(2/π)/a (1 − 1/a² + 3/a⁴ …)
+            let inv = 1.0 / (a * a);
+            INV_SQRT_2PI / a * (1.0 - inv + 3.0 * inv * inv - 15.0 * inv * inv * inv)
+        } else {
+            0.5 * erfcx_nonneg(a * std::f64::consts::FRAC_1_SQRT_2)
+        };
+        phi_scaled / h_scaled_neg(z)
+    }
+}
+
+/// Expected improvement below `best` (minimisation) of N(mean, sd²). Underflows to 0 in the
+/// tail: use [`log_expected_improvement`] for search.
+pub fn expected_improvement(mean: f64, sd: f64, best: f64) -> f64 {
+    if sd <= 0.0 || !sd.is_finite() {
+        return (best - mean).max(0.0);
+    }
+    let z = (best - mean) / sd;
+    sd * (norm_pdf(z) + z * norm_cdf(z))
+}
+
+/// `log EI = log sd + log h(z)`, `z = (best − mean)/sd`; −∞ when sd = 0.
+pub fn log_expected_improvement(mean: f64, sd: f64, best: f64) -> f64 {
+    if sd <= 0.0 || !sd.is_finite() {
+        return f64::NEG_INFINITY;
+    }
+    sd.ln() + log_h((best - mean) / sd)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Configuration, errors and reports
+
+/// How the first points are chosen.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum InitialDesign {
+    /// The user's start point (real units) first, then a maximin Latin hypercube from the
+    /// optimiser's RNG, `n` points in total.
+    StartPlusLhs { start: Option<Vec<f64>>, n: usize },
+    /// Explicit points in real units, proposed in order.
+    Given(Vec<Vec<f64>>),
+}
+
+/// Infill criterion.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Infill {
+    /// Log expected improvement (default; robust where EI underflows).
+    LogEi,
+    /// Plain expected improvement (flat, underflowing landscape far from the incumbent).
+    Ei,
+    /// Lower confidence bound `mean − kappa · sd` (minimised).
+    Lcb { kappa: f64 },
+}
+
+/// Optimiser settings. [`EgoConfig::new`] gives the defaults used by the benchmark.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EgoConfig {
+    /// Box bounds `(lo, hi)` per parameter, real units, `lo < hi`.
+    pub bounds: Vec<(f64, f64)>,
+    pub seed: u64,
+    pub initial_design: InitialDesign,
+    pub kernel: Kernel,
+    pub infill: Infill,
+    /// Model `ln(y − y_min + δ)` instead of y (costs spanning decades); δ is a small fraction
+    /// of the observed range.
+    pub log_transform: bool,
+    /// Latin-hypercube starts of the θ fit on every refit, besides the warm start.
+    pub fit_starts: usize,
+    /// A full multistart refit every this many refits (and on a likelihood drop).
+    pub full_refit_every: usize,
+    /// Latin-hypercube starts of a full refit.
+    pub full_refit_starts: usize,
+    /// Quasi-Newton iterations per θ start.
+    pub fit_max_iter: usize,
+    /// Space-filling infill candidates per dimension.
+    pub candidates_per_dim: usize,
+    /// Gradient refinements from the best candidates (plus two from the incumbent).
+    pub refine_starts: usize,
+    /// Quasi-Newton iterations per refinement.
+    pub refine_max_iter: usize,
+    /// No proposal closer than this (unit-cube Euclidean distance) to an existing point.
+    pub min_distance: f64,
+    /// Stop (ask returns [`EgoError::Stopped`]) after this many told evaluations.
+    pub max_evaluations: Option<usize>,
+    /// Jones's rule: stop when the maximum EI falls below this fraction of |best y|
+    /// (surrogate units: the log-transformed cost when `log_transform` is on).
+    pub ei_stop_fraction: Option<f64>,
+}
+
+impl EgoConfig {
+    /// Defaults: 2d+1-point design (no start point), Matérn 5/2, LogEI, no log transform.
+    pub fn new(bounds: Vec<(f64, f64)>, seed: u64) -> Self {
+        let d = bounds.len();
+        Self {
+            bounds,
+            seed,
+            initial_design: InitialDesign::StartPlusLhs {
+                start: None,
+                n: 2 * d + 1,
+            },
+            kernel: Kernel::Matern52,
+            infill: Infill::LogEi,
+            log_transform: false,
+            fit_starts: 1,
+            full_refit_every: 5,
+            full_refit_starts: 6,
+            fit_max_iter: 50,
+            candidates_per_dim: 200,
+            refine_starts: 4,
+            refine_max_iter: 40,
+            min_distance: 1e-6,
+            max_evaluations: None,
+            ei_stop_fraction: None,
+        }
+    }
+}
+
+/// Why the optimiser stopped proposing points.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum StopReason {
+    MaxEvaluations(usize),
+    ExpectedImprovementBelow { max_ei: f64, threshold: f64 },
+}
+
+/// Everything that can go wrong; the optimiser never panics.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum EgoError {
+    #[error("invalid bounds: {0}")]
+    InvalidBounds(String),
+    #[error("invalid initial design: {0}")]
+    InvalidDesign(String),
+    #[error("invalid configuration: {0}")]
+    InvalidConfig(String),
+    #[error("point has {got} coordinates, expected {expected}")]
+    Dimension { expected: usize, got: usize },
+    #[error("point has a non-finite coordinate")]
+    NonFiniteX,
+    #[error("coordinate {index} = {value} is outside the bounds")]
+    OutOfBounds { index: usize, value: f64 },
+    #[error("surrogate: {0}")]
+    Gp(#[from] GpError),
+    #[error("optimisation stopped: {0:?}")]
+    Stopped(StopReason),
+}
+
+/// Where a suggestion came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum SuggestionKind {
+    Initial,
+    Infill,
+}
+
+/// The next point to evaluate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Suggestion {
+    /// Real units.
+    pub x: Vec<f64>,
+    pub kind: SuggestionKind,
+    /// Surrogate mean and standard deviation at x (original cost units), for infill points.
+    pub mean: Option<f64>,
+    pub sigma: Option<f64>,
+    /// log EI at x in surrogate units (also reported when the criterion is EI or LCB).
+    pub log_ei: Option<f64>,
+}
+
+/// What one `tell` / `tell_failed` did.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct IterationReport {
+    /// 0-based index of this evaluation in the history.
+    pub iteration: usize,
+    pub x: Vec<f64>,
+    /// Cost as told (NaN for a failure).
+    pub y: f64,
+    pub failed: bool,
+    /// `Some` when x was the pending suggestion.
+    pub suggested: Option<SuggestionKind>,
+    pub best_x: Option<Vec<f64>>,
+    pub best_y: Option<f64>,
+    /// Correlation parameters of the surrogate after this tell (empty until the first fit).
+    pub theta: Vec<f64>,
+    pub log_likelihood: Option<f64>,
+    /// Whether this refit was a full multistart.
+    pub full_refit: bool,
+}
+
+// ---------------------------------------------------------------------------------------------
+// The surrogate handle
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum YTransform {
+    Identity,
+    /// `t = ln(y − offset)`
+    Log {
+        offset: f64,
+    },
+}
+
+impl YTransform {
+    fn forward(self, y: f64) -> f64 {
+        match self {
+            YTransform::Identity => y,
+            YTransform::Log { offset } => (y - offset).ln(),
+        }
+    }
+}
+
+/// Read-only view of the current surrogate in real units, e.g. for a heat map.
+#[derive(Debug, Clone, Copy)]
+pub struct Surrogate<'a> {
+    gp: &'a Gp,
+    bounds: &'a [(f64, f64)],
+    transform: YTransform,
+}
+
+impl Surrogate<'_> {
+    /// Mean and standard deviation at a real-unit point in original cost units. With the log
+    /// transform the mean is the back-transformed mean (the median of the log-normal) and sigma
+    /// the delta-method sd `exp(m)·s`.
+    pub fn predict(&self, x: &[f64]) -> Result<(f64, f64), EgoError> {
+        if x.len() != self.bounds.len() {
+            return Err(EgoError::Dimension {
+                expected: self.bounds.len(),
+                got: x.len(),
+            });
+        }
+        let u: Vec<f64> = x
+            .iter()
+            .zip(self.bounds)
+            .map(|(v, (lo, hi))| (v - lo) / (hi - lo))
+            .collect();
+        let (m, s) = self.gp.predict(&u)?;
+        Ok(match self.transform {
+            YTransform::Identity => (m, s),
+            YTransform::Log { offset } => {
+                let e = m.exp();
+                (e + offset, e * s)
+            }
+        })
+    }
+
+    /// The kriging model in unit-cube / surrogate units.
+    pub fn gp(&self) -> &Gp {
+        self.gp
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The optimiser
+
+#[derive(Debug, Clone)]
+struct Observation {
+    unit: Vec<f64>,
+    x: Vec<f64>,
+    /// `None` for a failed evaluation.
+    y: Option<f64>,
+}
+
+#[derive(Debug, Clone)]
+struct Pending {
+    suggestion: Suggestion,
+    unit: Vec<f64>,
+}
+
+/// The EGO ask/tell state machine.
+#[derive(Debug, Clone)]
+pub struct Ego {
+    config: EgoConfig,
+    d: usize,
+    rng: SplitMix64,
+    design: VecDeque<Vec<f64>>,
+    pending: Option<Pending>,
+    obs: Vec<Observation>,
+    gp: Option<Gp>,
+    transform: YTransform,
+    model_dirty: bool,
+    refits_since_full: usize,
+    last_ll_per_point: Option<f64>,
+    history: Vec<IterationReport>,
+    stop: Option<StopReason>,
+}
+
+impl Ego {
+    pub fn new(config: EgoConfig) -> Result<Self, EgoError> {
+        let d = config.bounds.len();
+        if d == 0 {
+            return Err(EgoError::InvalidBounds("no parameters".into()));
+        }
+        for (i, (lo, hi)) in config.bounds.iter().enumerate() {
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(EgoError::InvalidBounds(format!(
+                    "parameter {i}: need finite lo < hi, got ({lo}, {hi})"
+                )));
+            }
+        }
+        if let Infill::Lcb { kappa } = config.infill
+            && !(kappa.is_finite() && kappa >= 0.0)
+        {
+            return Err(EgoError::InvalidConfig(format!(
+                "LCB kappa must be finite and ≥ 0, got {kappa}"
+            )));
+        }
+        if !(config.min_distance.is_finite() && config.min_distance >= 0.0) {
+            return Err(EgoError::InvalidConfig("min_distance must be ≥ 0".into()));
+        }
+        if config.candidates_per_dim == 0 {
+            return Err(EgoError::InvalidConfig(
+                "candidates_per_dim must be ≥ 1".into(),
+            ));
+        }
+        let mut rng = SplitMix64::new(config.seed);
+        let to_unit = |p: &[f64], what: &str| -> Result<Vec<f64>, EgoError> {
+            if p.len() != d {
+                return Err(EgoError::InvalidDesign(format!(
+                    "{what} has {} coordinates, expected {d}",
+                    p.len()
+                )));
+            }
+            unit_of(&config.bounds, p).map_err(|e| EgoError::InvalidDesign(format!("{what}: {e}")))
+        };
+        let design: Vec<Vec<f64>> = match &config.initial_design {
+            InitialDesign::Given(pts) => {
+                if pts.is_empty() {
+                    return Err(EgoError::InvalidDesign("no points".into()));
+                }
+                pts.iter()
+                    .enumerate()
+                    .map(|(i, p)| to_unit(p, &format!("point {i}")))
+                    .collect::<Result<_, _>>()?
+            }
+            InitialDesign::StartPlusLhs { start, n } => {
+                let mut pts = Vec::new();
+                if let Some(s) = start {
+                    pts.push(to_unit(s, "start point")?);
+                }
+                let m = n.saturating_sub(pts.len());
+                let lhs = maximin_lhs(&mut rng, m, d, &pts);
+                pts.extend(lhs);
+                if pts.is_empty() {
+                    return Err(EgoError::InvalidDesign("n = 0 and no start point".into()));
+                }
+                pts
+            }
+        };
+        Ok(Self {
+            config,
+            d,
+            rng,
+            design: design.into(),
+            pending: None,
+            obs: Vec::new(),
+            gp: None,
+            transform: YTransform::Identity,
+            model_dirty: false,
+            refits_since_full: 0,
+            last_ll_per_point: None,
+            history: Vec::new(),
+            stop: None,
+        })
+    }
+
+    pub fn config(&self) -> &EgoConfig {
+        &self.config
+    }
+
+    pub fn dim(&self) -> usize {
+        self.d
+    }
+
+    /// Number of told evaluations (failed included).
+    pub fn evaluations(&self) -> usize {
+        self.obs.len()
+    }
+
+    pub fn history(&self) -> &[IterationReport] {
+        &self.history
+    }
+
+    pub fn stop_reason(&self) -> Option<&StopReason> {
+        self.stop.as_ref()
+    }
+
+    /// Best successful evaluation (real units, cost).
+    pub fn best(&self) -> Option<(Vec<f64>, f64)> {
+        self.best_index().and_then(|i| {
+            let o = &self.obs[i];
+            o.y.map(|y| (o.x.clone(), y))
+        })
+    }
+
+    /// The current surrogate, once one has been fitted.
+    pub fn model(&self) -> Option<Surrogate<'_>> {
+        self.gp.as_ref().map(|gp| Surrogate {
+            gp,
+            bounds: &self.config.bounds,
+            transform: self.transform,
+        })
+    }
+
+    fn best_index(&self) -> Option<usize> {
+        let mut best: Option<(usize, f64)> = None;
+        for (i, o) in self.obs.iter().enumerate() {
+            if let Some(y) = o.y
+                && best.is_none_or(|(_, b)| y < b)
+            {
+                best = Some((i, y));
+            }
+        }
+        best.map(|b| b.0)
+    }
+
+    fn to_real(&self, u: &[f64]) -> Vec<f64> {
+        u.iter()
+            .zip(&self.config.bounds)
+            .map(|(v, (lo, hi))| lo + v * (hi - lo))
+            .collect()
+    }
+
+    /// The next point to evaluate. Asking again before telling returns the same suggestion.
+    pub fn ask(&mut self) -> Result<Suggestion, EgoError> {
+        if let Some(s) = &self.stop {
+            return Err(EgoError::Stopped(s.clone()));
+        }
+        if let Some(max) = self.config.max_evaluations
+            && self.obs.len() >= max
+        {
+            let reason = StopReason::MaxEvaluations(max);
+            self.stop = Some(reason.clone());
+            return Err(EgoError::Stopped(reason));
+        }
+        if let Some(p) = &self.pending {
+            return Ok(p.suggestion.clone());
+        }
+        if let Some(u) = self.design.pop_front() {
+            let suggestion = Suggestion {
+                x: self.to_real(&u),
+                kind: SuggestionKind::Initial,
+                mean: None,
+                sigma: None,
+                log_ei: None,
+            };
+            self.pending = Some(Pending {
+                suggestion: suggestion.clone(),
+                unit: u,
+            });
+            return Ok(suggestion);
+        }
+        if self.model_dirty || self.gp.is_none() {
+            self.refit()?;
+        }
+        let (unit, mean, sigma, log_ei) = self.propose()?;
+        let suggestion = Suggestion {
+            x: self.to_real(&unit),
+            kind: SuggestionKind::Infill,
+            mean,
+            sigma,
+            log_ei,
+        };
+        self.pending = Some(Pending {
+            suggestion: suggestion.clone(),
+            unit,
+        });
+        Ok(suggestion)
+    }
+
+    /// Record an evaluation. A non-finite `y` is recorded as a failure (see [`Self::tell_failed`]).
+    pub fn tell(&mut self, x: &[f64], y: f64) -> Result<IterationReport, EgoError> {
+        self.record(x, if y.is_finite() { Some(y) } else { None })
+    }
+
+    /// Record a failed evaluation: the point is kept, marked, and modelled with the worst
+    /// successful cost so the search moves away from it.
+    pub fn tell_failed(&mut self, x: &[f64]) -> Result<IterationReport, EgoError> {
+        self.record(x, None)
+    }
+
+    fn record(&mut self, x: &[f64], y: Option<f64>) -> Result<IterationReport, EgoError> {
+        if x.len() != self.d {
+            return Err(EgoError::Dimension {
+                expected: self.d,
+                got: x.len(),
+            });
+        }
+        let mut suggested = None;
+        let unit = match &self.pending {
+            Some(p) if p.suggestion.x.as_slice() == x => {
+                suggested = Some(p.suggestion.kind);
+                p.unit.clone()
+            }
+            _ => unit_of(&self.config.bounds, x)?,
+        };
+        if suggested.is_some() {
+            self.pending = None;
+        }
+        self.obs.push(Observation {
+            unit,
+            x: x.to_vec(),
+            y,
+        });
+        self.model_dirty = true;
+        // Refit as soon as the design is done, so the report and `model()` show the new surrogate.
+        let mut full_refit = false;
+        if self.design.is_empty() && self.pending.is_none() {
+            full_refit = self.refit()?;
+        }
+        let best = self.best();
+        let report = IterationReport {
+            iteration: self.obs.len() - 1,
+            x: x.to_vec(),
+            y: y.unwrap_or(f64::NAN),
+            failed: y.is_none(),
+            suggested,
+            best_x: best.as_ref().map(|b| b.0.clone()),
+            best_y: best.map(|b| b.1),
+            theta: self
+                .gp
+                .as_ref()
+                .map(|g| g.theta().to_vec())
+                .unwrap_or_default(),
+            log_likelihood: self.gp.as_ref().map(|g| g.log_likelihood()),
+            full_refit,
+        };
+        self.history.push(report.clone());
+        Ok(report)
+    }
+
+    /// Training set: failed points get the worst successful cost, near-duplicates are merged
+    /// (mean y) so the correlation matrix stays factorable.
+    fn training_set(&mut self) -> Option<(Vec<Vec<f64>>, Vec<f64>)> {
+        let ys: Vec<f64> = self.obs.iter().filter_map(|o| o.y).collect();
+        if ys.is_empty() {
+            return None;
+        }
+        let y_min = ys.iter().copied().fold(f64::INFINITY, f64::min);
+        let y_max = ys.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        self.transform = if self.config.log_transform {
+            let range = y_max - y_min;
+            let delta = (1e-3 * range).max(1e-12 * y_min.abs().max(1.0));
+            YTransform::Log {
+                offset: y_min - delta,
+            }
+        } else {
+            YTransform::Identity
+        };
+        let mut xs: Vec<Vec<f64>> = Vec::with_capacity(self.obs.len());
+        let mut sums: Vec<(f64, usize)> = Vec::with_capacity(self.obs.len());
+        for o in &self.obs {
+            let t = self.transform.forward(o.y.unwrap_or(y_max));
+            match xs.iter().position(|p| dist2(p, &o.unit) < 1e-20) {
+                Some(i) => {
+                    sums[i].0 += t;
+                    sums[i].1 += 1;
+                }
+                None => {
+                    xs.push(o.unit.clone());
+                    sums.push((t, 1));
+                }
+            }
+        }
+        let y = sums.iter().map(|(s, c)| s / *c as f64).collect();
+        Some((xs, y))
+    }
+
+    fn theta_starts(&mut self, k: usize) -> Vec<Vec<f64>> {
+        let (lo, hi) = (THETA_MIN.ln(), THETA_MAX.ln());
+        latin_hypercube(&mut self.rng, k, self.d)
+            .into_iter()
+            .map(|p| p.iter().map(|u| (lo + u * (hi - lo)).exp()).collect())
+            .collect()
+    }
+
+    /// Refit the surrogate; returns whether a full multistart was run.
+    fn refit(&mut self) -> Result<bool, EgoError> {
+        self.model_dirty = false;
+        let Some((xs, ys)) = self.training_set() else {
+            self.gp = None;
+            return Ok(false);
+        };
+        let data = LikelihoodData::new(self.config.kernel, &xs, &ys)?;
+        let n = data.n();
+        let warm = self.gp.as_ref().map(|g| g.theta().to_vec());
+        let mut full = warm.is_none() || self.refits_since_full + 1 >= self.config.full_refit_every;
+        let mut starts: Vec<Vec<f64>> = Vec::new();
+        if let Some(w) = &warm {
+            starts.push(w.clone());
+        } else {
+            // A mid-range isotropic start besides the Latin hypercube ones.
+            starts.push(vec![1.0; self.d]);
+        }
+        let k = if full {
+            self.config.full_refit_starts
+        } else {
+            self.config.fit_starts
+        };
+        starts.extend(self.theta_starts(k));
+        let max_iter = self.config.fit_max_iter;
+        let mut outcome = Gp::fit(data.clone(), &starts, max_iter)?;
+        let ll = outcome.gp.log_likelihood() / n as f64;
+        if !full
+            && let Some(prev) = self.last_ll_per_point
+            && ll < prev - 0.5
+        {
+            // The warm-started optimum got much worse: the landscape changed, search widely.
+            let more = self.theta_starts(self.config.full_refit_starts);
+            let extra = Gp::fit(data, &more, max_iter)?;
+            if extra.gp.log_likelihood() > outcome.gp.log_likelihood() {
+                outcome = extra;
+            }
+            full = true;
+        }
+        self.refits_since_full = if full { 0 } else { self.refits_since_full + 1 };
+        self.last_ll_per_point = Some(outcome.gp.log_likelihood() / n as f64);
+        self.gp = Some(outcome.gp);
+        Ok(full)
+    }
+
+    /// Acquisition value to maximise (−∞ where undefined) and, on request, its x-gradient.
+    fn acquisition(infill: Infill, gp: &Gp, f_best: f64, u: &[f64]) -> f64 {
+        let Ok((m, s)) = gp.predict(u) else {
+            return f64::NEG_INFINITY;
+        };
+        match infill {
+            Infill::LogEi => log_expected_improvement(m, s, f_best),
+            Infill::Ei => expected_improvement(m, s, f_best),
+            Infill::Lcb { kappa } => -(m - kappa * s),
+        }
+    }
+
+    fn acquisition_grad(
+        infill: Infill,
+        gp: &Gp,
+        f_best: f64,
+        u: &[f64],
+    ) -> Option<(f64, Vec<f64>)> {
+        let p = gp.predict_grad(u).ok()?;
+        let d = u.len();
+        match infill {
+            Infill::Lcb { kappa } => Some((
+                -(p.mean - kappa * p.sd),
+                (0..d).map(|k| -(p.d_mean[k] - kappa * p.d_sd[k])).collect(),
+            )),
+            Infill::LogEi | Infill::Ei => {
+                if p.sd <= 0.0 || !p.sd.is_finite() {
+                    return None;
+                }
+                let z = (f_best - p.mean) / p.sd;
+                // dz/dx = −(dm + z ds)/s
+                let dz: Vec<f64> = (0..d)
+                    .map(|k| -(p.d_mean[k] + z * p.d_sd[k]) / p.sd)
+                    .collect();
+                if infill == Infill::LogEi {
+                    let v = p.sd.ln() + log_h(z);
+                    let r = d_log_h(z);
+                    Some((v, (0..d).map(|k| p.d_sd[k] / p.sd + r * dz[k]).collect()))
+                } else {
+                    let h = norm_pdf(z) + z * norm_cdf(z);
+                    let cdf = norm_cdf(z);
+                    Some((
+                        p.sd * h,
+                        (0..d).map(|k| p.d_sd[k] * h + p.sd * cdf * dz[k]).collect(),
+                    ))
+                }
+            }
+        }
+    }
+
+    /// Choose the next infill point (unit cube) with its mean, sigma (original units) and log EI.
+    #[allow(clippy::type_complexity)]
+    fn propose(&mut self) -> Result<(Vec<f64>, Option<f64>, Option<f64>, Option<f64>), EgoError> {
+        let d = self.d;
+        let existing: Vec<Vec<f64>> = self.obs.iter().map(|o| o.unit.clone()).collect();
+        let min_d2 = self.config.min_distance * self.config.min_distance;
+        let m = self.config.candidates_per_dim * d;
+        // Space-filling candidates: a Halton sequence under a random shift (Cranley–Patterson),
+        // three quarters of them; the rest Gaussian around the incumbent at log-uniform scales,
+        // which is what closes the last digits of the optimum.
+        let primes = first_primes(d);
+        let shift: Vec<f64> = (0..d).map(|_| self.rng.next_f64()).collect();
+        let offset = self.rng.below(1 << 20) as u64;
+        let n_local = if self.gp.is_some() { m / 4 } else { 0 };
+        let mut cands: Vec<Vec<f64>> = (0..(m - n_local))
+            .map(|i| {
+                (0..d)
+                    .map(|k| (radical_inverse(offset + i as u64 + 1, primes[k]) + shift[k]).fract())
+                    .collect()
+            })
+            .collect();
+        let best_unit = self.best_index().map(|i| self.obs[i].unit.clone());
+        if let Some(b) = &best_unit {
+            for _ in 0..n_local {
+                let scale = 10f64.powf(-3.0 + 2.3 * self.rng.next_f64());
+                cands.push(
+                    b.iter()
+                        .map(|v| (v + scale * self.rng.normal()).clamp(0.0, 1.0))
+                        .collect(),
+                );
+            }
+        }
+        let Some(gp) = self.gp.as_ref() else {
+            // No successful evaluation yet: fill space.
+            let pick = cands
+                .iter()
+                .map(|c| min_dist2(c, &existing))
+                .enumerate()
+                .fold(
+                    (0, f64::NEG_INFINITY),
+                    |a, (i, v)| if v > a.1 { (i, v) } else { a },
+                )
+                .0;
+            return Ok((cands.swap_remove(pick), None, None, None));
+        };
+        let infill = self.config.infill;
+        let f_best = gp.y_min();
+        let values: Vec<f64> = cands
+            .par_iter()
+            .map(|c| Self::acquisition(infill, gp, f_best, c))
+            .collect();
+        let mut order: Vec<usize> = (0..cands.len()).collect();
+        order.sort_by(|&a, &b| {
+            let (va, vb) = (nan_low(values[a]), nan_low(values[b]));
+            vb.total_cmp(&va).then(a.cmp(&b))
+        });
+        // Refinement starts: the best few mutually distinct candidates, and the incumbent nudged.
+        let mut starts: Vec<Vec<f64>> = Vec::new();
+        for &i in &order {
+            if starts.len() >= self.config.refine_starts {
+                break;
+            }
+            if values[i].is_finite() && min_dist2(&cands[i], &starts) > 1e-4 {
+                starts.push(cands[i].clone());
+            }
+        }
+        if let Some(b) = &best_unit {
+            for _ in 0..2 {
+                let scale = 10f64.powf(-4.0 + 2.0 * self.rng.next_f64());
+                starts.push(
+                    b.iter()
+                        .map(|v| (v + scale * self.rng.normal()).clamp(0.0, 1.0))
+                        .collect(),
+                );
+            }
+        }
+        let lo = vec![0.0; d];
+        let hi = vec![1.0; d];
+        let max_iter = self.config.refine_max_iter;
+        let refined: Vec<Option<(Vec<f64>, f64)>> = starts
+            .par_iter()
+            .map(|s| {
+                minimize_box(
+                    |u| {
+                        Self::acquisition_grad(infill, gp, f_best, u)
+                            .map(|(v, g)| (-v, g.into_iter().map(|x| -x).collect()))
+                    },
+                    s,
+                    &lo,
+                    &hi,
+                    max_iter,
+                    0.2,
+                )
+                .map(|r| (r.x, -r.f))
+            })
+            .collect();
+        // Pool: refined points first, then candidates; best value not too close to the data.
+        let mut pool: Vec<(f64, Vec<f64>)> = refined
+            .into_iter()
+            .flatten()
+            .map(|(x, v)| (Self::acquisition(infill, gp, f_best, &x).max(nan_low(v)), x))
+            .collect();
+        pool.extend(
+            order
+                .iter()
+                .map(|&i| (nan_low(values[i]), cands[i].clone())),
+        );
+        let mut idx: Vec<usize> = (0..pool.len()).collect();
+        idx.sort_by(|&a, &b| pool[b].0.total_cmp(&pool[a].0).then(a.cmp(&b)));
+        let chosen = idx
+            .iter()
+            .copied()
+            .find(|&i| pool[i].0 > f64::NEG_INFINITY && min_dist2(&pool[i].1, &existing) >= min_d2)
+            .map(|i| pool[i].1.clone())
+            .or_else(|| {
+                // Every scored point is (numerically) on the data: take the largest σ instead.
+                cands
+                    .iter()
+                    .filter(|c| min_dist2(c, &existing) >= min_d2)
+                    .map(|c| (gp.predict(c).map(|p| p.1).unwrap_or(0.0), c))
+                    .fold(None, |a: Option<(f64, &Vec<f64>)>, b| match a {
+                        Some(a) if a.0 >= b.0 => Some(a),
+                        _ => Some(b),
+                    })
+                    .map(|b| b.1.clone())
+            });
+        let Some(unit) = chosen else {
+            return Err(EgoError::InvalidConfig(
+                "no candidate respects min_distance".into(),
+            ));
+        };
+        let (m_t, s_t) = gp.predict(&unit)?;
+        let log_ei = log_expected_improvement(m_t, s_t, f_best);
+        if let Some(frac) = self.config.ei_stop_fraction {
+            let max_ei = log_ei.exp();
+            let threshold = frac * f_best.abs();
+            if max_ei < threshold {
+                let reason = StopReason::ExpectedImprovementBelow { max_ei, threshold };
+                self.stop = Some(reason.clone());
+                return Err(EgoError::Stopped(reason));
+            }
+        }
+        let (mean, sigma) = match self.transform {
+            YTransform::Identity => (m_t, s_t),
+            YTransform::Log { offset } => (m_t.exp() + offset, m_t.exp() * s_t),
+        };
+        Ok((unit, Some(mean), Some(sigma), Some(log_ei)))
+    }
+}
+
+fn nan_low(v: f64) -> f64 {
+    if v.is_nan() { f64::NEG_INFINITY } else { v }
+}
+
+/// Real → unit cube, rejecting non-finite or out-of-bounds coordinates (1e-9 relative slack,
+/// then clamped).
+fn unit_of(bounds: &[(f64, f64)], x: &[f64]) -> Result<Vec<f64>, EgoError> {
+    x.iter()
+        .zip(bounds)
+        .enumerate()
+        .map(|(i, (v, (lo, hi)))| {
+            if !v.is_finite() {
+                return Err(EgoError::NonFiniteX);
+            }
+            let u = (v - lo) / (hi - lo);
+            if !(-1e-9..=1.0 + 1e-9).contains(&u) {
+                return Err(EgoError::OutOfBounds {
+                    index: i,
+                    value: *v,
+                });
+            }
+            Ok(u.clamp(0.0, 1.0))
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn erfc_matches_reference_values() {
+        // Reference values from the C library's erfc.
+        let cases = [
+            (0.5, 0.4795001221869535),
+            (1.5, 0.033894853524689274),
+            (2.5, 0.0004069520174449589),
+            (5.0, 1.5374597944280351e-12),
+            (-1.0, 1.842700792949715),
+        ];
+        for (x, r) in cases {
+            assert!(
+                (erfc(x) / r - 1.0).abs() < 1e-13,
+                "erfc({x}) = {} vs {r}",
+                erfc(x)
+            );
+        }
+    }
+}
