@@ -35,7 +35,7 @@ struct Args {
     #[arg(long)]
     json: bool,
     /// Correlation kernel.
-    #[arg(long, value_enum, default_value = "matern52")]
+    #[arg(long, value_enum, default_value = "se")]
     kernel: KernelArg,
     /// Model the log of the cost.
     #[arg(long)]
@@ -43,6 +43,12 @@ struct Args {
     /// Only the first N seeds (all when omitted).
     #[arg(long)]
     seeds: Option<usize>,
+    /// Every N-th infill is local around the incumbent (0 = never).
+    #[arg(long, default_value_t = 2)]
+    local_every: usize,
+    /// Half-width (unit cube) of the local box.
+    #[arg(long, default_value_t = 0.1)]
+    local_radius: f64,
     /// Print one line per seed.
     #[arg(long)]
     verbose: bool,
@@ -52,6 +58,9 @@ struct RunResult {
     evals_to_tol: Option<usize>,
     best: f64,
     iter_ms: Vec<f64>,
+    ask_ms: Vec<f64>,
+    /// Evaluations to reach gaps 1, 1e-1, 1e-2 (diagnostics).
+    milestones: [Option<usize>; 3],
     trace: Vec<u64>,
 }
 
@@ -86,11 +95,15 @@ fn run(problem: &Problem, args: &Args, seed: u64, design_unit: &[Vec<f64>]) -> R
         KernelArg::Matern52 => Kernel::Matern52,
     };
     config.log_transform = args.log_transform;
+    config.local_every = args.local_every;
+    config.local_radius = args.local_radius;
     let total = design_unit.len() + problem.budget;
     let mut ego = Ego::new(config)?;
     let mut evals_to_tol = None;
     let mut best = f64::INFINITY;
     let mut iter_ms = Vec::new();
+    let mut ask_times = Vec::new();
+    let mut milestones = [None; 3];
     let mut trace = Vec::new();
     let mut last_tell_ms = 0.0;
     for k in 0..total {
@@ -99,12 +112,18 @@ fn run(problem: &Problem, args: &Args, seed: u64, design_unit: &[Vec<f64>]) -> R
         let ask_ms = t0.elapsed().as_secs_f64() * 1e3;
         if s.kind == epas_tuner::optimise::SuggestionKind::Infill {
             iter_ms.push(last_tell_ms + ask_ms);
+            ask_times.push(ask_ms);
         }
         let y = problem.eval(&s.x);
         let t1 = Instant::now();
         let report = ego.tell(&s.x, y)?;
         last_tell_ms = t1.elapsed().as_secs_f64() * 1e3;
         best = best.min(y);
+        for (m, g) in milestones.iter_mut().zip([1.0, 1e-1, 1e-2]) {
+            if m.is_none() && y - problem.f_star <= g {
+                *m = Some(k + 1);
+            }
+        }
         if evals_to_tol.is_none() && problem.solved(y) {
             evals_to_tol = Some(k + 1);
         }
@@ -116,6 +135,8 @@ fn run(problem: &Problem, args: &Args, seed: u64, design_unit: &[Vec<f64>]) -> R
         evals_to_tol,
         best,
         iter_ms,
+        ask_ms: ask_times,
+        milestones,
         trace,
     })
 }
@@ -179,11 +200,13 @@ fn main() -> Result<()> {
         }
         if args.verbose {
             eprintln!(
-                "seed {seed:02}: evals {:>4} best {:.6} (gap {:.2e}) mean {:.2} ms identical {same}",
+                "seed {seed:02}: evals {:>4} best {:.6} (gap {:.2e}) mean {:.2} ms (ask {:.2}) identical {same} gaps 1/.1/.01 at {:?}",
                 a.evals_to_tol.map_or("-".to_string(), |e| e.to_string()),
                 a.best,
                 a.best - problem.f_star,
-                a.iter_ms.iter().sum::<f64>() / a.iter_ms.len().max(1) as f64
+                a.iter_ms.iter().sum::<f64>() / a.iter_ms.len().max(1) as f64,
+                a.ask_ms.iter().sum::<f64>() / a.ask_ms.len().max(1) as f64,
+                a.milestones
             );
         }
         times.extend(a.iter_ms);

@@ -311,6 +311,10 @@ pub struct EgoConfig {
     pub refine_starts: usize,
     /// Quasi-Newton iterations per refinement.
     pub refine_max_iter: usize,
+    /// Every this many infills is a local one (LogEI searched only within `local_radius` of
+    /// the incumbent, unit-cube half-width); 0 disables.
+    pub local_every: usize,
+    pub local_radius: f64,
     /// No proposal closer than this (unit-cube Euclidean distance) to an existing point.
     pub min_distance: f64,
     /// Stop (ask returns [`EgoError::Stopped`]) after this many told evaluations.
@@ -321,7 +325,8 @@ pub struct EgoConfig {
 }
 
 impl EgoConfig {
-    /// Defaults: 2d+1-point design (no start point), Matérn 5/2, LogEI, no log transform.
+    /// Defaults (tuned on the EGO.md benchmark): 2d+1-point design (no start point), SE kernel,
+    /// LogEI, every second infill local, no log transform.
     pub fn new(bounds: Vec<(f64, f64)>, seed: u64) -> Self {
         let d = bounds.len();
         Self {
@@ -331,7 +336,7 @@ impl EgoConfig {
                 start: None,
                 n: 2 * d + 1,
             },
-            kernel: Kernel::Matern52,
+            kernel: Kernel::SquaredExponential,
             infill: Infill::LogEi,
             log_transform: false,
             fit_starts: 1,
@@ -341,6 +346,8 @@ impl EgoConfig {
             candidates_per_dim: 200,
             refine_starts: 4,
             refine_max_iter: 40,
+            local_every: 2,
+            local_radius: 0.1,
             min_distance: 1e-6,
             max_evaluations: None,
             ei_stop_fraction: None,
@@ -507,6 +514,7 @@ pub struct Ego {
     transform: YTransform,
     model_dirty: bool,
     refits_since_full: usize,
+    infills: usize,
     last_ll_per_point: Option<f64>,
     history: Vec<IterationReport>,
     stop: Option<StopReason>,
@@ -585,6 +593,7 @@ impl Ego {
             transform: YTransform::Identity,
             model_dirty: false,
             refits_since_full: 0,
+            infills: 0,
             last_ll_per_point: None,
             history: Vec::new(),
             stop: None,
@@ -906,6 +915,25 @@ impl Ego {
         // Space-filling candidates: a Halton sequence under a random shift (Cranley–Patterson),
         // three quarters of them; the rest Gaussian around the incumbent at log-uniform scales,
         // which is what closes the last digits of the optimum.
+        let best_unit = self.best_index().map(|i| self.obs[i].unit.clone());
+        // Every `local_every`-th infill searches only a box around the incumbent: plain EI
+        // keeps visiting other basins while the incumbent's digits are still open.
+        let every = self.config.local_every;
+        let local = every > 0
+            && self.gp.is_some()
+            && best_unit.is_some()
+            && self.infills % every == every - 1;
+        self.infills += 1;
+        let (blo, bhi): (Vec<f64>, Vec<f64>) = match (&best_unit, local) {
+            (Some(b), true) => {
+                let r = self.config.local_radius;
+                (
+                    b.iter().map(|v| (v - r).max(0.0)).collect(),
+                    b.iter().map(|v| (v + r).min(1.0)).collect(),
+                )
+            }
+            _ => (vec![0.0; d], vec![1.0; d]),
+        };
         let primes = first_primes(d);
         let shift: Vec<f64> = (0..d).map(|_| self.rng.next_f64()).collect();
         let offset = self.rng.below(1 << 20) as u64;
@@ -913,17 +941,21 @@ impl Ego {
         let mut cands: Vec<Vec<f64>> = (0..(m - n_local))
             .map(|i| {
                 (0..d)
-                    .map(|k| (radical_inverse(offset + i as u64 + 1, primes[k]) + shift[k]).fract())
+                    .map(|k| {
+                        let u =
+                            (radical_inverse(offset + i as u64 + 1, primes[k]) + shift[k]).fract();
+                        blo[k] + u * (bhi[k] - blo[k])
+                    })
                     .collect()
             })
             .collect();
-        let best_unit = self.best_index().map(|i| self.obs[i].unit.clone());
         if let Some(b) = &best_unit {
             for _ in 0..n_local {
                 let scale = 10f64.powf(-3.0 + 2.3 * self.rng.next_f64());
                 cands.push(
                     b.iter()
-                        .map(|v| (v + scale * self.rng.normal()).clamp(0.0, 1.0))
+                        .enumerate()
+                        .map(|(k, v)| (v + scale * self.rng.normal()).clamp(blo[k], bhi[k]))
                         .collect(),
                 );
             }
@@ -967,13 +999,13 @@ impl Ego {
                 let scale = 10f64.powf(-4.0 + 2.0 * self.rng.next_f64());
                 starts.push(
                     b.iter()
-                        .map(|v| (v + scale * self.rng.normal()).clamp(0.0, 1.0))
+                        .enumerate()
+                        .map(|(k, v)| (v + scale * self.rng.normal()).clamp(blo[k], bhi[k]))
                         .collect(),
                 );
             }
         }
-        let lo = vec![0.0; d];
-        let hi = vec![1.0; d];
+        let (lo, hi) = (blo, bhi);
         let max_iter = self.config.refine_max_iter;
         let refined: Vec<Option<(Vec<f64>, f64)>> = starts
             .par_iter()

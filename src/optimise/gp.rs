@@ -254,17 +254,13 @@ impl LikelihoodData {
         let theta: Vec<f64> = log_theta.iter().map(|v| v.exp()).collect();
         let f = self.factor(&theta)?;
         let (n, d) = (self.n, self.d);
-        // R⁻¹ from the triangular factor: L⁻¹ then R⁻¹ = L⁻ᵀ L⁻¹.
-        let mut linv = DMatrix::<f64>::identity(n, n);
-        if !f.l.solve_lower_triangular_mut(&mut linv) {
-            return Err(GpError::NotPositiveDefinite { nugget: f.nugget });
-        }
-        let rinv = linv.tr_mul(&linv);
+        let rinv = inverse_from_cholesky(&f.l);
         let mut grad = vec![0.0; d];
         let mut p = 0;
         for i in 0..n {
             for j in (i + 1)..n {
-                let w = f.alpha[i] * f.alpha[j] / f.sigma2 - rinv[(i, j)];
+                // rinv is column-major; (i, j) with i < j is in the upper triangle it fills.
+                let w = f.alpha[i] * f.alpha[j] / f.sigma2 - rinv[i + j * n];
                 let wc = w * f.c_pairs[p];
                 let d2 = &self.pair_d2[p * d..(p + 1) * d];
                 for k in 0..d {
@@ -278,6 +274,39 @@ impl LikelihoodData {
         }
         Ok((f.log_lik, grad))
     }
+}
+
+/// `R⁻¹` from its Cholesky factor `L`, upper triangle only (column-major, `n × n`).
+/// `M = L⁻¹` is built column by column exploiting its triangular shape, then
+/// `(R⁻¹)_ij = Σ_{k ≥ j} M_ki M_kj`: about n³/3 flops instead of a general solve and product,
+/// with contiguous inner loops — this is the hot spot of the likelihood gradient.
+fn inverse_from_cholesky(l: &DMatrix<f64>) -> Vec<f64> {
+    let n = l.nrows();
+    let ls = l.as_slice();
+    let mut m = vec![0.0; n * n];
+    for j in 0..n {
+        let col = &mut m[j * n..(j + 1) * n];
+        col[j] = 1.0;
+        for k in j..n {
+            let xk = col[k] / ls[k + k * n];
+            col[k] = xk;
+            if xk != 0.0 {
+                let lk = &ls[k * n..(k + 1) * n];
+                for i in (k + 1)..n {
+                    col[i] -= lk[i] * xk;
+                }
+            }
+        }
+    }
+    let mut rinv = vec![0.0; n * n];
+    for j in 0..n {
+        let mj = &m[j * n + j..(j + 1) * n];
+        for i in 0..=j {
+            let mi = &m[i * n + j..(i + 1) * n];
+            rinv[i + j * n] = mi.iter().zip(mj).map(|(a, b)| a * b).sum();
+        }
+    }
+    rinv
 }
 
 /// Result of a hyper-parameter fit.
@@ -498,7 +527,7 @@ impl Gp {
         self.l.solve_lower_triangular_unchecked_mut(&mut v);
         // w = R⁻¹ r = L⁻ᵀ v
         let mut w = v.clone();
-        self.l.tr_solve_upper_triangular_unchecked_mut(&mut w);
+        self.l.tr_solve_lower_triangular_unchecked_mut(&mut w);
         let u = 1.0 - self.q.dot(&r);
         let mse_raw = self.sigma2 * (1.0 - v.norm_squared() + u * u / self.sum_q);
         let mse = mse_raw.max(0.0);

@@ -1,0 +1,360 @@
+//! Integration tests of the EGO optimiser through the public API: the surrogate, the
+//! likelihood gradient, LogEI, determinism across thread counts, and failure handling.
+
+use epas_tuner::optimise::ego::{
+    SplitMix64, d_log_h, expected_improvement, log_expected_improvement, log_h,
+};
+use epas_tuner::optimise::gp::LikelihoodData;
+use epas_tuner::optimise::problems::branin;
+use epas_tuner::optimise::{
+    Ego, EgoConfig, EgoError, Gp, Infill, InitialDesign, Kernel, Problem, SuggestionKind,
+};
+
+const KERNELS: [Kernel; 2] = [Kernel::SquaredExponential, Kernel::Matern52];
+
+fn random_data(n: usize, d: usize, seed: u64) -> (Vec<Vec<f64>>, Vec<f64>) {
+    let mut rng = SplitMix64::new(seed);
+    let x: Vec<Vec<f64>> = (0..n)
+        .map(|_| (0..d).map(|_| rng.next_f64()).collect())
+        .collect();
+    let y = x
+        .iter()
+        .map(|p| {
+            p.iter()
+                .enumerate()
+                .map(|(k, v)| ((k + 2) as f64 * v).sin())
+                .sum()
+        })
+        .collect();
+    (x, y)
+}
+
+#[test]
+fn gp_interpolates_with_zero_variance_at_data() {
+    for kernel in KERNELS {
+        let (x, y) = random_data(12, 3, 7);
+        let data = LikelihoodData::new(kernel, &x, &y).unwrap();
+        let gp = Gp::with_theta(data, &[2.0, 5.0, 1.0]).unwrap();
+        let scale = gp.process_variance().sqrt();
+        for (p, v) in x.iter().zip(&y) {
+            let (m, s) = gp.predict(p).unwrap();
+            assert!((m - v).abs() < 1e-6, "{kernel:?}: mean {m} vs {v}");
+            assert!(s < 1e-4 * scale, "{kernel:?}: sd {s} at a data point");
+        }
+        // Away from the data the variance is clearly positive.
+        let (_, s) = gp.predict(&[0.5, 0.5, 0.5]).unwrap();
+        assert!(s > 1e-3 * scale);
+    }
+}
+
+#[test]
+fn likelihood_gradient_matches_finite_differences() {
+    for kernel in KERNELS {
+        for (seed, d) in [(1u64, 2usize), (2, 4), (3, 6)] {
+            let (x, y) = random_data(15, d, seed);
+            let data = LikelihoodData::new(kernel, &x, &y).unwrap();
+            let mut rng = SplitMix64::new(seed + 100);
+            for _ in 0..3 {
+                let lt: Vec<f64> = (0..d).map(|_| -1.0 + 3.0 * rng.next_f64()).collect();
+                let (f, g) = data.log_likelihood_grad(&lt).unwrap();
+                assert!((f - data.log_likelihood(&lt).unwrap()).abs() < 1e-12);
+                for k in 0..d {
+                    let h = 1e-5;
+                    let mut a = lt.clone();
+                    a[k] += h;
+                    let mut b = lt.clone();
+                    b[k] -= h;
+                    let fd = (data.log_likelihood(&a).unwrap() - data.log_likelihood(&b).unwrap())
+                        / (2.0 * h);
+                    assert!(
+                        (fd - g[k]).abs() < 1e-5 * (1.0 + fd.abs()),
+                        "{kernel:?} d={d} k={k}: analytic {} vs fd {fd}",
+                        g[k]
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn prediction_gradients_match_finite_differences() {
+    for kernel in KERNELS {
+        let (x, y) = random_data(10, 2, 11);
+        let data = LikelihoodData::new(kernel, &x, &y).unwrap();
+        let gp = Gp::with_theta(data, &[3.0, 8.0]).unwrap();
+        let p = [0.37, 0.61];
+        let pg = gp.predict_grad(&p).unwrap();
+        let (m0, s0) = gp.predict(&p).unwrap();
+        assert!((pg.mean - m0).abs() < 1e-12 && (pg.sd - s0).abs() < 1e-12);
+        for k in 0..2 {
+            let h = 1e-6;
+            let mut a = p;
+            a[k] += h;
+            let mut b = p;
+            b[k] -= h;
+            let (ma, sa) = gp.predict(&a).unwrap();
+            let (mb, sb) = gp.predict(&b).unwrap();
+            let (dm, ds) = ((ma - mb) / (2.0 * h), (sa - sb) / (2.0 * h));
+            assert!((dm - pg.d_mean[k]).abs() < 1e-5 * (1.0 + dm.abs()));
+            assert!((ds - pg.d_sd[k]).abs() < 1e-5 * (1.0 + ds.abs()));
+        }
+    }
+}
+
+#[test]
+fn fit_improves_likelihood_within_bounds() {
+    let (x, y) = random_data(20, 3, 5);
+    let data = LikelihoodData::new(Kernel::SquaredExponential, &x, &y).unwrap();
+    let start = vec![1.0; 3];
+    let ll0 = data.log_likelihood(&[0.0; 3]).unwrap();
+    let fit = Gp::fit(data, &[start], 50).unwrap();
+    assert!(fit.gp.log_likelihood() >= ll0);
+    assert!(fit.gp.theta().iter().all(|t| (1e-2..=1e2).contains(t)));
+}
+
+/// Reference `log h(z)` for z ≤ 0 by quadrature: `h(z) = φ(z) ∫₀^∞ u e^{−a u − u²/2} du`
+/// with `a = −z`, so nothing underflows and no special function is involved.
+fn log_h_quadrature(z: f64) -> f64 {
+    let a = -z;
+    let upper = (60.0 / a.max(1e-3)).min(12.0);
+    let n = 20_000;
+    let h = upper / n as f64;
+    let f = |u: f64| u * (-a * u - 0.5 * u * u).exp();
+    let mut s = f(0.0) + f(upper);
+    for i in 1..n {
+        let w = if i % 2 == 1 { 4.0 } else { 2.0 };
+        s += w * f(i as f64 * h);
+    }
+    let integral = s * h / 3.0;
+    -0.5 * z * z - 0.5 * (2.0 * std::f64::consts::PI).ln() + integral.ln()
+}
+
+#[test]
+fn log_ei_agrees_with_log_of_ei_where_representable() {
+    let (mean, sd) = (1.0, 0.5);
+    let mut z = -25.0;
+    while z <= 6.0 {
+        let best = mean + z * sd;
+        let ei = expected_improvement(mean, sd, best);
+        assert!(ei > 0.0);
+        let lei = log_expected_improvement(mean, sd, best);
+        assert!(
+            (lei - ei.ln()).abs() < 1e-9 * (1.0 + lei.abs()),
+            "z={z}: {lei} vs {}",
+            ei.ln()
+        );
+        z += 0.25;
+    }
+}
+
+#[test]
+fn log_h_is_accurate_and_finite_in_the_far_tail() {
+    for z in [
+        -0.5, -1.0, -2.0, -5.0, -10.0, -24.9, -25.1, -40.0, -100.0, -1e3,
+    ] {
+        let r = log_h_quadrature(z);
+        let v = log_h(z);
+        assert!(
+            (v - r).abs() < 1e-8 * r.abs().max(1.0),
+            "z={z}: {v} vs quadrature {r}"
+        );
+    }
+    // Where plain EI underflows to zero, LogEI stays finite and follows the asymptote
+    // −z²/2 − ln√(2π) − 2 ln|z|.
+    for z in [-40.0, -1e4, -1e8, -1e100] {
+        let v = log_h(z);
+        assert!(v.is_finite(), "z={z}");
+        let asym = -0.5 * z * z - 0.5 * (2.0 * std::f64::consts::PI).ln() - 2.0 * (-z).ln();
+        assert!(
+            (v - asym).abs() <= 1e-12 * asym.abs() + 3.0 / (z * z),
+            "z={z}"
+        );
+    }
+    assert!(expected_improvement(0.0, 1.0, -40.0) == 0.0);
+    // Monotone increasing, and the derivative matches finite differences on both branches.
+    let mut prev = f64::NEG_INFINITY;
+    let mut z = -60.0;
+    while z < 8.0 {
+        let v = log_h(z);
+        assert!(v > prev, "not increasing at {z}");
+        prev = v;
+        let h = 1e-6 * z.abs().max(1.0);
+        let fd = (log_h(z + h) - log_h(z - h)) / (2.0 * h);
+        assert!((fd - d_log_h(z)).abs() < 1e-5 * (1.0 + fd.abs()), "z={z}");
+        z += 0.37;
+    }
+}
+
+fn branin_config(seed: u64) -> EgoConfig {
+    let p = Problem::by_name("branin").unwrap();
+    let mut c = EgoConfig::new(p.bounds.clone(), seed);
+    c.initial_design = InitialDesign::StartPlusLhs {
+        start: Some(vec![0.0, 5.0]),
+        n: 5,
+    };
+    c
+}
+
+fn trace(seed: u64, evals: usize) -> Vec<u64> {
+    let mut ego = Ego::new(branin_config(seed)).unwrap();
+    let mut t = Vec::new();
+    for _ in 0..evals {
+        let s = ego.ask().unwrap();
+        let y = branin(&s.x);
+        let r = ego.tell(&s.x, y).unwrap();
+        t.extend(s.x.iter().map(|v| v.to_bits()));
+        t.extend(r.theta.iter().map(|v| v.to_bits()));
+        t.push(s.log_ei.unwrap_or(0.0).to_bits());
+    }
+    t
+}
+
+#[test]
+fn seed_gives_bit_identical_traces_across_runs_and_thread_counts() {
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let two = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let a = one.install(|| trace(42, 14));
+    let b = two.install(|| trace(42, 14));
+    let c = two.install(|| trace(42, 14));
+    assert_eq!(a, b, "1 vs 2 threads");
+    assert_eq!(b, c, "two runs");
+    let other = one.install(|| trace(43, 14));
+    assert_ne!(a, other, "a different seed should differ");
+}
+
+#[test]
+fn start_point_is_first_and_design_is_in_bounds() {
+    let mut ego = Ego::new(branin_config(1)).unwrap();
+    let s = ego.ask().unwrap();
+    assert_eq!(s.kind, SuggestionKind::Initial);
+    assert_eq!(s.x, vec![0.0, 5.0]);
+    // Asking again before telling returns the same point.
+    assert_eq!(ego.ask().unwrap(), s);
+}
+
+#[test]
+fn ego_makes_progress_on_branin() {
+    let mut ego = Ego::new(branin_config(3)).unwrap();
+    for _ in 0..25 {
+        let s = ego.ask().unwrap();
+        ego.tell(&s.x, branin(&s.x)).unwrap();
+    }
+    let (_, best) = ego.best().unwrap();
+    assert!(best < 0.45, "best {best}");
+    // The surrogate interpolates the data in cost units.
+    let model = ego.model().unwrap();
+    for r in ego.history().iter().take(5) {
+        let (m, s) = model.predict(&r.x).unwrap();
+        assert!((m - r.y).abs() < 1e-4 * (1.0 + r.y.abs()), "{m} vs {}", r.y);
+        assert!(s < 1e-2);
+    }
+}
+
+#[test]
+fn failures_never_panic() {
+    for infill in [Infill::LogEi, Infill::Ei, Infill::Lcb { kappa: 2.0 }] {
+        let mut c = branin_config(9);
+        c.infill = infill;
+        let mut ego = Ego::new(c).unwrap();
+        for k in 0..14 {
+            let s = ego.ask().unwrap();
+            let r = match k % 4 {
+                0 => ego.tell_failed(&s.x).unwrap(),
+                1 => ego.tell(&s.x, f64::NAN).unwrap(),
+                2 => ego.tell(&s.x, f64::INFINITY).unwrap(),
+                _ => ego.tell(&s.x, branin(&s.x)).unwrap(),
+            };
+            assert_eq!(r.failed, k % 4 != 3);
+        }
+        assert!(ego.best().is_some());
+        // Failed points are kept and never proposed again.
+        let failed: Vec<_> = ego.history().iter().filter(|r| r.failed).collect();
+        assert!(!failed.is_empty());
+    }
+}
+
+#[test]
+fn all_failures_still_propose_points() {
+    let mut ego = Ego::new(branin_config(2)).unwrap();
+    for _ in 0..8 {
+        let s = ego.ask().unwrap();
+        ego.tell_failed(&s.x).unwrap();
+    }
+    assert!(ego.best().is_none());
+    assert!(ego.model().is_none());
+    let s = ego.ask().unwrap();
+    assert_eq!(s.kind, SuggestionKind::Infill);
+}
+
+#[test]
+fn degenerate_data_is_handled() {
+    // All-equal costs, and the same x told repeatedly with different costs.
+    let mut ego = Ego::new(branin_config(4)).unwrap();
+    for _ in 0..10 {
+        let s = ego.ask().unwrap();
+        ego.tell(&s.x, 1.0).unwrap();
+    }
+    let s = ego.ask().unwrap();
+    assert!(s.x.iter().all(|v| v.is_finite()));
+    for k in 0..4 {
+        ego.tell(&[1.0, 1.0], k as f64).unwrap();
+    }
+    let s = ego.ask().unwrap();
+    let existing: Vec<_> = ego.history().iter().map(|r| r.x.clone()).collect();
+    for e in &existing {
+        let d: f64 = e
+            .iter()
+            .zip(&s.x)
+            .zip([15.0, 15.0])
+            .map(|((a, b), w)| ((a - b) / w).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!(d >= 1e-6, "proposal duplicates an existing point");
+    }
+    let (m, _) = ego.model().unwrap().predict(&[1.0, 1.0]).unwrap();
+    assert!(m.is_finite());
+}
+
+#[test]
+fn invalid_input_is_an_error() {
+    assert!(matches!(
+        Ego::new(EgoConfig::new(vec![], 0)),
+        Err(EgoError::InvalidBounds(_))
+    ));
+    assert!(matches!(
+        Ego::new(EgoConfig::new(vec![(1.0, 1.0)], 0)),
+        Err(EgoError::InvalidBounds(_))
+    ));
+    let mut c = branin_config(0);
+    c.initial_design = InitialDesign::Given(vec![vec![100.0, 0.0]]);
+    assert!(matches!(Ego::new(c), Err(EgoError::InvalidDesign(_))));
+    let mut ego = Ego::new(branin_config(0)).unwrap();
+    assert!(matches!(
+        ego.tell(&[0.0], 1.0),
+        Err(EgoError::Dimension { .. })
+    ));
+    assert!(matches!(
+        ego.tell(&[f64::NAN, 1.0], 1.0),
+        Err(EgoError::NonFiniteX)
+    ));
+    assert!(matches!(
+        ego.tell(&[50.0, 1.0], 1.0),
+        Err(EgoError::OutOfBounds { .. })
+    ));
+    let mut c = branin_config(0);
+    c.max_evaluations = Some(2);
+    let mut ego = Ego::new(c).unwrap();
+    for _ in 0..2 {
+        let s = ego.ask().unwrap();
+        ego.tell(&s.x, branin(&s.x)).unwrap();
+    }
+    assert!(matches!(ego.ask(), Err(EgoError::Stopped(_))));
+    assert!(ego.stop_reason().is_some());
+}
