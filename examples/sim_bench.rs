@@ -1,3 +1,4 @@
+<<<<<<< HEAD
 //! Benchmark of the simulation core (DESIGN.md §5): the median cost of one 1 ms step of the
 //! full plant + ECU, and of a 30 s on-centre weave at 100 km/h, on one thread.
 //!
@@ -74,3 +75,6 @@ fn main() -> anyhow::Result<()> {
     }
     Ok(())
 }
+=======
+fn main() {}
+>>>>>>> ego

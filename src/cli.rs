@@ -97,6 +97,35 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// One-at-a-time sensitivity of every metric to the ECU functions (seed eq. 3, Figure 12).
+    Sensitivity {
+        #[arg(long)]
+        preset: Option<PathBuf>,
+        /// A sensitivity spec (JSON: params with min/max, steps); default: the paper's set.
+        #[arg(long)]
+        spec: Option<PathBuf>,
+        /// Points per parameter (overrides the spec).
+        #[arg(long)]
+        steps: Option<usize>,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run an EGO study (default: the seed's three-step process on T9, T10, T1) and write the
+    /// tuned preset.
+    Optimise {
+        #[arg(long)]
+        preset: Option<PathBuf>,
+        /// A study file (JSON, `"kind": "optimisation"` or `"three_step"`).
+        #[arg(long)]
+        study: Option<PathBuf>,
+        /// The tuned preset; the full history goes beside it as FILE.history.json.
+        #[arg(long)]
+        out: PathBuf,
+        /// Print the whole result (steps, weights, history) as JSON on stdout; progress goes
+        /// to stderr.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -140,6 +169,18 @@ pub fn run() -> i32 {
         }
     };
     let result = match cli.command {
+        Some(Command::Sensitivity {
+            preset,
+            spec,
+            steps,
+            json,
+        }) => sensitivity_cmd(preset.as_deref(), spec.as_deref(), steps, json),
+        Some(Command::Optimise {
+            preset,
+            study,
+            out,
+            json,
+        }) => optimise_cmd(preset.as_deref(), study.as_deref(), &out, json),
         None => gui(None),
         Some(Command::Gui { preset }) => gui(preset),
         Some(Command::Evaluate { preset, json, out }) => {
@@ -515,5 +556,205 @@ fn measure_cmd(
     } else {
         print_table(&rows);
     }
+    Ok(())
+}
+
+/// Reads a JSON file into `T`, naming the file and the field path of any problem.
+fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, Failure> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| bad(anyhow!("{}: cannot read: {e}", path.display())))?;
+    let mut de = serde_json::Deserializer::from_str(&text);
+    serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let at = e.path().to_string();
+        bad(anyhow!("{}: at `{at}`: {}", path.display(), e.into_inner()))
+    })
+}
+
+fn sensitivity_cmd(
+    preset: Option<&Path>,
+    spec: Option<&Path>,
+    steps: Option<usize>,
+    json: bool,
+) -> CliResult {
+    use epas_tuner::optimise::sensitivity::{SensitivitySpec, run_sensitivity};
+    let setup = load(preset)?;
+    let mut spec: SensitivitySpec = match spec {
+        Some(p) => read_json(p)?,
+        None => SensitivitySpec::paper(),
+    };
+    if let Some(n) = steps {
+        spec.steps = n;
+    }
+    if spec.steps < 2 {
+        return Err(bad(anyhow!(
+            "--steps = {}: expected at least 2",
+            spec.steps
+        )));
+    }
+    let options = EvalOptions {
+        base_dir: base_dir(preset),
+        ..EvalOptions::default()
+    };
+    let table = run_sensitivity(&setup, &spec, &options, &|done, total| {
+        if !json {
+            eprint!("\r{done}/{total} evaluations");
+        }
+    })
+    .map_err(runtime)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&table).map_err(runtime)?);
+        return Ok(());
+    }
+    eprintln!();
+    print!("{:<6}", "metric");
+    for row in &table.rows {
+        print!(" {:>12}", truncate(row.param.display_name(), 12));
+    }
+    println!();
+    for (k, def) in epas_tuner::metrics::catalogue::CATALOGUE.iter().enumerate() {
+        print!("{:<6}", def.id);
+        for row in &table.rows {
+            let cell = &row.cells[k];
+            match cell.change_pct {
+                Some(c) => print!(" {:>11.1}%", c),
+                None => print!(" {:>12}", "n/a"),
+            }
+        }
+        println!();
+    }
+    println!(
+        "% change = (max/min − 1)·100 over each parameter's range (seed eq. 3 gives max/min·100); n/a: refused somewhere or sign change"
+    );
+    for row in &table.rows {
+        println!(
+            "  {}: {} from {} to {} in {} steps",
+            row.param.display_name(),
+            row.param.path,
+            row.param.min,
+            row.param.max,
+            row.values.len()
+        );
+    }
+    Ok(())
+}
+
+fn truncate(s: &str, n: usize) -> String {
+    s.chars().take(n).collect()
+}
+
+fn optimise_cmd(preset: Option<&Path>, study: Option<&Path>, out: &Path, json: bool) -> CliResult {
+    use epas_tuner::optimise::study::{StudyEvent, StudySpec, ThreeStepSpec, run_study};
+    use epas_tuner::setup::load::save_setup_atomic;
+    let setup = load(preset)?;
+    let spec: StudySpec = match study {
+        Some(p) => read_json(p)?,
+        None => StudySpec::ThreeStep(ThreeStepSpec::paper()),
+    };
+    let options = EvalOptions {
+        base_dir: base_dir(preset),
+        ..EvalOptions::default()
+    };
+    let started = std::time::Instant::now();
+    let progress = |event: StudyEvent| {
+        let line = match event {
+            StudyEvent::StepStarted { step, params } => {
+                format!("== step {step}: {}", params.join(", "))
+            }
+            StudyEvent::Iteration { record, .. } => {
+                let x: Vec<String> = record.x.iter().map(|v| format!("{v:.5}")).collect();
+                let cost = record.cost.map_or_else(
+                    || format!("failed ({})", record.failure.clone().unwrap_or_default()),
+                    |c| format!("{c:.5}"),
+                );
+                let best = record
+                    .best_cost
+                    .map_or_else(|| "-".to_string(), |c| format!("{c:.5}"));
+                format!(
+                    "step {:<10} iter {:>3}  x [{}]  cost {cost}  best {best}",
+                    record.step,
+                    record.iteration,
+                    x.join(", ")
+                )
+            }
+            StudyEvent::StepFinished {
+                step,
+                best_x,
+                best_cost,
+            } => {
+                format!("== {step} done: best x {best_x:?}, cost {best_cost:?}")
+            }
+        };
+        if json {
+            eprintln!("{line}")
+        } else {
+            println!("{line}")
+        }
+    };
+    let result = run_study(&setup, &spec, &options, &progress).map_err(runtime)?;
+    save_setup_atomic(&result.tuned, out).map_err(runtime)?;
+    let history_path = out.with_extension("history.json");
+    write_atomic(
+        &history_path,
+        &serde_json::to_string_pretty(&result).map_err(runtime)?,
+    )
+    .map_err(runtime)?;
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&result).map_err(runtime)?
+        );
+        return Ok(());
+    }
+    println!();
+    for step in &result.steps {
+        let x: Vec<String> = step
+            .params
+            .iter()
+            .zip(&step.best_x)
+            .map(|(p, v)| format!("{} = {v:.4}", p.display_name()))
+            .collect();
+        println!(
+            "{:<12} {}  cost {}",
+            step.step,
+            x.join(", "),
+            step.best_cost.map_or("-".into(), |c| format!("{c:.5}"))
+        );
+        for m in &step.best_metrics {
+            let v = m.value.map_or("refused".into(), |v| format!("{v:.4}"));
+            let range = match (m.target_min, m.target_max) {
+                (Some(a), Some(b)) => format!("[{a}, {b}]"),
+                _ => "-".into(),
+            };
+            let within = match m.within {
+                Some(true) => "within",
+                Some(false) => "OUTSIDE",
+                None => "",
+            };
+            let dev = m
+                .deviation_pct
+                .map_or(String::new(), |d| format!("{d:+.2} % from the middle"));
+            println!("    {:<4} {v:>10} {range:<14} {within:<8} {dev}", m.id);
+        }
+    }
+    if !result.weights.is_empty() {
+        let w: Vec<String> = result
+            .weights
+            .iter()
+            .map(|w| format!("ω_{} = {:.4}", w.id, w.weight))
+            .collect();
+        println!("eq. 7 weights: {}", w.join(", "));
+    }
+    println!(
+        "{} evaluations in {:.1} s{}; tuned preset: {}; history: {}",
+        result.evaluations,
+        started.elapsed().as_secs_f64(),
+        if result.stopped {
+            " (stopped early)"
+        } else {
+            ""
+        },
+        out.display(),
+        history_path.display()
+    );
     Ok(())
 }

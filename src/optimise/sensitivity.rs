@@ -1,0 +1,208 @@
+//! One-at-a-time sensitivity analysis (seed eq. 3, Figures 11 and 12): each parameter is swept
+//! from its minimum to its maximum in N steps, all else at the preset's values, and each
+//! metric's spread is reported as Δ = max/min·100 and as the change (max/min − 1)·100 %.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::space::{ParamSpec, apply};
+use crate::evaluation::{Cancel, EvalOptions, Evaluation, evaluate};
+use crate::metrics::catalogue::CATALOGUE;
+use crate::setup::Setup;
+
+/// What to sweep.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensitivitySpec {
+    /// Parameters with their minimum and maximum (the start value is not used).
+    pub params: Vec<ParamSpec>,
+    /// Points per parameter, both ends included (≥ 2).
+    pub steps: usize,
+}
+
+impl SensitivitySpec {
+    /// The seed's three functions: BST (×0…2, Figure 11), active return and active damping.
+    pub fn paper() -> Self {
+        let p = |path: &str, label: &str, min: f64, max: f64| {
+            ParamSpec::new(path, label, min, max, None)
+        };
+        Self {
+            params: vec![
+                p("ecu.bst.gain", "1.1 BST factor", 0.0, 2.0),
+                p("ecu.active_return.gain", "2.1 return gain", 0.0, 4.0),
+                p(
+                    "ecu.active_return.fade_torque_nm",
+                    "2.2 return fade torque",
+                    0.5,
+                    4.0,
+                ),
+                p(
+                    "ecu.active_return.max_torque_nm",
+                    "2.3 return torque limit",
+                    0.5,
+                    4.0,
+                ),
+                p(
+                    "ecu.active_return.rate_damping_nms_per_rad",
+                    "2.4 return rate damping",
+                    0.0,
+                    0.5,
+                ),
+                p("ecu.active_damping.gain", "3.1 damping gain", 0.0, 4.0),
+                p(
+                    "ecu.active_damping.fade_torque_nm",
+                    "3.2 damping fade torque",
+                    0.5,
+                    4.0,
+                ),
+            ],
+            steps: 5,
+        }
+    }
+}
+
+/// One metric's spread over one parameter's sweep.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SensitivityCell {
+    pub metric: String,
+    /// Seed eq. 3: max/min·100 [%] (100 = no effect). `None` when refused at some point or
+    /// when the metric changes sign (a ratio is then meaningless).
+    pub delta_pct: Option<f64>,
+    /// (max/min − 1)·100 [%], the "% change" of Figure 12.
+    pub change_pct: Option<f64>,
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    pub note: Option<String>,
+}
+
+/// One row of the table: a parameter and its effect on every metric.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SensitivityRow {
+    pub param: ParamSpec,
+    pub values: Vec<f64>,
+    pub cells: Vec<SensitivityCell>,
+}
+
+/// The table of Figure 12.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SensitivityTable {
+    pub rows: Vec<SensitivityRow>,
+    pub evaluations: usize,
+}
+
+/// Why a sensitivity run failed as a whole.
+#[derive(Debug, thiserror::Error)]
+pub enum SensitivityError {
+    #[error("sensitivity: {0}")]
+    Invalid(String),
+    #[error("sensitivity cancelled")]
+    Cancelled,
+}
+
+fn cell(metric: &str, samples: &[Option<f64>]) -> SensitivityCell {
+    let empty = |note: String| SensitivityCell {
+        metric: metric.to_string(),
+        delta_pct: None,
+        change_pct: None,
+        min: None,
+        max: None,
+        note: Some(note),
+    };
+    let Some(values) = samples.iter().copied().collect::<Option<Vec<f64>>>() else {
+        let refused = samples.iter().filter(|v| v.is_none()).count();
+        return empty(format!("refused at {refused} of {} points", samples.len()));
+    };
+    let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let mut c = SensitivityCell {
+        metric: metric.to_string(),
+        delta_pct: None,
+        change_pct: None,
+        min: Some(lo),
+        max: Some(hi),
+        note: None,
+    };
+    if lo > 0.0 || hi < 0.0 {
+        // Same sign throughout: the ratio of magnitudes.
+        let (small, large) = if lo > 0.0 {
+            (lo, hi)
+        } else {
+            (hi.abs(), lo.abs())
+        };
+        c.delta_pct = Some(large / small * 100.0);
+        c.change_pct = Some((large / small - 1.0) * 100.0);
+    } else {
+        c.note = Some("changes sign (or reaches 0): eq. 3 is undefined".into());
+    }
+    c
+}
+
+/// Sweeps every parameter of `spec` (its points in parallel, reduced in order).
+pub fn run_sensitivity(
+    setup: &Setup,
+    spec: &SensitivitySpec,
+    base: &EvalOptions,
+    on_point: &(dyn Fn(usize, usize) + Sync),
+) -> Result<SensitivityTable, SensitivityError> {
+    if spec.steps < 2 {
+        return Err(SensitivityError::Invalid(format!(
+            "steps = {}: at least 2 are needed",
+            spec.steps
+        )));
+    }
+    let total = spec.params.len() * spec.steps;
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let cancel: &Cancel = &base.cancel;
+    let mut rows = Vec::new();
+    for p in &spec.params {
+        if !(p.min.is_finite() && p.max.is_finite() && p.min <= p.max) {
+            return Err(SensitivityError::Invalid(format!(
+                "{}: bounds [{}, {}]",
+                p.path, p.min, p.max
+            )));
+        }
+        let values: Vec<f64> = (0..spec.steps)
+            .map(|k| p.min + (p.max - p.min) * k as f64 / (spec.steps - 1) as f64)
+            .collect();
+        let evals: Vec<Result<Evaluation, String>> = values
+            .par_iter()
+            .map(|v| {
+                let r = apply(setup, std::slice::from_ref(p), &[*v])
+                    .map_err(|e| e.to_string())
+                    .and_then(|s| evaluate(&s, base, &|_| {}).map_err(|e| e.to_string()));
+                on_point(
+                    done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1,
+                    total,
+                );
+                r
+            })
+            .collect();
+        if cancel.is_cancelled() {
+            return Err(SensitivityError::Cancelled);
+        }
+        let cells = CATALOGUE
+            .iter()
+            .map(|def| {
+                let samples: Vec<Option<f64>> = evals
+                    .iter()
+                    .map(|e| {
+                        e.as_ref()
+                            .ok()
+                            .and_then(|e| e.metrics.iter().find(|m| m.id == def.id))
+                            .and_then(|m| m.value)
+                    })
+                    .collect();
+                cell(def.id, &samples)
+            })
+            .collect();
+        rows.push(SensitivityRow {
+            param: p.clone(),
+            values,
+            cells,
+        });
+    }
+    Ok(SensitivityTable {
+        rows,
+        evaluations: total,
+    })
+}

@@ -1,0 +1,116 @@
+//! Parameter spaces: named setup parameters (by their stable path, e.g. `ecu.bst.curves[5].a`)
+//! with box bounds and a start value, and how a point of the space is applied to a setup.
+
+use serde::{Deserialize, Serialize};
+
+use crate::setup::Setup;
+use crate::setup::load::{SetupError, get_param, set_param};
+
+/// One optimisation parameter.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParamSpec {
+    /// Stable path into the setup, e.g. `ecu.active_damping.gain`.
+    pub path: String,
+    /// Short label for tables and plots, e.g. "A".
+    #[serde(default)]
+    pub label: String,
+    pub min: f64,
+    pub max: f64,
+    /// Start point; `None` takes the setup's current value (clamped into the box).
+    #[serde(default)]
+    pub start: Option<f64>,
+}
+
+impl ParamSpec {
+    /// A parameter with a label and bounds.
+    pub fn new(path: &str, label: &str, min: f64, max: f64, start: Option<f64>) -> Self {
+        Self {
+            path: path.to_string(),
+            label: label.to_string(),
+            min,
+            max,
+            start,
+        }
+    }
+
+    /// The label, or the path when no label was given.
+    pub fn display_name(&self) -> &str {
+        if self.label.is_empty() {
+            &self.path
+        } else {
+            &self.label
+        }
+    }
+}
+
+/// The BST curve the seed paper optimised: V5, the 100 km/h curve of the default preset.
+pub const PAPER_BST_CURVE: usize = 5;
+
+/// The seed's box (Table 3): A ∈ [0.1, 0.4], B ∈ [0.25, 0.4], start (0.2864, 0.3421), on the
+/// power-law BST curve `curve` (driver torque = A·F_rack^B, see README).
+pub fn paper_bst_space(curve: usize) -> Vec<ParamSpec> {
+    vec![
+        ParamSpec::new(
+            &format!("ecu.bst.curves[{curve}].a"),
+            "A",
+            0.1,
+            0.4,
+            Some(0.2864),
+        ),
+        ParamSpec::new(
+            &format!("ecu.bst.curves[{curve}].b"),
+            "B",
+            0.25,
+            0.4,
+            Some(0.3421),
+        ),
+    ]
+}
+
+/// The overall active-damping gain, the seed's "next parameter" of the global step.
+pub fn active_damping_space() -> Vec<ParamSpec> {
+    vec![ParamSpec::new(
+        "ecu.active_damping.gain",
+        "damping gain",
+        0.0,
+        8.0,
+        None,
+    )]
+}
+
+/// The overall active-return gain.
+pub fn active_return_space() -> Vec<ParamSpec> {
+    vec![ParamSpec::new(
+        "ecu.active_return.gain",
+        "return gain",
+        0.0,
+        4.0,
+        None,
+    )]
+}
+
+/// Checks the bounds and returns the start point (clamped into the box).
+pub fn start_point(setup: &Setup, space: &[ParamSpec]) -> Result<Vec<f64>, SetupError> {
+    let mut x = Vec::with_capacity(space.len());
+    for p in space {
+        if !(p.min.is_finite() && p.max.is_finite() && p.min < p.max) {
+            return Err(SetupError::Param {
+                path: p.path.clone(),
+                problem: format!("bounds [{}, {}] are not an interval", p.min, p.max),
+            });
+        }
+        let current = get_param(setup, &p.path)?;
+        x.push(p.start.unwrap_or(current).clamp(p.min, p.max));
+    }
+    Ok(x)
+}
+
+/// The setup with the point `x` applied (validated).
+pub fn apply(setup: &Setup, space: &[ParamSpec], x: &[f64]) -> Result<Setup, SetupError> {
+    let mut s = setup.clone();
+    for (p, v) in space.iter().zip(x) {
+        s = set_param(&s, &p.path, *v)?;
+    }
+    Ok(s)
+}

@@ -1,0 +1,546 @@
+//! Studies: an EGO optimisation of named setup parameters against metric targets (seed eq. 4),
+//! and the seed's three-step process (single metric → weights by eq. 7 → multiple metrics by
+//! eq. 8 → global, the next parameter). A study is data (JSON); its result is the tuned setup
+//! plus the full iteration history.
+
+use serde::{Deserialize, Serialize};
+
+use super::ego::{Ego, EgoConfig, EgoError, InitialDesign};
+use super::space::{
+    PAPER_BST_CURVE, ParamSpec, active_damping_space, apply, paper_bst_space, start_point,
+};
+use crate::evaluation::{Cancel, EvalOptions, Evaluation, evaluate, groups_for_metrics};
+use crate::setup::Setup;
+use crate::setup::load::SetupError;
+
+/// One metric of a cost function with its weight ω.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MetricWeight {
+    pub id: String,
+    #[serde(default = "one")]
+    pub weight: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// One EGO optimisation: parameters, weighted metrics, evaluation budget.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OptimisationSpec {
+    #[serde(default)]
+    pub name: String,
+    pub params: Vec<ParamSpec>,
+    pub metrics: Vec<MetricWeight>,
+    /// Evaluations in all, initial design included.
+    pub budget: usize,
+    #[serde(default)]
+    pub seed: u64,
+}
+
+/// The seed's three-step process.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ThreeStepSpec {
+    /// The metrics (seed: torque deadband T9, torque build-up T10, friction feel T1).
+    pub metrics: Vec<String>,
+    /// The BST parameters of steps i–ii (seed: A and B of curve V5).
+    pub bst: Vec<ParamSpec>,
+    /// Index in `bst` of the parameter the eq. 7 weights differentiate by (seed: A).
+    pub weight_param: usize,
+    /// Relative finite-difference step of eq. 7, as a fraction of that parameter's range.
+    pub weight_step: f64,
+    /// The "next" parameter(s) of the global step (seed: active damping).
+    pub next: Vec<ParamSpec>,
+    pub budget_single: usize,
+    pub budget_multi: usize,
+    pub budget_global: usize,
+    #[serde(default)]
+    pub seed: u64,
+}
+
+impl ThreeStepSpec {
+    /// The paper's process on T9, T10, T1 over (A, B) of V5, then active damping.
+    pub fn paper() -> Self {
+        Self {
+            metrics: vec!["T9".into(), "T10".into(), "T1".into()],
+            bst: paper_bst_space(PAPER_BST_CURVE),
+            weight_param: 0,
+            weight_step: 0.02,
+            next: active_damping_space(),
+            budget_single: 24,
+            budget_multi: 30,
+            budget_global: 12,
+            seed: 1,
+        }
+    }
+}
+
+/// A study file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum StudySpec {
+    Optimisation(OptimisationSpec),
+    ThreeStep(ThreeStepSpec),
+}
+
+/// Why a study could not run (a failing evaluation is not one: it is told as a failure).
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    #[error("study: {0}")]
+    Invalid(String),
+    #[error("study parameter: {0}")]
+    Param(#[from] SetupError),
+    #[error("optimiser: {0}")]
+    Ego(#[from] EgoError),
+    #[error("study cancelled")]
+    Cancelled,
+}
+
+/// One evaluated point of a step.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct IterationRecord {
+    pub step: String,
+    pub iteration: usize,
+    pub x: Vec<f64>,
+    /// `None` when the evaluation failed or a metric was refused (told as a failure).
+    pub cost: Option<f64>,
+    pub best_cost: Option<f64>,
+    /// The study metrics at this point (`None` = refused).
+    pub metrics: Vec<(String, Option<f64>)>,
+    /// Surrogate correlation parameters after this point.
+    pub theta: Vec<f64>,
+    pub failure: Option<String>,
+}
+
+/// The surrogate's mean over a 2-D parameter box, for the GUI's heat map.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SurrogateGrid {
+    pub x_range: (f64, f64),
+    pub y_range: (f64, f64),
+    /// Points per side.
+    pub n: usize,
+    /// Row-major, y outer, x inner; `NaN` where the prediction failed.
+    pub mean: Vec<f64>,
+}
+
+/// What a study reports while it runs.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StudyEvent {
+    StepStarted {
+        step: String,
+        params: Vec<String>,
+    },
+    Iteration {
+        record: IterationRecord,
+        surrogate: Option<SurrogateGrid>,
+    },
+    StepFinished {
+        step: String,
+        best_x: Vec<f64>,
+        best_cost: Option<f64>,
+    },
+}
+
+/// The outcome of one step.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StepResult {
+    pub step: String,
+    pub params: Vec<ParamSpec>,
+    pub metrics: Vec<MetricWeight>,
+    pub best_x: Vec<f64>,
+    pub best_cost: Option<f64>,
+    /// Metric values at the best point, with their deviation from the target middle [%].
+    pub best_metrics: Vec<MetricOutcome>,
+}
+
+/// A metric at a step's optimum, against its target.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MetricOutcome {
+    pub id: String,
+    pub value: Option<f64>,
+    pub target_min: Option<f64>,
+    pub target_max: Option<f64>,
+    pub within: Option<bool>,
+    /// (value − middle) / middle · 100.
+    pub deviation_pct: Option<f64>,
+}
+
+/// The whole result: the tuned setup, every step, the eq. 7 weights and the history.
+#[derive(Debug, Clone, Serialize)]
+pub struct StudyResult {
+    pub tuned: Setup,
+    pub steps: Vec<StepResult>,
+    pub weights: Vec<MetricWeight>,
+    pub history: Vec<IterationRecord>,
+    /// True when the study was stopped before its budget was spent.
+    pub stopped: bool,
+    pub evaluations: usize,
+}
+
+/// Shared run state of a study.
+struct Runner<'a> {
+    base_options: EvalOptions,
+    cancel: Cancel,
+    on_event: &'a (dyn Fn(StudyEvent) + Sync),
+    history: Vec<IterationRecord>,
+    evaluations: usize,
+    stopped: bool,
+}
+
+/// Seed eq. 4 over `metrics`, M_d the middle of each target range; `None` when a metric is
+/// refused, has no target, or is zero.
+pub fn weighted_cost(
+    eval: &Evaluation,
+    setup: &Setup,
+    metrics: &[MetricWeight],
+) -> Result<f64, String> {
+    if metrics.is_empty() {
+        return Err("no metrics".into());
+    }
+    let mut sum = 0.0;
+    for mw in metrics {
+        let m = eval
+            .metrics
+            .iter()
+            .find(|m| m.id == mw.id)
+            .ok_or_else(|| format!("unknown metric {}", mw.id))?;
+        let Some(actual) = m.value else {
+            return Err(format!(
+                "{} refused: {}",
+                mw.id,
+                m.refused.clone().unwrap_or_default()
+            ));
+        };
+        let t = setup
+            .targets
+            .get(&mw.id)
+            .ok_or_else(|| format!("{} has no target in the preset", mw.id))?;
+        if actual.abs() < 1e-12 {
+            return Err(format!("{} is zero; eq. 4 divides by it", mw.id));
+        }
+        let desired = 0.5 * (t.min + t.max);
+        sum += mw.weight * ((actual - desired) / actual).powi(2);
+    }
+    Ok((sum / metrics.len() as f64).sqrt())
+}
+
+fn outcome(eval: Option<&Evaluation>, setup: &Setup, id: &str) -> MetricOutcome {
+    let value = eval
+        .and_then(|e| e.metrics.iter().find(|m| m.id == id))
+        .and_then(|m| m.value);
+    let t = setup.targets.get(id);
+    let mid = t.map(|t| 0.5 * (t.min + t.max));
+    MetricOutcome {
+        id: id.to_string(),
+        value,
+        target_min: t.map(|t| t.min),
+        target_max: t.map(|t| t.max),
+        within: value.zip(t).map(|(v, t)| v >= t.min && v <= t.max),
+        deviation_pct: value.zip(mid).map(|(v, m)| (v - m) / m * 100.0),
+    }
+}
+
+impl Runner<'_> {
+    fn options_for(&self, metric_ids: &[String]) -> EvalOptions {
+        EvalOptions {
+            only_groups: Some(groups_for_metrics(metric_ids)),
+            cancel: self.cancel.clone(),
+            ..self.base_options.clone()
+        }
+    }
+
+    /// Evaluates `setup` on the groups the metrics need.
+    fn evaluate(&mut self, setup: &Setup, metric_ids: &[String]) -> Result<Evaluation, String> {
+        self.evaluations += 1;
+        evaluate(setup, &self.options_for(metric_ids), &|_| {}).map_err(|e| e.to_string())
+    }
+
+    /// One EGO optimisation from `setup`; returns the step result and the setup at its best.
+    fn optimise(
+        &mut self,
+        step: &str,
+        setup: &Setup,
+        params: &[ParamSpec],
+        metrics: &[MetricWeight],
+        budget: usize,
+        seed: u64,
+    ) -> Result<(StepResult, Setup), StudyError> {
+        if params.is_empty() || metrics.is_empty() {
+            return Err(StudyError::Invalid(format!(
+                "{step}: needs parameters and metrics"
+            )));
+        }
+        if budget < 2 * params.len() + 2 {
+            return Err(StudyError::Invalid(format!(
+                "{step}: a budget of {budget} is below the initial design of {} points",
+                2 * params.len() + 2
+            )));
+        }
+        let ids: Vec<String> = metrics.iter().map(|m| m.id.clone()).collect();
+        let start = start_point(setup, params)?;
+        let mut config = EgoConfig::new(params.iter().map(|p| (p.min, p.max)).collect(), seed);
+        config.initial_design = InitialDesign::StartPlusLhs {
+            start: Some(start),
+            n: 2 * params.len() + 1,
+        };
+        config.max_evaluations = Some(budget);
+        let mut ego = Ego::new(config)?;
+        (self.on_event)(StudyEvent::StepStarted {
+            step: step.to_string(),
+            params: params
+                .iter()
+                .map(|p| p.display_name().to_string())
+                .collect(),
+        });
+        let mut best: Option<(Vec<f64>, f64, Evaluation)> = None;
+        while ego.evaluations() < budget {
+            if self.cancel.is_cancelled() {
+                self.stopped = true;
+                break;
+            }
+            let suggestion = match ego.ask() {
+                Ok(s) => s,
+                Err(EgoError::Stopped(_)) => break,
+                Err(e) => return Err(e.into()),
+            };
+            let x = suggestion.x;
+            let candidate = apply(setup, params, &x);
+            let evaluated = match candidate {
+                Ok(s) => self
+                    .evaluate(&s, &ids)
+                    .and_then(|e| weighted_cost(&e, setup, metrics).map(|c| (c, e))),
+                Err(e) => Err(e.to_string()),
+            };
+            if self.cancel.is_cancelled() {
+                self.stopped = true;
+                break;
+            }
+            let (report, cost, failure, eval) = match evaluated {
+                Ok((c, e)) => (ego.tell(&x, c)?, Some(c), None, Some(e)),
+                Err(why) => (ego.tell_failed(&x)?, None, Some(why), None),
+            };
+            if let (Some(c), Some(e)) = (cost, &eval)
+                && best.as_ref().is_none_or(|(_, b, _)| c < *b)
+            {
+                best = Some((x.clone(), c, e.clone()));
+            }
+            let record = IterationRecord {
+                step: step.to_string(),
+                iteration: report.iteration,
+                x: x.clone(),
+                cost,
+                best_cost: best.as_ref().map(|(_, c, _)| *c),
+                metrics: ids
+                    .iter()
+                    .map(|id| {
+                        (
+                            id.clone(),
+                            eval.as_ref()
+                                .and_then(|e| e.metrics.iter().find(|m| &m.id == id))
+                                .and_then(|m| m.value),
+                        )
+                    })
+                    .collect(),
+                theta: report.theta.clone(),
+                failure,
+            };
+            let surrogate = surrogate_grid(&ego, params);
+            self.history.push(record.clone());
+            (self.on_event)(StudyEvent::Iteration { record, surrogate });
+        }
+        let (best_x, best_cost, best_eval) = match best {
+            Some((x, c, e)) => (x, Some(c), Some(e)),
+            None => (start_point(setup, params)?, None, None),
+        };
+        let tuned = apply(setup, params, &best_x)?;
+        (self.on_event)(StudyEvent::StepFinished {
+            step: step.to_string(),
+            best_x: best_x.clone(),
+            best_cost,
+        });
+        let result = StepResult {
+            step: step.to_string(),
+            params: params.to_vec(),
+            metrics: metrics.to_vec(),
+            best_metrics: ids
+                .iter()
+                .map(|id| outcome(best_eval.as_ref(), setup, id))
+                .collect(),
+            best_x,
+            best_cost,
+        };
+        Ok((result, tuned))
+    }
+}
+
+/// The surrogate mean on a 24×24 grid for 2-D spaces (the GUI heat map).
+fn surrogate_grid(ego: &Ego, params: &[ParamSpec]) -> Option<SurrogateGrid> {
+    if params.len() != 2 {
+        return None;
+    }
+    let model = ego.model()?;
+    let n = 24;
+    let (x0, x1, y0, y1) = (params[0].min, params[0].max, params[1].min, params[1].max);
+    let mut mean = Vec::with_capacity(n * n);
+    for j in 0..n {
+        for i in 0..n {
+            let x = x0 + (x1 - x0) * i as f64 / (n - 1) as f64;
+            let y = y0 + (y1 - y0) * j as f64 / (n - 1) as f64;
+            mean.push(model.predict(&[x, y]).map_or(f64::NAN, |(m, _)| m));
+        }
+    }
+    Some(SurrogateGrid {
+        x_range: (x0, x1),
+        y_range: (y0, y1),
+        n,
+        mean,
+    })
+}
+
+/// Runs a study on `setup`. `on_event` receives one event per iteration (from this thread).
+pub fn run_study(
+    setup: &Setup,
+    spec: &StudySpec,
+    base: &EvalOptions,
+    on_event: &(dyn Fn(StudyEvent) + Sync),
+) -> Result<StudyResult, StudyError> {
+    let mut runner = Runner {
+        base_options: base.clone(),
+        cancel: base.cancel.clone(),
+        on_event,
+        history: Vec::new(),
+        evaluations: 0,
+        stopped: false,
+    };
+    match spec {
+        StudySpec::Optimisation(o) => {
+            let (step, tuned) = runner.optimise(
+                if o.name.is_empty() {
+                    "optimisation"
+                } else {
+                    &o.name
+                },
+                setup,
+                &o.params,
+                &o.metrics,
+                o.budget,
+                o.seed,
+            )?;
+            Ok(StudyResult {
+                tuned,
+                steps: vec![step],
+                weights: o.metrics.clone(),
+                history: runner.history,
+                stopped: runner.stopped,
+                evaluations: runner.evaluations,
+            })
+        }
+        StudySpec::ThreeStep(t) => three_step(&mut runner, setup, t),
+    }
+}
+
+fn three_step(
+    runner: &mut Runner<'_>,
+    setup: &Setup,
+    t: &ThreeStepSpec,
+) -> Result<StudyResult, StudyError> {
+    if t.weight_param >= t.bst.len() {
+        return Err(StudyError::Invalid(format!(
+            "weight_param {} is not an index of bst",
+            t.weight_param
+        )));
+    }
+    let mut steps = Vec::new();
+    // i) Single metric, one optimisation per metric from the same start.
+    let mut optima: Vec<Vec<f64>> = Vec::new();
+    for (k, id) in t.metrics.iter().enumerate() {
+        let (step, _) = runner.optimise(
+            &format!("single {id}"),
+            setup,
+            &t.bst,
+            &[MetricWeight {
+                id: id.clone(),
+                weight: 1.0,
+            }],
+            t.budget_single,
+            t.seed + k as u64,
+        )?;
+        optima.push(step.best_x.clone());
+        steps.push(step);
+        if runner.stopped {
+            return finish(runner, setup.clone(), steps, Vec::new());
+        }
+    }
+    // ii) Eq. 7: ω = (dM/dA)_opt / M_opt, by central differences at each metric's optimum.
+    let p = &t.bst[t.weight_param];
+    let h = t.weight_step * (p.max - p.min);
+    let mut weights = Vec::new();
+    for (id, x_opt) in t.metrics.iter().zip(&optima) {
+        let at = |runner: &mut Runner<'_>, a: f64| -> Option<f64> {
+            let mut x = x_opt.clone();
+            x[t.weight_param] = a.clamp(p.min, p.max);
+            let s = apply(setup, &t.bst, &x).ok()?;
+            let e = runner.evaluate(&s, std::slice::from_ref(id)).ok()?;
+            e.metrics.iter().find(|m| &m.id == id).and_then(|m| m.value)
+        };
+        let a0 = x_opt[t.weight_param];
+        let (lo, hi) = ((a0 - h).max(p.min), (a0 + h).min(p.max));
+        let weight = match (at(runner, lo), at(runner, hi), at(runner, a0)) {
+            (Some(m_lo), Some(m_hi), Some(m0)) if m0.abs() > 1e-12 && hi > lo => {
+                ((m_hi - m_lo) / (hi - lo) / m0).abs()
+            }
+            _ => {
+                return Err(StudyError::Invalid(format!(
+                    "eq. 7 weight of {id}: the metric was refused near its optimum"
+                )));
+            }
+        };
+        weights.push(MetricWeight {
+            id: id.clone(),
+            weight,
+        });
+    }
+    // iii) Multiple metrics with those weights (eq. 8), from the original start.
+    let (step, tuned_bst) = runner.optimise(
+        "multi",
+        setup,
+        &t.bst,
+        &weights,
+        t.budget_multi,
+        t.seed + 100,
+    )?;
+    steps.push(step);
+    if runner.stopped {
+        return finish(runner, tuned_bst, steps, weights);
+    }
+    // iv) Global: the optimised BST fixed, the next parameter optimised on the same cost.
+    let (step, tuned) = runner.optimise(
+        "global",
+        &tuned_bst,
+        &t.next,
+        &weights,
+        t.budget_global,
+        t.seed + 200,
+    )?;
+    steps.push(step);
+    finish(runner, tuned, steps, weights)
+}
+
+fn finish(
+    runner: &mut Runner<'_>,
+    tuned: Setup,
+    steps: Vec<StepResult>,
+    weights: Vec<MetricWeight>,
+) -> Result<StudyResult, StudyError> {
+    Ok(StudyResult {
+        tuned,
+        steps,
+        weights,
+        history: std::mem::take(&mut runner.history),
+        stopped: runner.stopped,
+        evaluations: runner.evaluations,
+    })
+}
