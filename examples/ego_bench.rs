@@ -1,6 +1,3 @@
-<<<<<<< HEAD
-fn main() {}
-=======
 //! EGO benchmark of EGO.md: runs `optimise::Ego` from every `PROBLEM_seedNN.csv` design in a
 //! directory and reports success rate, median evaluations to tolerance, optimiser CPU time per
 //! iteration and a bit-for-bit determinism check (1-thread run vs 2-thread run of every seed).
@@ -255,4 +252,3 @@ fn main() -> Result<()> {
     }
     Ok(())
 }
->>>>>>> ego

@@ -1,4 +1,3 @@
-<<<<<<< HEAD
 //! Benchmark of the simulation core (DESIGN.md §5): the median cost of one 1 ms step of the
 //! full plant + ECU, and of a 30 s on-centre weave at 100 km/h, on one thread.
 //!
@@ -75,6 +74,3 @@ fn main() -> anyhow::Result<()> {
     }
     Ok(())
 }
-=======
-fn main() {}
->>>>>>> ego
