@@ -1,0 +1,372 @@
+//! The background evaluation worker: one long-lived thread per worker that runs
+//! [`Backend::evaluate`](super::backend::Backend) so the UI thread never simulates.
+//!
+//! Coalescing: every submit gets a new generation number and cancels the previous job's
+//! [`Cancel`]; the thread drains its queue and only runs the newest job, and the UI drops events
+//! of older generations. A job runs a quick pass (the nominal ramp and on-centre weave) first,
+//! then the whole plan. Panics in the evaluation are caught and reported as errors.
+
+use std::panic::AssertUnwindSafe;
+use std::sync::Arc;
+use std::sync::mpsc::{self, Receiver, Sender, TryRecvError};
+
+use crate::evaluation::{Cancel, EvalError, EvalOptions, Progress};
+use crate::setup::Setup;
+
+use super::backend::{EvaluateFn, QUICK_GROUPS};
+use super::plot_data::PreparedEvaluation;
+
+/// Which pass of a job an event belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Pass {
+    /// Only the [`QUICK_GROUPS`] cases.
+    Quick,
+    /// The whole test plan.
+    Full,
+}
+
+impl Pass {
+    /// Short text for the progress indicator.
+    pub fn label(self) -> &'static str {
+        match self {
+            Pass::Quick => "Quick pass",
+            Pass::Full => "Full plan",
+        }
+    }
+}
+
+/// What a job runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JobPlan {
+    /// Quick pass, then the full plan (after an edit).
+    QuickThenFull,
+    /// The full plan only (the baseline).
+    FullOnly,
+}
+
+/// A message from the worker thread.
+#[derive(Debug, Clone)]
+pub enum WorkerEvent {
+    /// A case finished.
+    Progress {
+        generation: u64,
+        pass: Pass,
+        case_id: String,
+        done: usize,
+        total: usize,
+    },
+    /// A pass produced a result.
+    PassDone {
+        generation: u64,
+        pass: Pass,
+        result: PreparedEvaluation,
+    },
+    /// A pass failed (an error from the evaluation or a caught panic); the job stops.
+    Failed {
+        generation: u64,
+        pass: Pass,
+        message: String,
+    },
+    /// The job was superseded or stopped before it finished.
+    Cancelled { generation: u64 },
+}
+
+impl WorkerEvent {
+    /// The generation of the job the event belongs to.
+    pub fn generation(&self) -> u64 {
+        match self {
+            WorkerEvent::Progress { generation, .. }
+            | WorkerEvent::PassDone { generation, .. }
+            | WorkerEvent::Failed { generation, .. }
+            | WorkerEvent::Cancelled { generation } => *generation,
+        }
+    }
+}
+
+struct Job {
+    generation: u64,
+    setup: Arc<Setup>,
+    plan: JobPlan,
+    cancel: Cancel,
+    repaint: Option<egui::Context>,
+}
+
+/// The UI side of a worker thread.
+pub struct EvalWorker {
+    name: &'static str,
+    evaluate: EvaluateFn,
+    jobs: Sender<Job>,
+    events_tx: Sender<WorkerEvent>,
+    events: Receiver<WorkerEvent>,
+    generation: u64,
+    cancel: Option<Cancel>,
+    running: bool,
+}
+
+impl EvalWorker {
+    /// Starts the worker thread (`name` labels the thread).
+    pub fn new(name: &'static str, evaluate: EvaluateFn) -> Self {
+        let (events_tx, events) = mpsc::channel();
+        let jobs = spawn_thread(name, evaluate.clone(), events_tx.clone());
+        Self {
+            name,
+            evaluate,
+            jobs,
+            events_tx,
+            events,
+            generation: 0,
+            cancel: None,
+            running: false,
+        }
+    }
+
+    /// Queues an evaluation of `setup`; the previous job is cancelled. Returns its generation.
+    pub fn submit(&mut self, setup: Setup, plan: JobPlan, repaint: Option<egui::Context>) -> u64 {
+        if let Some(previous) = self.cancel.take() {
+            previous.cancel();
+        }
+        self.generation += 1;
+        let cancel = Cancel::default();
+        self.cancel = Some(cancel.clone());
+        self.running = true;
+        let job = Job {
+            generation: self.generation,
+            setup: Arc::new(setup),
+            plan,
+            cancel,
+            repaint,
+        };
+        if let Err(mpsc::SendError(job)) = self.jobs.send(job) {
+            // The thread is gone (it only ends if its loop itself panicked): start a new one.
+            self.jobs = spawn_thread(self.name, self.evaluate.clone(), self.events_tx.clone());
+            let _ = self.jobs.send(job);
+        }
+        self.generation
+    }
+
+    /// Cancels the running job, if any.
+    pub fn cancel(&mut self) {
+        if let Some(c) = self.cancel.take() {
+            c.cancel();
+        }
+        self.running = false;
+    }
+
+    /// Events of the current generation that arrived since the last call (older ones dropped).
+    pub fn poll(&mut self) -> Vec<WorkerEvent> {
+        let mut out = Vec::new();
+        while let Ok(event) = self.events.try_recv() {
+            if event.generation() != self.generation {
+                continue;
+            }
+            match &event {
+                WorkerEvent::PassDone {
+                    pass: Pass::Full, ..
+                }
+                | WorkerEvent::Failed { .. }
+                | WorkerEvent::Cancelled { .. } => self.running = false,
+                _ => {}
+            }
+            out.push(event);
+        }
+        out
+    }
+
+    /// The generation of the newest job.
+    pub fn generation(&self) -> u64 {
+        self.generation
+    }
+
+    /// True while the newest job has not finished.
+    pub fn is_running(&self) -> bool {
+        self.running
+    }
+}
+
+impl Drop for EvalWorker {
+    fn drop(&mut self) {
+        // Dropping `jobs` ends the thread's loop; cancel so it does not finish a long run first.
+        if let Some(c) = self.cancel.take() {
+            c.cancel();
+        }
+    }
+}
+
+fn spawn_thread(
+    name: &'static str,
+    evaluate: EvaluateFn,
+    events: Sender<WorkerEvent>,
+) -> Sender<Job> {
+    let (jobs_tx, jobs_rx) = mpsc::channel::<Job>();
+    let thread_events = events.clone();
+    let spawned = std::thread::Builder::new()
+        .name(format!("epas-gui-{name}"))
+        .spawn(move || worker_loop(&evaluate, &jobs_rx, &thread_events));
+    if let Err(e) = spawned {
+        let _ = events.send(WorkerEvent::Failed {
+            generation: 0,
+            pass: Pass::Full,
+            message: format!("could not start the {name} worker thread: {e}"),
+        });
+    }
+    jobs_tx
+}
+
+fn worker_loop(evaluate: &EvaluateFn, jobs: &Receiver<Job>, events: &Sender<WorkerEvent>) {
+    let mut next: Option<Job> = None;
+    loop {
+        let mut job = match next.take() {
+            Some(job) => job,
+            None => match jobs.recv() {
+                Ok(job) => job,
+                Err(_) => return,
+            },
+        };
+        // Coalesce: only the newest queued job matters.
+        loop {
+            match jobs.try_recv() {
+                Ok(newer) => job = newer,
+                Err(TryRecvError::Empty) => break,
+                Err(TryRecvError::Disconnected) => return,
+            }
+        }
+        let passes: &[Pass] = match job.plan {
+            JobPlan::QuickThenFull => &[Pass::Quick, Pass::Full],
+            JobPlan::FullOnly => &[Pass::Full],
+        };
+        for &pass in passes {
+            if job.cancel.is_cancelled() {
+                send(
+                    events,
+                    &job,
+                    WorkerEvent::Cancelled {
+                        generation: job.generation,
+                    },
+                );
+                break;
+            }
+            match run_pass(evaluate, &job, pass, events) {
+                PassResult::Done(result) => send(
+                    events,
+                    &job,
+                    WorkerEvent::PassDone {
+                        generation: job.generation,
+                        pass,
+                        result,
+                    },
+                ),
+                PassResult::Cancelled => {
+                    send(
+                        events,
+                        &job,
+                        WorkerEvent::Cancelled {
+                            generation: job.generation,
+                        },
+                    );
+                    break;
+                }
+                PassResult::Failed(message) => {
+                    send(
+                        events,
+                        &job,
+                        WorkerEvent::Failed {
+                            generation: job.generation,
+                            pass,
+                            message,
+                        },
+                    );
+                    break;
+                }
+            }
+            // A newer job is waiting: drop the rest of this one.
+            match jobs.try_recv() {
+                Ok(newer) => {
+                    send(
+                        events,
+                        &job,
+                        WorkerEvent::Cancelled {
+                            generation: job.generation,
+                        },
+                    );
+                    next = Some(newer);
+                    break;
+                }
+                Err(TryRecvError::Empty) => {}
+                Err(TryRecvError::Disconnected) => return,
+            }
+        }
+    }
+}
+
+enum PassResult {
+    Done(PreparedEvaluation),
+    Cancelled,
+    Failed(String),
+}
+
+fn run_pass(
+    evaluate: &EvaluateFn,
+    job: &Job,
+    pass: Pass,
+    events: &Sender<WorkerEvent>,
+) -> PassResult {
+    let options = EvalOptions {
+        cancel: job.cancel.clone(),
+        only_groups: match pass {
+            Pass::Quick => Some(QUICK_GROUPS.iter().map(|g| (*g).to_string()).collect()),
+            Pass::Full => None,
+        },
+    };
+    let generation = job.generation;
+    let repaint = job.repaint.clone();
+    let progress_events = events.clone();
+    let progress = move |p: Progress| {
+        let Progress::CaseFinished {
+            id, done, total, ..
+        } = p;
+        let _ = progress_events.send(WorkerEvent::Progress {
+            generation,
+            pass,
+            case_id: id,
+            done,
+            total,
+        });
+        if let Some(ctx) = &repaint {
+            ctx.request_repaint();
+        }
+    };
+    let setup = job.setup.clone();
+    let outcome = std::panic::catch_unwind(AssertUnwindSafe(|| {
+        evaluate(&setup, &options, &progress)
+            .map(|evaluation| PreparedEvaluation::new(evaluation, setup.clone()))
+    }));
+    match outcome {
+        Ok(Ok(result)) => PassResult::Done(result),
+        Ok(Err(EvalError::Cancelled)) => PassResult::Cancelled,
+        Ok(Err(e)) => PassResult::Failed(format!("{}: evaluation failed: {e}", pass.label())),
+        Err(panic) => PassResult::Failed(format!(
+            "{}: the evaluation worker panicked: {}",
+            pass.label(),
+            panic_message(panic.as_ref())
+        )),
+    }
+}
+
+/// The text of a caught panic payload.
+pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic payload".to_string()
+    }
+}
+
+fn send(events: &Sender<WorkerEvent>, job: &Job, event: WorkerEvent) {
+    // The UI may be gone during shutdown; nothing to report to then.
+    let _ = events.send(event);
+    if let Some(ctx) = &job.repaint {
+        ctx.request_repaint();
+    }
+}
