@@ -22,6 +22,8 @@
 //! `sim` → `model` → `setup`. The core never prints and never blocks on I/O.
 
 pub mod evaluation;
+#[cfg(feature = "gui")]
+pub mod gui;
 pub mod manoeuvre;
 pub mod metrics;
 pub mod model;

@@ -1,0 +1,1174 @@
+//! [`TunerApp`]: all GUI state and the per-frame `ui` that draws it. The frame only draws and
+//! routes edits: every change of the working setup becomes an undo step, a background
+//! re-evaluation and (debounced) an autosave. Long work (evaluations, studies, sensitivity,
+//! file dialogs) runs on other threads and is picked up here when it arrives.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use crate::evaluation::Evaluation;
+use crate::setup::Setup;
+
+use super::backend::{Backend, load_setup, save_setup_atomic};
+use super::files::{DialogPurpose, FileDialogs, export_evaluation_json, export_traces_csv};
+use super::messages::{Messages, messages_panel_ui, toasts_ui};
+use super::optimise_view::{OptimiseState, optimise_view_ui};
+use super::panels::metric_bars::{ShownMetric, format_value, metric_bars_ui};
+use super::panels::params::{
+    active_damping_ui, active_return_ui, bst_editor_ui, steering_ui, vehicle_ui,
+};
+use super::panels::plots::{frequency_response_ui, hysteresis_plot_ui, ramp_plots_ui, swd_plot_ui};
+use super::panels::sensitivity::{SensitivityState, sensitivity_view_ui};
+use super::persist::{AppPaths, Autosave, MainView, PersistedState};
+use super::plot_data::{PlotData, PreparedEvaluation};
+use super::undo::UndoStack;
+use super::worker::{EvalWorker, JobPlan, Pass, WorkerEvent};
+
+/// The metric whose value is shown in the header (the paper's "friction feel").
+pub const FRICTION_FEEL_ID: &str = "T1";
+/// Prefix of the header label with the friction-feel value (tests read it).
+pub const FRICTION_FEEL_LABEL: &str = "Friction feel (T1):";
+
+/// The working setup is autosaved this long after the last edit.
+const AUTOSAVE_DELAY: Duration = Duration::from_millis(1500);
+/// An undo step stays open (coalescing) this long after the last change.
+const UNDO_COALESCE: Duration = Duration::from_millis(500);
+
+/// How the app is wired: file locations, the backend, and whether native dialogs may open.
+#[derive(Clone)]
+pub struct AppOptions {
+    pub paths: AppPaths,
+    pub backend: Backend,
+    /// False in tests: dialog requests are recorded, never opened.
+    pub native_dialogs: bool,
+}
+
+impl AppOptions {
+    /// The real core, XDG paths, native dialogs.
+    pub fn desktop() -> Self {
+        Self {
+            paths: AppPaths::from_env(),
+            backend: Backend::core(),
+            native_dialogs: true,
+        }
+    }
+}
+
+/// The baseline every plot and bar compares against.
+struct Baseline {
+    setup: Setup,
+    /// Where it came from, for the header ("loaded preset", "pinned", a file name).
+    label: String,
+    result: Option<PreparedEvaluation>,
+}
+
+/// Progress of the current setup's evaluation.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct EvalStatus {
+    pub pass: Option<Pass>,
+    pub done: usize,
+    pub total: usize,
+    pub last_case: String,
+    /// Error of the latest run, if it failed.
+    pub error: Option<String>,
+    /// Wall time of the last full evaluation.
+    pub last_wall_ms: Option<f64>,
+}
+
+/// What the quit prompt is doing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+enum QuitState {
+    #[default]
+    Idle,
+    Prompting,
+    /// Waiting for a "Save as" dialog before quitting.
+    SavingThenQuit,
+    /// The user confirmed: the shell may close the window.
+    Confirmed,
+}
+
+/// The whole GUI.
+pub struct TunerApp {
+    setup: Setup,
+    /// The setup as last loaded or saved (unsaved changes = difference from this).
+    saved_setup: Setup,
+    preset_path: Option<PathBuf>,
+    baseline: Baseline,
+    undo: UndoStack,
+    last_change: Option<Instant>,
+    worker: EvalWorker,
+    baseline_worker: EvalWorker,
+    status: EvalStatus,
+    metrics: Vec<ShownMetric>,
+    plots: PlotData,
+    /// The latest full evaluation (exports use it).
+    full_result: Option<PreparedEvaluation>,
+    /// Number of evaluations submitted for the working setup (tests watch it).
+    evaluations_started: u64,
+    optimise: OptimiseState,
+    sensitivity: SensitivityState,
+    files: FileDialogs,
+    messages: Messages,
+    state: PersistedState,
+    paths: AppPaths,
+    backend: Backend,
+    autosave_due: Option<Instant>,
+    restore_offer: Option<Autosave>,
+    quit: QuitState,
+    started: bool,
+    /// The UI context, once the first frame ran (workers wake the UI through it).
+    repaint_ctx: Option<egui::Context>,
+    /// Set when undo/redo/open replaced the setup this frame: not a new edit step.
+    setup_replaced: bool,
+}
+
+impl TunerApp {
+    /// The desktop app: real core, XDG paths, native dialogs.
+    pub fn new(setup: Setup, preset_path: Option<PathBuf>) -> Self {
+        Self::with_options(setup, preset_path, AppOptions::desktop())
+    }
+
+    /// The real core with state files in `paths` and no native dialogs (for tests).
+    pub fn new_with_paths(setup: Setup, paths: AppPaths) -> Self {
+        Self::with_options(
+            setup,
+            None,
+            AppOptions {
+                paths,
+                backend: Backend::core(),
+                native_dialogs: false,
+            },
+        )
+    }
+
+    /// Fully configured.
+    pub fn with_options(setup: Setup, preset_path: Option<PathBuf>, options: AppOptions) -> Self {
+        let mut messages = Messages::default();
+        let (mut state, state_error) = PersistedState::load(&options.paths.state_file);
+        if let Some(e) = state_error {
+            messages.error(e);
+        }
+        if let Some(p) = &preset_path {
+            state.add_recent(p);
+            state.last_preset = Some(p.clone());
+        }
+        let restore_offer = match Autosave::load(&options.paths.autosave_file) {
+            Ok(Some(autosave)) if autosave.setup != setup => Some(autosave),
+            Ok(_) => None,
+            Err(e) => {
+                messages.error(e);
+                None
+            }
+        };
+        let mut optimise = OptimiseState::default();
+        if let Some(spec) = &state.study {
+            optimise.load_spec(spec);
+        }
+        let baseline_label = preset_path.as_deref().map_or_else(
+            || "loaded preset".to_string(),
+            |p| format!("loaded preset {}", file_name(p)),
+        );
+        Self {
+            worker: EvalWorker::new("eval", options.backend.evaluate.clone()),
+            baseline_worker: EvalWorker::new("baseline", options.backend.evaluate.clone()),
+            baseline: Baseline {
+                setup: setup.clone(),
+                label: baseline_label,
+                result: None,
+            },
+            saved_setup: setup.clone(),
+            setup,
+            preset_path,
+            undo: UndoStack::default(),
+            last_change: None,
+            status: EvalStatus::default(),
+            metrics: Vec::new(),
+            plots: PlotData::default(),
+            full_result: None,
+            evaluations_started: 0,
+            optimise,
+            sensitivity: SensitivityState::default(),
+            files: FileDialogs::new(options.native_dialogs),
+            messages,
+            state,
+            paths: options.paths,
+            backend: options.backend,
+            autosave_due: None,
+            restore_offer,
+            quit: QuitState::Idle,
+            started: false,
+            repaint_ctx: None,
+            setup_replaced: false,
+        }
+    }
+
+    // ----- read access (for the eframe shell and tests) ---------------------------------------
+
+    /// The working setup.
+    pub fn setup(&self) -> &Setup {
+        &self.setup
+    }
+
+    /// Mutable working setup; changes are picked up like UI edits at the end of the next frame.
+    pub fn setup_mut(&mut self) -> &mut Setup {
+        &mut self.setup
+    }
+
+    /// True when the working setup differs from the last loaded or saved preset.
+    pub fn has_unsaved_changes(&self) -> bool {
+        self.setup != self.saved_setup
+    }
+
+    /// Progress and errors of the current evaluation.
+    pub fn status(&self) -> &EvalStatus {
+        &self.status
+    }
+
+    /// True while the working setup is being evaluated.
+    pub fn is_evaluating(&self) -> bool {
+        self.worker.is_running()
+    }
+
+    /// How many evaluations of the working setup were started.
+    pub fn evaluations_started(&self) -> u64 {
+        self.evaluations_started
+    }
+
+    /// The metrics as shown.
+    pub fn shown_metrics(&self) -> &[ShownMetric] {
+        &self.metrics
+    }
+
+    /// The plot data as shown.
+    pub fn plot_data(&self) -> &PlotData {
+        &self.plots
+    }
+
+    /// The friction-feel value as shown in the header (None until evaluated).
+    pub fn friction_feel(&self) -> Option<f64> {
+        self.metrics
+            .iter()
+            .find(|m| m.result.id == FRICTION_FEEL_ID)
+            .and_then(|m| m.result.value)
+    }
+
+    /// The message log.
+    pub fn messages(&self) -> &Messages {
+        &self.messages
+    }
+
+    /// The optimisation view's state.
+    pub fn optimise(&self) -> &OptimiseState {
+        &self.optimise
+    }
+
+    /// Mutable optimisation state (tests set the budget).
+    pub fn optimise_mut(&mut self) -> &mut OptimiseState {
+        &mut self.optimise
+    }
+
+    /// The sensitivity view's state.
+    pub fn sensitivity(&self) -> &SensitivityState {
+        &self.sensitivity
+    }
+
+    /// The persisted app state.
+    pub fn persisted(&self) -> &PersistedState {
+        &self.state
+    }
+
+    /// Mutable persisted state (layout choices, recent files).
+    pub fn persisted_mut(&mut self) -> &mut PersistedState {
+        &mut self.state
+    }
+
+    /// Dialog requests recorded while native dialogs are disabled.
+    pub fn requested_dialogs(&self) -> &[DialogPurpose] {
+        &self.files.requested
+    }
+
+    /// True when an autosave that differs from the loaded setup is offered for restoring.
+    pub fn restore_offered(&self) -> bool {
+        self.restore_offer.is_some()
+    }
+
+    /// True once the user confirmed quitting (the shell then closes the window).
+    pub fn quit_confirmed(&self) -> bool {
+        self.quit == QuitState::Confirmed
+    }
+
+    // ----- actions ---------------------------------------------------------------------------
+
+    /// Loads a preset; on failure shows the error and keeps the current setup. The setup
+    /// being replaced stays reachable with Undo.
+    pub fn open_preset(&mut self, path: &Path) {
+        match load_setup(path) {
+            Ok(setup) => {
+                self.undo.close_step();
+                self.undo.record_change(&self.setup);
+                self.undo.close_step();
+                self.saved_setup = setup.clone();
+                self.setup = setup;
+                self.preset_path = Some(path.to_path_buf());
+                self.setup_replaced = true;
+                self.state.add_recent(path);
+                self.state.last_preset = Some(path.to_path_buf());
+                self.baseline = Baseline {
+                    setup: self.setup.clone(),
+                    label: format!("loaded preset {}", file_name(path)),
+                    result: None,
+                };
+                self.messages.info(format!(
+                    "Opened {}. Undo returns to the previous setup.",
+                    path.display()
+                ));
+                self.save_state();
+                self.submit_evaluation(None);
+            }
+            Err(e) => {
+                self.messages
+                    .error(format!("Could not load the preset: {e}"));
+            }
+        }
+    }
+
+    /// Saves the working setup to `path` atomically; a failure keeps the old file.
+    pub fn save_preset_to(&mut self, path: &Path) -> bool {
+        match save_setup_atomic(path, &self.setup) {
+            Ok(()) => {
+                self.saved_setup = self.setup.clone();
+                self.preset_path = Some(path.to_path_buf());
+                self.state.add_recent(path);
+                self.state.last_preset = Some(path.to_path_buf());
+                self.autosave_due = None;
+                if let Err(e) = Autosave::remove(&self.paths.autosave_file) {
+                    self.messages.error(e);
+                }
+                self.messages.info(format!("Saved {}.", path.display()));
+                self.save_state();
+                true
+            }
+            Err(e) => {
+                self.messages
+                    .error(format!("Could not save the preset: {e}"));
+                false
+            }
+        }
+    }
+
+    /// Pins the working setup as the baseline.
+    pub fn pin_baseline(&mut self) {
+        self.baseline.setup = self.setup.clone();
+        self.baseline.label = "pinned setup".into();
+        self.refresh_baseline_result(None);
+    }
+
+    /// Makes the loaded (or last saved) preset the baseline again.
+    pub fn reset_baseline(&mut self) {
+        self.baseline.setup = self.saved_setup.clone();
+        self.baseline.label = self.preset_path.as_deref().map_or_else(
+            || "loaded preset".to_string(),
+            |p| format!("loaded preset {}", file_name(p)),
+        );
+        self.refresh_baseline_result(None);
+    }
+
+    /// Undoes the last edit step.
+    pub fn undo(&mut self) {
+        if let Some(previous) = self.undo.undo(&self.setup) {
+            self.setup = previous;
+            self.after_history_move();
+        }
+    }
+
+    /// Redoes the last undone step.
+    pub fn redo(&mut self) {
+        if let Some(next) = self.undo.redo(&self.setup) {
+            self.setup = next;
+            self.after_history_move();
+        }
+    }
+
+    /// Writes the autosave now, if the working setup has unsaved changes.
+    pub fn autosave_now(&mut self) {
+        self.autosave_due = None;
+        if !self.has_unsaved_changes() {
+            return;
+        }
+        let autosave = Autosave {
+            preset_path: self.preset_path.clone(),
+            setup: self.setup.clone(),
+        };
+        if let Err(e) = autosave.save(&self.paths.autosave_file) {
+            self.messages.error(format!("Autosave failed: {e}"));
+        }
+    }
+
+    /// Writes the persisted app state; errors are shown.
+    pub fn save_state(&mut self) {
+        self.state.study = Some(self.optimise.spec());
+        if let Err(e) = self.state.save(&self.paths.state_file) {
+            self.messages
+                .error(format!("Could not save the app state: {e}"));
+        }
+    }
+
+    /// Asks to quit: true when the window may close now; otherwise the quit prompt opens.
+    pub fn request_quit(&mut self) -> bool {
+        if self.quit == QuitState::Confirmed || !self.has_unsaved_changes() {
+            self.quit = QuitState::Confirmed;
+            return true;
+        }
+        self.quit = QuitState::Prompting;
+        false
+    }
+
+    /// Last things before the process ends: state, autosave, stop background work.
+    pub fn on_exit(&mut self) {
+        self.save_state();
+        if self.has_unsaved_changes() {
+            self.autosave_now();
+        }
+        self.worker.cancel();
+        self.baseline_worker.cancel();
+        self.optimise.stop();
+        self.sensitivity.stop();
+    }
+
+    fn after_history_move(&mut self) {
+        self.setup_replaced = true;
+        // The undo/redo itself is not a new edit: re-evaluate and autosave, no new step.
+        self.last_change = None;
+        self.autosave_due = Some(Instant::now() + AUTOSAVE_DELAY);
+        self.submit_evaluation(None);
+    }
+
+    fn submit_evaluation(&mut self, ctx: Option<&egui::Context>) {
+        self.evaluations_started += 1;
+        self.status.pass = Some(Pass::Quick);
+        self.status.done = 0;
+        self.status.total = 0;
+        self.status.error = None;
+        self.status.last_case.clear();
+        let ctx = ctx.cloned().or_else(|| self.repaint_ctx.clone());
+        self.worker
+            .submit(self.setup.clone(), JobPlan::QuickThenFull, ctx);
+    }
+
+    /// Uses the current full result for the baseline when it is for the same setup;
+    /// otherwise evaluates the baseline in the background.
+    fn refresh_baseline_result(&mut self, ctx: Option<&egui::Context>) {
+        match &self.full_result {
+            Some(r) if *r.setup == self.baseline.setup => {
+                self.baseline.result = Some(r.clone());
+                self.baseline_worker.cancel();
+            }
+            _ => {
+                self.baseline.result = None;
+                let ctx = ctx.cloned().or_else(|| self.repaint_ctx.clone());
+                self.baseline_worker
+                    .submit(self.baseline.setup.clone(), JobPlan::FullOnly, ctx);
+            }
+        }
+    }
+}
+
+// ----- the frame ---------------------------------------------------------------------------------
+
+impl TunerApp {
+    /// Draws the whole window and routes its edits. Call once per frame.
+    pub fn ui(&mut self, ui: &mut egui::Ui) {
+        let ctx = ui.ctx().clone();
+        if !self.started {
+            self.started = true;
+            self.repaint_ctx = Some(ctx.clone());
+            self.submit_evaluation(Some(&ctx));
+            if self.baseline.setup != self.setup {
+                self.refresh_baseline_result(Some(&ctx));
+            }
+        }
+        self.poll_background();
+        self.close_undo_step_if_idle(&ctx);
+        self.shortcuts(&ctx);
+
+        let before = self.setup.clone();
+
+        egui::Panel::top("menu-bar").show(ui, |ui| {
+            self.menu_bar_ui(ui);
+            self.status_bar_ui(ui);
+        });
+        if self.restore_offer.is_some() {
+            egui::Panel::top("restore-banner").show(ui, |ui| self.restore_banner_ui(ui));
+        }
+        if self.state.show_messages_panel {
+            egui::Panel::bottom("messages-panel")
+                .resizable(true)
+                .show(ui, |ui| messages_panel_ui(ui, &mut self.messages));
+        }
+        if self.state.show_parameter_panel {
+            egui::Panel::left("parameter-panel")
+                .resizable(true)
+                .default_size(380.0)
+                .show(ui, |ui| {
+                    egui::ScrollArea::vertical()
+                        .id_salt("parameter-scroll")
+                        .show(ui, |ui| self.parameter_panel_ui(ui));
+                });
+        }
+        egui::CentralPanel::default().show(ui, |ui| self.central_ui(ui));
+
+        toasts_ui(ui, &mut self.messages);
+        self.quit_prompt_ui(&ctx);
+
+        if std::mem::take(&mut self.setup_replaced) {
+            // Undo, redo and opening a preset manage history and evaluation themselves.
+        } else if self.setup != before {
+            self.on_setup_edited(&before, &ctx);
+        }
+        self.autosave_if_due(&ctx);
+    }
+
+    fn on_setup_edited(&mut self, before: &Setup, ctx: &egui::Context) {
+        self.undo.record_change(before);
+        self.last_change = Some(Instant::now());
+        self.autosave_due = Some(Instant::now() + AUTOSAVE_DELAY);
+        ctx.request_repaint_after(AUTOSAVE_DELAY);
+        self.submit_evaluation(Some(ctx));
+    }
+
+    fn close_undo_step_if_idle(&mut self, ctx: &egui::Context) {
+        let pointer_down = ctx.input(|i| i.pointer.any_down());
+        let idle = self
+            .last_change
+            .is_none_or(|t| t.elapsed() >= UNDO_COALESCE);
+        if !pointer_down && idle {
+            self.undo.close_step();
+        }
+    }
+
+    fn autosave_if_due(&mut self, ctx: &egui::Context) {
+        if let Some(due) = self.autosave_due {
+            let now = Instant::now();
+            if now >= due {
+                self.autosave_now();
+            } else {
+                ctx.request_repaint_after(due - now);
+            }
+        }
+    }
+
+    fn shortcuts(&mut self, ctx: &egui::Context) {
+        use egui::{Key, KeyboardShortcut, Modifiers};
+        let undo = KeyboardShortcut::new(Modifiers::COMMAND, Key::Z);
+        let redo = KeyboardShortcut::new(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z);
+        let redo_y = KeyboardShortcut::new(Modifiers::COMMAND, Key::Y);
+        let save = KeyboardShortcut::new(Modifiers::COMMAND, Key::S);
+        // Redo first: its shortcut contains undo's.
+        if ctx.input_mut(|i| i.consume_shortcut(&redo) || i.consume_shortcut(&redo_y)) {
+            self.redo();
+        }
+        if ctx.input_mut(|i| i.consume_shortcut(&undo)) {
+            self.undo();
+        }
+        if ctx.input_mut(|i| i.consume_shortcut(&save)) {
+            self.save_action(ctx);
+        }
+    }
+
+    /// Picks up worker, study, sensitivity and dialog results.
+    fn poll_background(&mut self) {
+        for event in self.worker.poll() {
+            match event {
+                WorkerEvent::Progress {
+                    pass,
+                    case_id,
+                    done,
+                    total,
+                    ..
+                } => {
+                    self.status.pass = Some(pass);
+                    self.status.done = done;
+                    self.status.total = total;
+                    self.status.last_case = case_id;
+                }
+                WorkerEvent::PassDone { pass, result, .. } => self.take_result(pass, result),
+                WorkerEvent::Failed { message, .. } => {
+                    self.status.pass = None;
+                    self.status.error = Some(message.clone());
+                    self.messages.error(message);
+                }
+                WorkerEvent::Cancelled { .. } => self.status.pass = None,
+            }
+        }
+        for event in self.baseline_worker.poll() {
+            match event {
+                WorkerEvent::PassDone { result, .. } => {
+                    if *result.setup == self.baseline.setup {
+                        self.baseline.result = Some(result);
+                    }
+                }
+                WorkerEvent::Failed { message, .. } => {
+                    self.messages.error(format!("Baseline: {message}"));
+                }
+                WorkerEvent::Progress { .. } | WorkerEvent::Cancelled { .. } => {}
+            }
+        }
+        self.optimise.poll(&mut self.messages);
+        self.sensitivity.poll(&mut self.messages);
+        if let Some(answer) = self.files.poll() {
+            self.on_dialog_answer(answer.purpose, answer.path);
+        }
+    }
+
+    /// Merges a pass result into what is shown: a quick pass refreshes its metrics and plots
+    /// and marks the others as from the previous run; the full pass replaces everything.
+    fn take_result(&mut self, pass: Pass, result: PreparedEvaluation) {
+        let evaluation = &result.evaluation;
+        match pass {
+            Pass::Quick => {
+                let mut merged: Vec<ShownMetric> = Vec::with_capacity(evaluation.metrics.len());
+                for m in &evaluation.metrics {
+                    if m.value.is_some() {
+                        merged.push(ShownMetric {
+                            result: m.clone(),
+                            stale: false,
+                        });
+                    } else if let Some(old) = self.metrics.iter().find(|o| o.result.id == m.id) {
+                        merged.push(ShownMetric {
+                            result: old.result.clone(),
+                            stale: true,
+                        });
+                    } else {
+                        merged.push(ShownMetric {
+                            result: m.clone(),
+                            stale: false,
+                        });
+                    }
+                }
+                self.metrics = merged;
+                let quick = &result.plots;
+                if quick.hysteresis.is_some() {
+                    self.plots.hysteresis = quick.hysteresis.clone();
+                }
+                if quick.ramp_swt_vs_ay.is_some() {
+                    self.plots.ramp_swt_vs_ay = quick.ramp_swt_vs_ay.clone();
+                    self.plots.ramp_swt_vs_swa = quick.ramp_swt_vs_swa.clone();
+                }
+                self.status.pass = Some(Pass::Full);
+                self.status.done = 0;
+                self.status.total = 0;
+            }
+            Pass::Full => {
+                self.metrics = evaluation
+                    .metrics
+                    .iter()
+                    .map(|m| ShownMetric {
+                        result: m.clone(),
+                        stale: false,
+                    })
+                    .collect();
+                self.plots = (*result.plots).clone();
+                self.status.pass = None;
+                self.status.last_wall_ms = Some(evaluation.timing.wall_ms);
+                if self.baseline.result.is_none() && *result.setup == self.baseline.setup {
+                    self.baseline.result = Some(result.clone());
+                    self.baseline_worker.cancel();
+                }
+                self.full_result = Some(result);
+            }
+        }
+    }
+
+    fn on_dialog_answer(&mut self, purpose: DialogPurpose, path: Option<PathBuf>) {
+        let Some(path) = path else {
+            if self.quit == QuitState::SavingThenQuit {
+                self.quit = QuitState::Prompting;
+            }
+            return;
+        };
+        match purpose {
+            DialogPurpose::OpenPreset => self.open_preset(&path),
+            DialogPurpose::SavePresetAs => {
+                let saved = self.save_preset_to(&path);
+                if self.quit == QuitState::SavingThenQuit {
+                    if saved {
+                        self.quit = QuitState::Confirmed;
+                        if let Some(ctx) = &self.repaint_ctx {
+                            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+                        }
+                    } else {
+                        self.quit = QuitState::Prompting;
+                    }
+                }
+            }
+            DialogPurpose::ExportEvaluationJson => self.export_json_to(&path),
+            DialogPurpose::ExportTracesCsv => self.export_traces_to(&path),
+            DialogPurpose::OpenBaseline => match load_setup(&path) {
+                Ok(setup) => {
+                    self.baseline.setup = setup;
+                    self.baseline.label = format!("pinned {}", file_name(&path));
+                    self.refresh_baseline_result(None);
+                }
+                Err(e) => self
+                    .messages
+                    .error(format!("Could not load the baseline: {e}")),
+            },
+        }
+    }
+
+    /// Exports the latest full evaluation as JSON.
+    pub fn export_json_to(&mut self, path: &Path) {
+        let Some(result) = &self.full_result else {
+            self.messages
+                .error("Nothing to export yet: no full evaluation has finished.");
+            return;
+        };
+        match export_evaluation_json(path, &result.evaluation) {
+            Ok(()) => self
+                .messages
+                .info(format!("Exported the evaluation to {}.", path.display())),
+            Err(e) => self.messages.error(format!("Export failed: {e}")),
+        }
+    }
+
+    /// Exports the traces of the latest full evaluation as CSV files into `dir`.
+    pub fn export_traces_to(&mut self, dir: &Path) {
+        let Some(result) = &self.full_result else {
+            self.messages
+                .error("Nothing to export yet: no full evaluation has finished.");
+            return;
+        };
+        match export_traces_csv(dir, &result.evaluation) {
+            Ok(n) => self
+                .messages
+                .info(format!("Wrote {n} trace CSV files to {}.", dir.display())),
+            Err(e) => self.messages.error(format!("Export failed: {e}")),
+        }
+    }
+
+    fn request_dialog(&mut self, purpose: DialogPurpose, ctx: &egui::Context) {
+        let suggested = self.preset_path.clone();
+        if let Err(e) = self.files.request(purpose, suggested.as_deref(), ctx) {
+            self.messages.error(e);
+        }
+    }
+
+    fn save_action(&mut self, ctx: &egui::Context) {
+        match self.preset_path.clone() {
+            Some(path) => {
+                self.save_preset_to(&path);
+            }
+            None => self.request_dialog(DialogPurpose::SavePresetAs, ctx),
+        }
+    }
+
+    // ----- parts of the window ----------------------------------------------------------------
+
+    fn menu_bar_ui(&mut self, ui: &mut egui::Ui) {
+        let ctx = ui.ctx().clone();
+        egui::MenuBar::new().ui(ui, |ui| {
+            ui.menu_button("File", |ui| {
+                let dialog_free = !self.files.is_open();
+                if ui
+                    .add_enabled(dialog_free, egui::Button::new("Open preset…"))
+                    .clicked()
+                {
+                    self.request_dialog(DialogPurpose::OpenPreset, &ctx);
+                }
+                ui.menu_button("Recent files", |ui| {
+                    if self.state.recent_files.is_empty() {
+                        ui.weak("No recent files.");
+                    }
+                    let mut chosen = None;
+                    for path in &self.state.recent_files {
+                        if ui
+                            .button(path.display().to_string())
+                            .on_hover_text("open this preset")
+                            .clicked()
+                        {
+                            chosen = Some(path.clone());
+                        }
+                    }
+                    if let Some(path) = chosen {
+                        self.open_preset(&path);
+                        ui.close();
+                    }
+                });
+                if ui.button("Save preset").clicked() {
+                    self.save_action(&ctx);
+                }
+                if ui
+                    .add_enabled(dialog_free, egui::Button::new("Save preset as…"))
+                    .clicked()
+                {
+                    self.request_dialog(DialogPurpose::SavePresetAs, &ctx);
+                }
+                ui.separator();
+                let has_full = self.full_result.is_some();
+                if ui
+                    .add_enabled(
+                        has_full && dialog_free,
+                        egui::Button::new("Export evaluation as JSON…"),
+                    )
+                    .clicked()
+                {
+                    self.request_dialog(DialogPurpose::ExportEvaluationJson, &ctx);
+                }
+                if ui
+                    .add_enabled(
+                        has_full && dialog_free,
+                        egui::Button::new("Export traces as CSV…"),
+                    )
+                    .clicked()
+                {
+                    self.request_dialog(DialogPurpose::ExportTracesCsv, &ctx);
+                }
+                ui.separator();
+                if ui.button("Quit").clicked() {
+                    if self.request_quit() {
+                        ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+                    }
+                    ui.close();
+                }
+            });
+            ui.menu_button("Edit", |ui| {
+                if ui
+                    .add_enabled(self.undo.can_undo(), egui::Button::new("Undo (Ctrl+Z)"))
+                    .clicked()
+                {
+                    self.undo();
+                }
+                if ui
+                    .add_enabled(
+                        self.undo.can_redo(),
+                        egui::Button::new("Redo (Ctrl+Shift+Z)"),
+                    )
+                    .clicked()
+                {
+                    self.redo();
+                }
+            });
+            ui.menu_button("Baseline", |ui| {
+                if ui.button("Pin the current setup as baseline").clicked() {
+                    self.pin_baseline();
+                    ui.close();
+                }
+                if ui.button("Pin a preset file as baseline…").clicked() {
+                    self.request_dialog(DialogPurpose::OpenBaseline, &ctx);
+                    ui.close();
+                }
+                if ui.button("Reset baseline to the loaded preset").clicked() {
+                    self.reset_baseline();
+                    ui.close();
+                }
+            });
+            ui.menu_button("View", |ui| {
+                ui.checkbox(&mut self.state.show_parameter_panel, "Parameter panel");
+                ui.checkbox(&mut self.state.show_messages_panel, "Messages panel");
+            });
+            ui.separator();
+            if ui
+                .add_enabled(self.undo.can_undo(), egui::Button::new("Undo"))
+                .on_hover_text("Undo (Ctrl+Z)")
+                .clicked()
+            {
+                self.undo();
+            }
+            if ui
+                .add_enabled(self.undo.can_redo(), egui::Button::new("Redo"))
+                .on_hover_text("Redo (Ctrl+Shift+Z)")
+                .clicked()
+            {
+                self.redo();
+            }
+        });
+    }
+
+    fn status_bar_ui(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            let dirty = if self.has_unsaved_changes() {
+                " (modified)"
+            } else {
+                ""
+            };
+            let file = self
+                .preset_path
+                .as_deref()
+                .map_or_else(|| "embedded preset".to_string(), file_name);
+            ui.label(format!("{} — {file}{dirty}", self.setup.name))
+                .on_hover_text(if dirty.is_empty() {
+                    "no unsaved changes"
+                } else {
+                    "unsaved changes (autosaved)"
+                });
+            ui.separator();
+            ui.label(format!("Baseline: {}", self.baseline.label));
+            ui.separator();
+            match (self.status.pass, &self.status.error) {
+                (Some(pass), _) => {
+                    ui.spinner();
+                    let detail = if self.status.total > 0 {
+                        format!(
+                            "{}: {}/{} cases (last {})",
+                            pass.label(),
+                            self.status.done,
+                            self.status.total,
+                            self.status.last_case
+                        )
+                    } else {
+                        format!("{}: running…", pass.label())
+                    };
+                    ui.label(detail);
+                }
+                (None, Some(error)) => {
+                    ui.colored_label(ui.visuals().error_fg_color, "Evaluation failed")
+                        .on_hover_text(error.as_str());
+                }
+                (None, None) => {
+                    let text = self.status.last_wall_ms.map_or_else(
+                        || "Not evaluated yet".to_string(),
+                        |ms| format!("Up to date ({ms:.0} ms)"),
+                    );
+                    ui.label(text);
+                }
+            }
+            if self.baseline_worker.is_running() {
+                ui.separator();
+                ui.spinner();
+                ui.label("Evaluating the baseline…");
+            }
+            if self.optimise.is_running() {
+                ui.separator();
+                ui.label(format!(
+                    "Optimising: iteration {}",
+                    self.optimise.iterations.len()
+                ));
+            }
+        });
+    }
+
+    fn restore_banner_ui(&mut self, ui: &mut egui::Ui) {
+        let Some(offer) = &self.restore_offer else {
+            return;
+        };
+        let from = offer
+            .preset_path
+            .as_deref()
+            .map_or_else(|| "the embedded preset".to_string(), file_name);
+        let mut choice = None;
+        ui.horizontal(|ui| {
+            ui.colored_label(
+                ui.visuals().warn_fg_color,
+                format!(
+                    "An autosaved working setup \"{}\" (from {from}) differs from the loaded one.",
+                    offer.setup.name
+                ),
+            );
+            if ui.button("Restore autosave").clicked() {
+                choice = Some(true);
+            }
+            if ui.button("Discard autosave").clicked() {
+                choice = Some(false);
+            }
+        });
+        match choice {
+            Some(true) => {
+                if let Some(offer) = self.restore_offer.take() {
+                    // Restoring is an edit of the loaded setup: undoable, and it stays unsaved.
+                    self.setup = offer.setup;
+                    if offer.preset_path.is_some() && self.preset_path.is_none() {
+                        self.preset_path = offer.preset_path;
+                    }
+                }
+            }
+            Some(false) => {
+                self.restore_offer = None;
+                if let Err(e) = Autosave::remove(&self.paths.autosave_file) {
+                    self.messages.error(e);
+                }
+            }
+            None => {}
+        }
+    }
+
+    fn parameter_panel_ui(&mut self, ui: &mut egui::Ui) {
+        ui.heading("Parameters");
+        egui::CollapsingHeader::new("Basic steering torque (BST)")
+            .id_salt("bst-section")
+            .default_open(true)
+            .show(ui, |ui| {
+                bst_editor_ui(
+                    ui,
+                    &mut self.setup,
+                    Some(&self.baseline.setup),
+                    &mut self.state.selected_curve,
+                );
+            });
+        egui::CollapsingHeader::new("Active return")
+            .id_salt("ar-section")
+            .default_open(true)
+            .show(ui, |ui| {
+                active_return_ui(ui, &mut self.setup.ecu.active_return)
+            });
+        egui::CollapsingHeader::new("Active damping")
+            .id_salt("ad-section")
+            .default_open(true)
+            .show(ui, |ui| {
+                active_damping_ui(ui, &mut self.setup.ecu.active_damping)
+            });
+        vehicle_ui(ui, &mut self.setup.vehicle);
+        steering_ui(ui, &mut self.setup.steering);
+    }
+
+    fn central_ui(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            ui.selectable_value(&mut self.state.view, MainView::Feel, "Feel");
+            ui.selectable_value(&mut self.state.view, MainView::Response, "Response");
+            ui.selectable_value(&mut self.state.view, MainView::Optimise, "Optimisation");
+            ui.selectable_value(&mut self.state.view, MainView::Sensitivity, "Sensitivity");
+            ui.separator();
+            let friction = self.friction_feel().map_or_else(
+                || format!("{FRICTION_FEEL_LABEL} –"),
+                |v| format!("{FRICTION_FEEL_LABEL} {} N·m", format_value(v)),
+            );
+            ui.label(friction);
+            if let Some(cost) = self.full_result.as_ref().and_then(|r| r.evaluation.cost) {
+                ui.separator();
+                ui.label(format!("Cost J: {}", format_value(cost)));
+            }
+        });
+        ui.separator();
+        let baseline_plots = self.baseline.result.as_ref().map(|r| r.plots.clone());
+        let baseline_evaluation: Option<Arc<Evaluation>> =
+            self.baseline.result.as_ref().map(|r| r.evaluation.clone());
+        match self.state.view {
+            MainView::Feel => {
+                egui::ScrollArea::vertical()
+                    .id_salt("feel-scroll")
+                    .show(ui, |ui| {
+                        ui.columns(2, |columns| {
+                            hysteresis_plot_ui(
+                                &mut columns[0],
+                                &self.plots,
+                                baseline_plots.as_deref(),
+                                260.0,
+                            );
+                            metric_bars_ui(
+                                &mut columns[1],
+                                &self.metrics,
+                                baseline_evaluation.as_deref(),
+                                &self.setup.targets,
+                            );
+                        });
+                        ui.separator();
+                        ramp_plots_ui(ui, &self.plots, baseline_plots.as_deref(), 220.0);
+                    });
+            }
+            MainView::Response => {
+                egui::ScrollArea::vertical()
+                    .id_salt("response-scroll")
+                    .show(ui, |ui| {
+                        frequency_response_ui(ui, &self.plots, baseline_plots.as_deref(), 180.0);
+                        ui.separator();
+                        swd_plot_ui(ui, &self.plots, baseline_plots.as_deref(), 260.0);
+                    });
+            }
+            MainView::Optimise => {
+                let names: Vec<(String, String)> = self
+                    .metrics
+                    .iter()
+                    .map(|m| (m.result.id.clone(), m.result.name.clone()))
+                    .collect();
+                let runner = self.backend.study.clone();
+                egui::ScrollArea::vertical()
+                    .id_salt("optimise-scroll")
+                    .show(ui, |ui| {
+                        optimise_view_ui(
+                            ui,
+                            &mut self.optimise,
+                            &mut self.setup,
+                            self.state.selected_curve,
+                            &names,
+                            &runner,
+                            &mut self.messages,
+                        );
+                    });
+            }
+            MainView::Sensitivity => {
+                let runner = self.backend.sensitivity.clone();
+                sensitivity_view_ui(
+                    ui,
+                    &mut self.sensitivity,
+                    &self.setup,
+                    self.state.selected_curve,
+                    &runner,
+                    &mut self.messages,
+                );
+            }
+        }
+    }
+
+    fn quit_prompt_ui(&mut self, ctx: &egui::Context) {
+        if self.quit != QuitState::Prompting {
+            return;
+        }
+        let mut choice: Option<&str> = None;
+        let modal = egui::Modal::new(egui::Id::unique("quit-prompt")).show(ctx, |ui| {
+            ui.heading("Unsaved changes");
+            ui.label("The working setup has changes that are not saved to a preset file.");
+            ui.horizontal(|ui| {
+                let save_label = if self.preset_path.is_some() {
+                    "Save and quit"
+                } else {
+                    "Save as… and quit"
+                };
+                if ui.button(save_label).clicked() {
+                    choice = Some("save");
+                }
+                if ui.button("Quit without saving").clicked() {
+                    choice = Some("discard");
+                }
+                if ui.button("Cancel").clicked() {
+                    choice = Some("cancel");
+                }
+            });
+        });
+        if modal.should_close() && choice.is_none() {
+            choice = Some("cancel");
+        }
+        match choice {
+            Some("save") => match self.preset_path.clone() {
+                Some(path) => {
+                    if self.save_preset_to(&path) {
+                        self.quit = QuitState::Confirmed;
+                        ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+                    }
+                }
+                None => {
+                    self.quit = QuitState::SavingThenQuit;
+                    self.request_dialog(DialogPurpose::SavePresetAs, ctx);
+                }
+            },
+            Some("discard") => {
+                self.autosave_due = None;
+                if let Err(e) = Autosave::remove(&self.paths.autosave_file) {
+                    self.messages.error(e);
+                }
+                // Nothing unsaved is kept on purpose: the user chose to discard.
+                self.saved_setup = self.setup.clone();
+                self.quit = QuitState::Confirmed;
+                ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+            }
+            Some(_) => self.quit = QuitState::Idle,
+            None => {}
+        }
+    }
+}
+
+fn file_name(path: &Path) -> String {
+    path.file_name().map_or_else(
+        || path.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    )
+}

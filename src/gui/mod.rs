@@ -1,0 +1,93 @@
+//! The desktop GUI (eframe/egui): the only module that uses egui. A thin shell around the core:
+//! the panels edit a [`Setup`](crate::setup::Setup), background workers run evaluations and
+//! studies, and the UI thread only draws the latest results.
+//!
+//! * [`app`]: [`TunerApp`], all state and the per-frame `ui` (kittest drives it directly);
+//! * [`worker`]: the coalescing background evaluation worker;
+//! * [`backend`]: the seam to the core (evaluation, studies, sensitivity, preset files);
+//! * [`panels`], [`optimise_view`]: drawing functions;
+//! * [`files`], [`persist`], [`undo`], [`messages`], [`plot_data`]: support.
+//!
+//! [`run_gui`] opens the window (title "epas-tuner", icon from `assets/icon.png`).
+
+pub mod app;
+pub mod backend;
+pub mod files;
+pub mod messages;
+pub mod optimise_view;
+pub mod panels;
+pub mod persist;
+pub mod plot_data;
+pub mod undo;
+pub mod worker;
+
+use std::path::PathBuf;
+
+pub use app::{AppOptions, TunerApp};
+
+use crate::setup::Setup;
+
+/// The window icon, embedded so the binary needs no asset files at run time.
+const ICON_PNG: &[u8] = include_bytes!("../../assets/icon.png");
+
+/// The eframe shell: forwards frames to [`TunerApp::ui`] and turns window-close requests into
+/// the unsaved-changes prompt.
+struct EframeShell {
+    app: TunerApp,
+    close_sent: bool,
+}
+
+impl eframe::App for EframeShell {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        let ctx = ui.ctx().clone();
+        if ctx.input(|i| i.viewport().close_requested()) && !self.app.request_quit() {
+            ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
+        }
+        self.app.ui(ui);
+        if self.app.quit_confirmed() && !self.close_sent {
+            self.close_sent = true;
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        }
+    }
+
+    fn on_exit(&mut self) {
+        self.app.on_exit();
+    }
+}
+
+/// Opens the GUI window with `setup` (the embedded default or the `--preset` file at
+/// `preset_path`) and runs until the window closes.
+pub fn run_gui(setup: Setup, preset_path: Option<PathBuf>) -> Result<(), eframe::Error> {
+    let mut viewport = egui::ViewportBuilder::default()
+        .with_title("epas-tuner")
+        .with_app_id("epas-tuner")
+        .with_inner_size([1360.0, 860.0])
+        .with_min_inner_size([800.0, 500.0]);
+    // A broken icon must not stop the app: the window then has the platform's default icon.
+    if let Ok(icon) = eframe::icon_data::from_png_bytes(ICON_PNG) {
+        viewport = viewport.with_icon(icon);
+    }
+    let options = eframe::NativeOptions {
+        viewport,
+        ..Default::default()
+    };
+    eframe::run_native(
+        "epas-tuner",
+        options,
+        Box::new(move |_creation_context| {
+            Ok(Box::new(EframeShell {
+                app: TunerApp::new(setup, preset_path),
+                close_sent: false,
+            }))
+        }),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_embedded_icon_decodes() {
+        let icon = eframe::icon_data::from_png_bytes(super::ICON_PNG);
+        assert!(matches!(icon, Ok(ref i) if i.width == 128 && i.height == 128));
+    }
+}

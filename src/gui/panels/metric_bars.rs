@@ -1,0 +1,223 @@
+//! Metric bars against their target ranges, as in the seed paper's Figures 7, 9 and 10: per
+//! metric a grey target band, a baseline marker and a current marker coloured by in or out of
+//! range. Grouped like the figures: torque, response, roll control / steady state / limit.
+
+use std::collections::BTreeMap;
+
+use crate::evaluation::{Evaluation, MetricResult};
+use crate::setup::Target;
+
+use super::{BASELINE_COLOUR, OUTSIDE_COLOUR, WITHIN_COLOUR};
+
+/// Heading of the metric bars (tests look for it).
+pub const METRIC_BARS_TITLE: &str = "Metric bars against targets";
+
+/// A metric as shown: `stale` when it comes from an older evaluation than the latest pass.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShownMetric {
+    pub result: MetricResult,
+    pub stale: bool,
+}
+
+/// The figure group a metric id belongs to.
+fn group_of(id: &str) -> usize {
+    match id.chars().next() {
+        Some('T') => 0,
+        Some('R') => 1,
+        _ => 2,
+    }
+}
+
+const GROUP_TITLES: [&str; 3] = [
+    "Torque feel (as the paper's Fig. 7)",
+    "Response (as Fig. 9)",
+    "Roll control, steady state and ESC limits (as Fig. 10)",
+];
+
+/// Formats a value with a sensible number of digits.
+pub fn format_value(value: f64) -> String {
+    let magnitude = value.abs();
+    if magnitude >= 100.0 {
+        format!("{value:.1}")
+    } else if magnitude >= 1.0 {
+        format!("{value:.3}")
+    } else {
+        format!("{value:.4}")
+    }
+}
+
+/// The bars of all metrics; before the first evaluation, the targets alone.
+pub fn metric_bars_ui(
+    ui: &mut egui::Ui,
+    metrics: &[ShownMetric],
+    baseline: Option<&Evaluation>,
+    targets: &BTreeMap<String, Target>,
+) {
+    ui.strong(METRIC_BARS_TITLE);
+    ui.horizontal(|ui| {
+        legend_swatch_ui(ui, ui.visuals().widgets.inactive.bg_fill, "target band");
+        legend_swatch_ui(ui, BASELINE_COLOUR, "baseline");
+        legend_swatch_ui(ui, WITHIN_COLOUR, "current, within");
+        legend_swatch_ui(ui, OUTSIDE_COLOUR, "current, outside");
+    });
+    let rows: Vec<ShownMetric> = if metrics.is_empty() {
+        targets
+            .iter()
+            .map(|(id, t)| ShownMetric {
+                result: MetricResult {
+                    id: id.clone(),
+                    name: String::new(),
+                    unit: String::new(),
+                    value: None,
+                    refused: Some("not evaluated yet".into()),
+                    target: Some(t.into()),
+                    within: None,
+                },
+                stale: false,
+            })
+            .collect()
+    } else {
+        metrics.to_vec()
+    };
+    for (group, title) in GROUP_TITLES.iter().enumerate() {
+        let in_group: Vec<&ShownMetric> = rows
+            .iter()
+            .filter(|m| group_of(&m.result.id) == group)
+            .collect();
+        if in_group.is_empty() {
+            continue;
+        }
+        egui::CollapsingHeader::new(*title)
+            .id_salt(("metric-group", group))
+            .default_open(true)
+            .show(ui, |ui| {
+                egui::Grid::new(("metric-grid", group))
+                    .num_columns(3)
+                    .spacing([8.0, 3.0])
+                    .show(ui, |ui| {
+                        for shown in in_group {
+                            let baseline_value = baseline.and_then(|b| {
+                                b.metrics
+                                    .iter()
+                                    .find(|m| m.id == shown.result.id)
+                                    .and_then(|m| m.value)
+                            });
+                            metric_row_ui(ui, shown, baseline_value, targets);
+                            ui.end_row();
+                        }
+                    });
+            });
+    }
+}
+
+fn legend_swatch_ui(ui: &mut egui::Ui, colour: egui::Color32, text: &str) {
+    let (rect, _) = ui.allocate_exact_size(egui::vec2(12.0, 12.0), egui::Sense::hover());
+    ui.painter().rect_filled(rect, 2.0, colour);
+    ui.small(text);
+}
+
+fn metric_row_ui(
+    ui: &mut egui::Ui,
+    shown: &ShownMetric,
+    baseline_value: Option<f64>,
+    targets: &BTreeMap<String, Target>,
+) {
+    let m = &shown.result;
+    let target = m
+        .target
+        .map(|t| (t.min, t.max))
+        .or_else(|| targets.get(&m.id).map(|t| (t.min, t.max)));
+    let name = if m.name.is_empty() {
+        m.id.clone()
+    } else {
+        format!("{} {}", m.id, m.name)
+    };
+    ui.label(name);
+
+    // The bar: scale to cover the band and both markers, with margin.
+    let (rect, response) = ui.allocate_exact_size(egui::vec2(240.0, 16.0), egui::Sense::hover());
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    for v in [
+        target.map(|t| t.0),
+        target.map(|t| t.1),
+        baseline_value,
+        m.value,
+    ]
+    .into_iter()
+    .flatten()
+    {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    let painter = ui.painter_at(rect);
+    painter.rect_stroke(
+        rect,
+        2.0,
+        egui::Stroke::new(1.0, ui.visuals().widgets.noninteractive.bg_stroke.color),
+        egui::StrokeKind::Inside,
+    );
+    if lo.is_finite() && hi.is_finite() {
+        let span = (hi - lo).max(1e-9 * lo.abs().max(1.0));
+        let (lo, hi) = (lo - 0.2 * span, hi + 0.2 * span);
+        let x_of = |v: f64| rect.left() + ((v - lo) / (hi - lo)) as f32 * rect.width();
+        if let Some((t_lo, t_hi)) = target {
+            let band = egui::Rect::from_x_y_ranges(x_of(t_lo)..=x_of(t_hi), rect.y_range());
+            painter.rect_filled(
+                band.shrink2(egui::vec2(0.0, 2.0)),
+                1.0,
+                ui.visuals().widgets.inactive.bg_fill,
+            );
+        }
+        if let Some(b) = baseline_value {
+            let x = x_of(b);
+            painter.line_segment(
+                [
+                    egui::pos2(x, rect.top() + 1.0),
+                    egui::pos2(x, rect.bottom() - 1.0),
+                ],
+                egui::Stroke::new(3.0, BASELINE_COLOUR),
+            );
+        }
+        if let Some(v) = m.value {
+            let colour = match m.within {
+                Some(true) => WITHIN_COLOUR,
+                Some(false) => OUTSIDE_COLOUR,
+                None => ui.visuals().text_color(),
+            };
+            let colour = if shown.stale {
+                colour.gamma_multiply(0.4)
+            } else {
+                colour
+            };
+            painter.circle_filled(egui::pos2(x_of(v), rect.center().y), 5.0, colour);
+        }
+    }
+    let target_text = target.map_or_else(
+        || "no target".to_string(),
+        |(a, b)| format!("target {} … {}", format_value(a), format_value(b)),
+    );
+    let baseline_text = baseline_value.map_or_else(
+        || "baseline –".to_string(),
+        |b| format!("baseline {}", format_value(b)),
+    );
+    response.on_hover_text(format!("{}: {target_text}, {baseline_text}", m.id));
+
+    let value_text = match (m.value, &m.refused) {
+        (Some(v), _) => {
+            let status = match m.within {
+                Some(true) => " (in range)",
+                Some(false) => " (out of range)",
+                None => "",
+            };
+            let stale = if shown.stale { " (previous run)" } else { "" };
+            format!("{} {}{status}{stale}", format_value(v), m.unit)
+        }
+        (None, Some(reason)) => format!("– ({reason})"),
+        (None, None) => "–".to_string(),
+    };
+    match m.within {
+        Some(false) => ui.colored_label(OUTSIDE_COLOUR, value_text),
+        _ => ui.label(value_text),
+    };
+}

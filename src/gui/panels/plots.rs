@@ -1,0 +1,232 @@
+//! The result plots (egui_plot): SWT–SWA hysteresis of the on-centre weave, the ramp's SWT
+//! against ay and SWA, the sweep's frequency response and the sine-with-dwell yaw rates. Each
+//! draws the current setup over the baseline. The data are prepared off the UI thread
+//! ([`PlotData`]); here they are only drawn.
+
+use egui_plot::{Legend, Line, LineStyle, Plot, PlotPoints};
+
+use crate::gui::plot_data::{FrequencyResponse, PlotData, RAMP_CASE, SWEEP_CASE, Series};
+
+use super::{BASELINE_COLOUR, CURRENT_COLOUR};
+
+/// Title of the hysteresis plot (tests look for it).
+pub const HYSTERESIS_TITLE: &str = "SWT–SWA hysteresis (OC-100-ay3)";
+
+fn current_line(series: &Series) -> Line<'static> {
+    Line::new(
+        format!("current {}", series.name),
+        PlotPoints::from(series.points.clone()),
+    )
+    .color(CURRENT_COLOUR)
+    .width(2.0)
+}
+
+fn baseline_line(series: &Series) -> Line<'static> {
+    Line::new(
+        format!("baseline {}", series.name),
+        PlotPoints::from(series.points.clone()),
+    )
+    .color(BASELINE_COLOUR)
+    .style(LineStyle::dashed_loose())
+}
+
+/// A titled plot of one current series over its baseline.
+fn overlay_plot_ui(
+    ui: &mut egui::Ui,
+    id: &str,
+    title: &str,
+    (x_label, y_label): (&str, &str),
+    current: Option<&Series>,
+    baseline: Option<&Series>,
+    height: f32,
+) {
+    ui.strong(title);
+    if current.is_none() && baseline.is_none() {
+        ui.weak("No data yet: waiting for the evaluation.");
+    }
+    let (current, baseline) = (current.cloned(), baseline.cloned());
+    Plot::new(id)
+        .height(height)
+        .legend(Legend::default())
+        .x_axis_label(x_label)
+        .y_axis_label(y_label)
+        .allow_scroll(false)
+        .show(ui, move |plot_ui| {
+            if let Some(b) = &baseline {
+                plot_ui.line(baseline_line(b));
+            }
+            if let Some(c) = &current {
+                plot_ui.line(current_line(c));
+            }
+        });
+}
+
+/// The on-centre weave's SWT over SWA, current against baseline.
+pub fn hysteresis_plot_ui(
+    ui: &mut egui::Ui,
+    current: &PlotData,
+    baseline: Option<&PlotData>,
+    height: f32,
+) {
+    overlay_plot_ui(
+        ui,
+        "hysteresis-plot",
+        HYSTERESIS_TITLE,
+        ("SWA [deg]", "SWT [N·m]"),
+        current.hysteresis.as_ref(),
+        baseline.and_then(|b| b.hysteresis.as_ref()),
+        height,
+    );
+}
+
+/// The ramp's SWT over ay and SWT over SWA, side by side.
+pub fn ramp_plots_ui(
+    ui: &mut egui::Ui,
+    current: &PlotData,
+    baseline: Option<&PlotData>,
+    height: f32,
+) {
+    ui.columns(2, |columns| {
+        overlay_plot_ui(
+            &mut columns[0],
+            "ramp-swt-ay",
+            &format!("SWT against ay ({RAMP_CASE})"),
+            ("ay [g]", "SWT [N·m]"),
+            current.ramp_swt_vs_ay.as_ref(),
+            baseline.and_then(|b| b.ramp_swt_vs_ay.as_ref()),
+            height,
+        );
+        overlay_plot_ui(
+            &mut columns[1],
+            "ramp-swt-swa",
+            &format!("SWT against SWA ({RAMP_CASE})"),
+            ("SWA [deg]", "SWT [N·m]"),
+            current.ramp_swt_vs_swa.as_ref(),
+            baseline.and_then(|b| b.ramp_swt_vs_swa.as_ref()),
+            height,
+        );
+    });
+}
+
+fn response_series(
+    name: &str,
+    response: Option<&FrequencyResponse>,
+    phase: bool,
+) -> Option<Series> {
+    response.map(|r| Series {
+        name: name.to_string(),
+        points: if phase {
+            r.phase_deg.clone()
+        } else {
+            r.gain.clone()
+        },
+    })
+}
+
+/// Frequency response of the sweep: yaw-rate and ay gain, and their phase.
+pub fn frequency_response_ui(
+    ui: &mut egui::Ui,
+    current: &PlotData,
+    baseline: Option<&PlotData>,
+    height: f32,
+) {
+    ui.columns(2, |columns| {
+        let ui = &mut columns[0];
+        overlay_plot_ui(
+            ui,
+            "fr-yaw-gain",
+            &format!("Yaw-rate gain ({SWEEP_CASE})"),
+            ("frequency [Hz]", "yaw rate / SWA [(deg/s)/deg]"),
+            response_series("yaw gain", current.yaw_response.as_ref(), false).as_ref(),
+            response_series(
+                "yaw gain",
+                baseline.and_then(|b| b.yaw_response.as_ref()),
+                false,
+            )
+            .as_ref(),
+            height,
+        );
+        overlay_plot_ui(
+            ui,
+            "fr-yaw-phase",
+            &format!("Yaw-rate phase ({SWEEP_CASE})"),
+            ("frequency [Hz]", "phase [deg]"),
+            response_series("yaw phase", current.yaw_response.as_ref(), true).as_ref(),
+            response_series(
+                "yaw phase",
+                baseline.and_then(|b| b.yaw_response.as_ref()),
+                true,
+            )
+            .as_ref(),
+            height,
+        );
+        let ui = &mut columns[1];
+        overlay_plot_ui(
+            ui,
+            "fr-ay-gain",
+            &format!("Lateral-acceleration gain ({SWEEP_CASE})"),
+            ("frequency [Hz]", "ay / SWA [g/100 deg]"),
+            response_series("ay gain", current.ay_response.as_ref(), false).as_ref(),
+            response_series(
+                "ay gain",
+                baseline.and_then(|b| b.ay_response.as_ref()),
+                false,
+            )
+            .as_ref(),
+            height,
+        );
+        overlay_plot_ui(
+            ui,
+            "fr-ay-phase",
+            &format!("Lateral-acceleration phase ({SWEEP_CASE})"),
+            ("frequency [Hz]", "phase [deg]"),
+            response_series("ay phase", current.ay_response.as_ref(), true).as_ref(),
+            response_series(
+                "ay phase",
+                baseline.and_then(|b| b.ay_response.as_ref()),
+                true,
+            )
+            .as_ref(),
+            height,
+        );
+    });
+}
+
+/// Yaw rate over time of every sine-with-dwell run (current solid, baseline dashed).
+pub fn swd_plot_ui(
+    ui: &mut egui::Ui,
+    current: &PlotData,
+    baseline: Option<&PlotData>,
+    height: f32,
+) {
+    ui.strong("Sine with dwell: yaw rate (SWD series)");
+    if current.swd_yaw_rate.is_empty() {
+        ui.weak("No sine-with-dwell runs yet.");
+    }
+    let current_runs = current.swd_yaw_rate.clone();
+    let baseline_runs = baseline.map(|b| b.swd_yaw_rate.clone()).unwrap_or_default();
+    Plot::new("swd-yaw-rate")
+        .height(height)
+        .legend(Legend::default())
+        .x_axis_label("time [s]")
+        .y_axis_label("yaw rate [deg/s]")
+        .allow_scroll(false)
+        .show(ui, move |plot_ui| {
+            for s in &baseline_runs {
+                plot_ui.line(
+                    Line::new("baseline", PlotPoints::from(s.points.clone()))
+                        .color(BASELINE_COLOUR.gamma_multiply(0.6))
+                        .style(LineStyle::dashed_loose()),
+                );
+            }
+            let n = current_runs.len().max(1) as f32;
+            for (i, s) in current_runs.iter().enumerate() {
+                // Later (larger) runs drawn stronger.
+                let strength = 0.35 + 0.65 * (i as f32 + 1.0) / n;
+                plot_ui.line(
+                    Line::new(s.name.clone(), PlotPoints::from(s.points.clone()))
+                        .color(CURRENT_COLOUR.gamma_multiply(strength)),
+                );
+            }
+        });
+}
