@@ -1,1 +1,222 @@
-//! Nothing here: the tests are in tests/.
+//! Test support for the GUI tests: a SYNTHETIC stand-in for `crate::evaluation::evaluate` with
+//! the same signature, so the GUI can be exercised end to end before the real core lands (and
+//! with controlled timing afterwards). Its numbers are made up: the friction feel rises with the
+//! active-damping gain, the torque deadband falls with the active-return gain. Never used by
+//! the product.
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use epas_tuner::evaluation::{
+    CaseOutcome, EvalError, EvalOptions, Evaluation, MetricResult, Progress, TargetRange, Timing,
+};
+use epas_tuner::gui::backend::EvaluateFn;
+use epas_tuner::setup::Setup;
+use epas_tuner::sim::{Trace, ch};
+
+/// How the synthetic core behaves.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Synthetic {
+    /// Simulated work per case (checked for cancellation in small slices).
+    pub case_delay: Duration,
+    /// Panic inside the evaluation (to test that the worker catches it).
+    pub panic: bool,
+}
+
+impl Synthetic {
+    /// The evaluation function to put into a `Backend`.
+    pub fn evaluate_fn(self) -> EvaluateFn {
+        Arc::new(
+            move |setup: &Setup, options: &EvalOptions, progress: &(dyn Fn(Progress) + Sync)| {
+                evaluate(self, setup, options, progress)
+            },
+        )
+    }
+}
+
+const ALL_CASES: [(&str, &str, &str, f64); 6] = [
+    ("RS-100-L", "RS-100", "ramp_steer", 100.0),
+    ("RS-100-R", "RS-100", "ramp_steer", 100.0),
+    ("OC-100-ay3", "OC-100-ay3", "weave", 100.0),
+    ("FS-100-ay3", "FS-100-ay3", "frequency_sweep", 100.0),
+    ("SWD-L-01", "SWD-L", "sine_with_dwell", 80.0),
+    ("SWD-L-02", "SWD-L", "sine_with_dwell", 80.0),
+];
+
+/// The friction feel the synthetic core reports for `setup` [N·m].
+pub fn synthetic_friction_feel(setup: &Setup) -> f64 {
+    let a = setup.ecu.bst.curves.iter().map(|c| c.a).sum::<f64>()
+        / setup.ecu.bst.curves.len().max(1) as f64;
+    0.6 + 0.35 * setup.ecu.active_damping.gain + 0.5 * a
+}
+
+fn evaluate(
+    behaviour: Synthetic,
+    setup: &Setup,
+    options: &EvalOptions,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<Evaluation, EvalError> {
+    if behaviour.panic {
+        panic!("synthetic core: deliberate panic");
+    }
+    let selected: Vec<_> = ALL_CASES
+        .iter()
+        .filter(|(_, group, _, _)| {
+            options
+                .only_groups
+                .as_ref()
+                .is_none_or(|groups| groups.iter().any(|g| g == group))
+        })
+        .collect();
+    let friction = synthetic_friction_feel(setup);
+    let mut cases = Vec::new();
+    for (done, (id, _, manoeuvre, speed)) in selected.iter().enumerate() {
+        let slices = 10;
+        for _ in 0..slices {
+            if options.cancel.is_cancelled() {
+                return Err(EvalError::Cancelled);
+            }
+            std::thread::sleep(behaviour.case_delay / slices);
+        }
+        cases.push(CaseOutcome {
+            id: (*id).to_string(),
+            manoeuvre: (*manoeuvre).to_string(),
+            speed_kph: *speed,
+            ok: true,
+            error: None,
+            trace: Some(Arc::new(trace_for(id, friction))),
+        });
+        progress(Progress::CaseFinished {
+            id: (*id).to_string(),
+            ok: true,
+            done: done + 1,
+            total: selected.len(),
+        });
+    }
+    let ran = |group: &str| selected.iter().any(|(_, g, _, _)| *g == group);
+    let deadband = 2.0 / (1.0 + setup.ecu.active_return.gain);
+    let metric = |id: &str, name: &str, unit: &str, value: Option<f64>| {
+        let target = setup.targets.get(id).map(TargetRange::from);
+        MetricResult {
+            id: id.into(),
+            name: name.into(),
+            unit: unit.into(),
+            value,
+            refused: value.is_none().then(|| "its case did not run".to_string()),
+            within: match (value, target) {
+                (Some(v), Some(t)) => Some(v >= t.min && v <= t.max),
+                _ => None,
+            },
+            target,
+        }
+    };
+    let metrics = vec![
+        metric(
+            "T1",
+            "Friction feel (SWT at 0 g)",
+            "N·m",
+            ran("OC-100-ay3").then_some(friction),
+        ),
+        metric(
+            "T7",
+            "Torque hysteresis at 0° SWA",
+            "N·m",
+            ran("OC-100-ay3").then_some(2.0 * friction),
+        ),
+        metric(
+            "T9",
+            "Torque deadband (ramp)",
+            "deg",
+            ran("RS-100").then_some(deadband),
+        ),
+        metric(
+            "R8",
+            "Response time delay at 1 Hz",
+            "s",
+            ran("FS-100-ay3").then_some(0.09),
+        ),
+        metric(
+            "E2",
+            "Yaw-rate ratio 1.0 s after COS",
+            "%",
+            ran("SWD-L").then_some(12.0),
+        ),
+    ];
+    let cost = metrics
+        .iter()
+        .filter_map(|m| {
+            let t = m.target?;
+            let v = m.value?;
+            let half = (0.5 * (t.max - t.min)).max(1e-12);
+            Some(((v - 0.5 * (t.min + t.max)) / half).powi(2))
+        })
+        .sum::<f64>();
+    Ok(Evaluation {
+        preset: setup.name.clone(),
+        cost: Some(cost),
+        metrics,
+        cases,
+        timing: Timing { wall_ms: 1.0 },
+    })
+}
+
+fn trace_for(id: &str, friction: f64) -> Trace {
+    let n = 3000;
+    let dt = 0.01;
+    let t: Vec<f64> = (0..n).map(|i| i as f64 * dt).collect();
+    let tau = std::f64::consts::TAU;
+    let (swa, swt, ay, yaw): (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) = match id {
+        "OC-100-ay3" => {
+            let swa: Vec<f64> = t.iter().map(|t| 10.0 * (tau * 0.2 * t).sin()).collect();
+            let rate: Vec<f64> = t.iter().map(|t| (tau * 0.2 * t).cos()).collect();
+            let swt = swa
+                .iter()
+                .zip(&rate)
+                .map(|(a, r)| 0.12 * a + friction * (r / 0.1).tanh())
+                .collect();
+            let ay = swa.iter().map(|a| a / 50.0).collect();
+            let yaw = swa.iter().map(|a| a * 0.3).collect();
+            (swa, swt, ay, yaw)
+        }
+        "FS-100-ay3" => {
+            let swa: Vec<f64> = t
+                .iter()
+                .map(|t| 10.0 * (tau * (0.3 * t + 0.045 * t * t)).sin())
+                .collect();
+            let mut yaw = vec![0.0; n];
+            for i in 1..n {
+                yaw[i] = yaw[i - 1] + dt / 0.08 * (0.3 * swa[i - 1] - yaw[i - 1]);
+            }
+            let ay = yaw.iter().map(|y| y / 15.0).collect();
+            (swa.clone(), swa.iter().map(|a| 0.1 * a).collect(), ay, yaw)
+        }
+        _ if id.starts_with("SWD") => {
+            let swa: Vec<f64> = t
+                .iter()
+                .map(|t| 60.0 * (tau * 0.7 * t).sin() * (-t / 5.0).exp())
+                .collect();
+            let yaw = swa.iter().map(|a| 0.4 * a).collect();
+            (
+                swa.clone(),
+                swa.iter().map(|a| 0.05 * a).collect(),
+                swa.iter().map(|a| a / 60.0).collect(),
+                yaw,
+            )
+        }
+        _ => {
+            let swa: Vec<f64> = t.iter().map(|t| 4.0 * t).collect();
+            let ay: Vec<f64> = swa.iter().map(|a| (a / 60.0).min(0.6)).collect();
+            let swt = ay.iter().map(|a| friction + 3.0 * a.powf(0.7)).collect();
+            let yaw = ay.iter().map(|a| a * 20.0).collect();
+            (swa, swt, ay, yaw)
+        }
+    };
+    Trace::from_columns(vec![
+        (ch::T_S.into(), t.clone()),
+        (ch::SWA_DEG.into(), swa),
+        (ch::SWT_NM.into(), swt),
+        (ch::AY_G.into(), ay),
+        (ch::YAW_RATE_DPS.into(), yaw),
+        (ch::SPEED_KPH.into(), vec![100.0; n]),
+    ])
+}

@@ -1,0 +1,495 @@
+//! egui_kittest tests of the GUI, headless (no display needed): they drive `TunerApp::ui`
+//! frame by frame and find widgets by their accessible labels.
+//!
+//! Tests named `*_core_*` use the real `epas_tuner::evaluation::evaluate`; the ones that need
+//! real numbers from it are `#[ignore]`d until it lands (run them with `-- --ignored`). Tests
+//! named `*_synthetic_*` use the synthetic core of this package for controlled timing.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use egui::accesskit::Role;
+use egui_kittest::Harness;
+use egui_kittest::kittest::{NodeT, Queryable};
+
+use epas_tuner::gui::backend::{Backend, default_setup, save_setup_atomic};
+use epas_tuner::gui::files::DialogPurpose;
+use epas_tuner::gui::panels::metric_bars::METRIC_BARS_TITLE;
+use epas_tuner::gui::panels::plots::HYSTERESIS_TITLE;
+use epas_tuner::gui::persist::{AppPaths, MainView};
+use epas_tuner::gui::{AppOptions, TunerApp, app::FRICTION_FEEL_LABEL};
+use epas_tuner_gui_tests::Synthetic;
+
+const DAMPING_SLIDER: &str = "Active damping gain [-]";
+
+/// A fresh folder for one test's state and autosave files (never the real home).
+fn temp_dir(test: &str) -> PathBuf {
+    let dir = std::env::temp_dir()
+        .join("epas-gui-tests")
+        .join(format!("{test}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    if let Err(e) = std::fs::create_dir_all(&dir) {
+        panic!("cannot create {}: {e}", dir.display());
+    }
+    dir
+}
+
+fn app_with(backend: Backend, dir: &Path) -> TunerApp {
+    TunerApp::with_options(
+        default_setup(),
+        None,
+        AppOptions {
+            paths: AppPaths::in_dir(dir),
+            backend,
+            native_dialogs: false,
+        },
+    )
+}
+
+fn synthetic(case_delay_ms: u64) -> Backend {
+    Backend::with_evaluate(
+        Synthetic {
+            case_delay: Duration::from_millis(case_delay_ms),
+            panic: false,
+        }
+        .evaluate_fn(),
+    )
+}
+
+fn harness(app: TunerApp) -> Harness<'static, TunerApp> {
+    Harness::builder()
+        .with_size(egui::vec2(1400.0, 900.0))
+        .build_ui_state(|ui, app: &mut TunerApp| app.ui(ui), app)
+}
+
+/// Steps frames (with small sleeps, for the worker threads) until `done` holds.
+fn run_until(
+    h: &mut Harness<'_, TunerApp>,
+    what: &str,
+    timeout: Duration,
+    done: impl Fn(&mut Harness<'_, TunerApp>) -> bool,
+) {
+    let deadline = Instant::now() + timeout;
+    while !done(h) {
+        assert!(Instant::now() < deadline, "timed out waiting for {what}");
+        std::thread::sleep(Duration::from_millis(5));
+        h.step();
+    }
+    h.run_steps(2);
+}
+
+/// The text of a node: AccessKit keeps a `Role::Label`'s text in its value.
+fn node_text(node: &egui_kittest::Node<'_>) -> String {
+    let n = node.accesskit_node();
+    n.value().or_else(|| n.label()).unwrap_or_default()
+}
+
+/// The text of the header label that shows the friction feel.
+fn friction_feel_text(h: &Harness<'_, TunerApp>) -> String {
+    node_text(&h.get_by_label_contains(FRICTION_FEEL_LABEL))
+}
+
+fn evaluation_settled(h: &mut Harness<'_, TunerApp>) -> bool {
+    !h.state().is_evaluating()
+}
+
+#[test]
+fn main_window_core_shows_metric_bars_and_hysteresis_plot() {
+    let dir = temp_dir("main-window-core");
+    let mut h = harness(app_with(Backend::core(), &dir));
+    h.run_steps(3);
+    h.get_by_label(METRIC_BARS_TITLE);
+    h.get_by_label(HYSTERESIS_TITLE);
+    // Before any result the bars show the targets of the preset.
+    h.get_by_label("T1");
+    assert!(
+        h.state().evaluations_started() >= 1,
+        "the first evaluation starts at once"
+    );
+    run_until(
+        &mut h,
+        "the first evaluation",
+        Duration::from_secs(600),
+        evaluation_settled,
+    );
+    h.get_by_label(METRIC_BARS_TITLE);
+    h.get_by_label(HYSTERESIS_TITLE);
+}
+
+#[test]
+fn main_window_synthetic_shows_bars_and_hysteresis_data() {
+    let dir = temp_dir("main-window-synthetic");
+    let mut h = harness(app_with(synthetic(1), &dir));
+    run_until(
+        &mut h,
+        "the full evaluation",
+        Duration::from_secs(30),
+        |h| h.state().status().last_wall_ms.is_some(),
+    );
+    h.get_by_label(METRIC_BARS_TITLE);
+    h.get_by_label(HYSTERESIS_TITLE);
+    h.get_by_label("T1 Friction feel (SWT at 0 g)");
+    let hysteresis = h.state().plot_data().hysteresis.clone().unwrap_or_default();
+    assert!(
+        hysteresis.points.len() > 100 && hysteresis.points.len() <= 2001,
+        "downsampled weave loop: {} points",
+        hysteresis.points.len()
+    );
+    assert!(h.state().plot_data().ramp_swt_vs_ay.is_some());
+    assert!(h.state().plot_data().yaw_response.is_some());
+    assert_eq!(h.state().plot_data().swd_yaw_rate.len(), 2);
+}
+
+#[test]
+fn damping_slider_core_triggers_reevaluation() {
+    let dir = temp_dir("slider-core");
+    let mut h = harness(app_with(Backend::core(), &dir));
+    h.run_steps(2);
+    let started = h.state().evaluations_started();
+    h.get_by_role_and_label(Role::Slider, DAMPING_SLIDER)
+        .set_value_accesskit(2.0);
+    h.run_steps(2);
+    assert!((h.state().setup().ecu.active_damping.gain - 2.0).abs() < 1e-9);
+    assert!(
+        h.state().evaluations_started() > started,
+        "the edit started a re-evaluation"
+    );
+    assert!(h.state().has_unsaved_changes());
+}
+
+/// The acceptance test of "moving an active-damping slider changes the friction feel shown".
+#[test]
+#[ignore = "waits for the real epas_tuner::evaluation::evaluate (currently a stub returning an error)"]
+fn damping_slider_core_changes_friction_feel() {
+    let dir = temp_dir("friction-core");
+    let mut h = harness(app_with(Backend::core(), &dir));
+    run_until(
+        &mut h,
+        "the first friction-feel value",
+        Duration::from_secs(600),
+        |h| h.state().friction_feel().is_some() && !h.state().is_evaluating(),
+    );
+    let before = friction_feel_text(&h);
+    h.get_by_role_and_label(Role::Slider, DAMPING_SLIDER)
+        .set_value_accesskit(2.5);
+    run_until(&mut h, "the re-evaluation", Duration::from_secs(600), |h| {
+        h.step();
+        !h.state().is_evaluating() && friction_feel_text(h) != before
+    });
+    assert_ne!(friction_feel_text(&h), before);
+}
+
+#[test]
+fn damping_slider_synthetic_changes_friction_feel() {
+    let dir = temp_dir("friction-synthetic");
+    let mut h = harness(app_with(synthetic(2), &dir));
+    run_until(
+        &mut h,
+        "the first friction-feel value",
+        Duration::from_secs(30),
+        |h| h.state().friction_feel().is_some() && !h.state().is_evaluating(),
+    );
+    let before = friction_feel_text(&h);
+    assert!(before.contains("N·m"), "{before}");
+    h.get_by_role_and_label(Role::Slider, DAMPING_SLIDER)
+        .set_value_accesskit(2.5);
+    run_until(&mut h, "the re-evaluation", Duration::from_secs(30), |h| {
+        !h.state().is_evaluating() && friction_feel_text(h) != before
+    });
+    let after = friction_feel_text(&h);
+    assert_ne!(after, before);
+    let expected = epas_tuner_gui_tests::synthetic_friction_feel(h.state().setup());
+    assert!((h.state().friction_feel().unwrap_or(f64::NAN) - expected).abs() < 1e-12);
+}
+
+#[test]
+fn rapid_edits_synthetic_coalesce_to_the_latest() {
+    let dir = temp_dir("coalesce");
+    let mut h = harness(app_with(synthetic(20), &dir));
+    h.run_steps(2);
+    for gain in [0.5, 1.5, 2.2, 2.9] {
+        h.get_by_role_and_label(Role::Slider, DAMPING_SLIDER)
+            .set_value_accesskit(gain);
+        h.run_steps(1);
+    }
+    run_until(
+        &mut h,
+        "the last evaluation",
+        Duration::from_secs(30),
+        |h| !h.state().is_evaluating() && h.state().status().last_wall_ms.is_some(),
+    );
+    let expected = epas_tuner_gui_tests::synthetic_friction_feel(h.state().setup());
+    assert_eq!(
+        h.state().friction_feel(),
+        Some(expected),
+        "the latest edit wins"
+    );
+}
+
+fn open_optimisation_view(h: &mut Harness<'_, TunerApp>) {
+    h.get_by_label("Optimisation").click();
+    h.run_steps(2);
+}
+
+#[test]
+fn optimise_synthetic_produces_iterations_and_stop_ends_them() {
+    let dir = temp_dir("optimise-synthetic");
+    let mut h = harness(app_with(synthetic(5), &dir));
+    h.run_steps(2);
+    h.state_mut().optimise_mut().budget = 500;
+    open_optimisation_view(&mut h);
+    h.get_by_label("Optimise").click();
+    run_until(&mut h, "two iterations", Duration::from_secs(30), |h| {
+        h.state().optimise().iterations.len() >= 2
+    });
+    assert!(h.state().optimise().is_running());
+    h.get_by_label("Stop").click();
+    run_until(&mut h, "the study to stop", Duration::from_secs(30), |h| {
+        !h.state().optimise().is_running()
+    });
+    let count = h.state().optimise().iterations.len();
+    assert!(count < 500, "stopped before the budget ({count})");
+    std::thread::sleep(Duration::from_millis(100));
+    h.run_steps(3);
+    assert_eq!(
+        h.state().optimise().iterations.len(),
+        count,
+        "no iterations after Stop"
+    );
+    let outcome = h.state().optimise().outcome.clone();
+    assert!(outcome.is_some_and(|o| o.best_x.is_some()));
+    // Apply best copies the result into the editable setup.
+    let best = h
+        .state()
+        .optimise()
+        .outcome
+        .as_ref()
+        .and_then(|o| o.best_x.clone());
+    h.get_by_label("Apply best").click();
+    h.run_steps(2);
+    let a = h.state().setup().ecu.bst.curves[0].a;
+    assert_eq!(best.map(|b| b[0]), Some(a));
+}
+
+#[test]
+fn optimise_core_produces_iterations() {
+    let dir = temp_dir("optimise-core");
+    let mut h = harness(app_with(Backend::core(), &dir));
+    h.run_steps(2);
+    h.state_mut().optimise_mut().budget = 2;
+    open_optimisation_view(&mut h);
+    h.get_by_label("Optimise").click();
+    run_until(&mut h, "an iteration", Duration::from_secs(600), |h| {
+        !h.state().optimise().iterations.is_empty()
+    });
+    h.get_by_label("Stop").click();
+    run_until(&mut h, "the study to end", Duration::from_secs(600), |h| {
+        !h.state().optimise().is_running()
+    });
+}
+
+#[test]
+fn invalid_preset_shows_error_and_keeps_setup() {
+    let dir = temp_dir("invalid-preset");
+    let bad = dir.join("broken.json");
+    if let Err(e) = std::fs::write(&bad, "{ \"format\": 1, \"name\": 3 }") {
+        panic!("cannot write the fixture: {e}");
+    }
+    let mut h = harness(app_with(synthetic(1), &dir));
+    h.run_steps(2);
+    let before = h.state().setup().clone();
+    // The File menu asks for a dialog (never opened in tests) …
+    h.get_by_label("File").click();
+    h.run_steps(2);
+    h.get_by_label("Open preset…").click();
+    h.run_steps(2);
+    assert_eq!(h.state().requested_dialogs(), &[DialogPurpose::OpenPreset]);
+    // … whose answer goes here.
+    h.state_mut().open_preset(&bad);
+    h.run_steps(3);
+    let error = h.get_by_label_contains("Could not load the preset");
+    let text = node_text(&error);
+    assert!(
+        text.contains("broken.json") && text.contains("name"),
+        "{text}"
+    );
+    assert_eq!(h.state().setup(), &before, "the current setup is kept");
+}
+
+#[test]
+fn valid_preset_loads_and_undo_returns() {
+    let dir = temp_dir("valid-preset");
+    let mut other = default_setup();
+    other.name = "Other car".into();
+    other.ecu.active_return.gain = 0.25;
+    let path = dir.join("other.json");
+    assert!(save_setup_atomic(&path, &other).is_ok());
+    let mut h = harness(app_with(synthetic(1), &dir));
+    h.run_steps(2);
+    h.state_mut().open_preset(&path);
+    h.run_steps(2);
+    assert_eq!(h.state().setup().name, "Other car");
+    assert!(!h.state().has_unsaved_changes());
+    assert_eq!(h.state().persisted().recent_files.first(), Some(&path));
+    h.get_by_label("Undo").click();
+    h.run_steps(2);
+    assert_eq!(
+        h.state().setup().ecu.active_return.gain,
+        default_setup().ecu.active_return.gain
+    );
+}
+
+#[test]
+fn undo_and_redo_synthetic_slider_edit() {
+    let dir = temp_dir("undo");
+    let mut h = harness(app_with(synthetic(1), &dir));
+    h.run_steps(2);
+    let original = h.state().setup().ecu.active_damping.gain;
+    h.get_by_role_and_label(Role::Slider, DAMPING_SLIDER)
+        .set_value_accesskit(2.0);
+    h.run_steps(2);
+    h.get_by_label("Undo").click();
+    h.run_steps(2);
+    assert_eq!(h.state().setup().ecu.active_damping.gain, original);
+    h.get_by_label("Redo").click();
+    h.run_steps(2);
+    assert_eq!(h.state().setup().ecu.active_damping.gain, 2.0);
+}
+
+#[test]
+fn worker_panic_synthetic_is_reported_not_fatal() {
+    let dir = temp_dir("panic");
+    let backend = Backend::with_evaluate(
+        Synthetic {
+            case_delay: Duration::ZERO,
+            panic: true,
+        }
+        .evaluate_fn(),
+    );
+    let mut h = harness(app_with(backend, &dir));
+    run_until(&mut h, "the panic report", Duration::from_secs(30), |h| {
+        h.state().status().error.is_some()
+    });
+    h.get_by_label_contains("panicked");
+    // The app keeps working: an edit starts a new evaluation.
+    let started = h.state().evaluations_started();
+    h.get_by_role_and_label(Role::Slider, DAMPING_SLIDER)
+        .set_value_accesskit(1.7);
+    h.run_steps(2);
+    assert!(h.state().evaluations_started() > started);
+}
+
+#[test]
+fn autosave_is_offered_on_the_next_start() {
+    let dir = temp_dir("autosave");
+    {
+        let mut h = harness(app_with(synthetic(1), &dir));
+        h.run_steps(2);
+        h.get_by_role_and_label(Role::Slider, DAMPING_SLIDER)
+            .set_value_accesskit(2.75);
+        h.run_steps(2);
+        h.state_mut().autosave_now();
+        h.state_mut().on_exit();
+    }
+    assert!(dir.join("autosave.json").exists());
+    let mut h = harness(app_with(synthetic(1), &dir));
+    h.run_steps(2);
+    assert!(h.state().restore_offered());
+    h.get_by_label("Restore autosave").click();
+    h.run_steps(2);
+    assert_eq!(h.state().setup().ecu.active_damping.gain, 2.75);
+    assert!(
+        h.state().has_unsaved_changes(),
+        "restored changes are still unsaved"
+    );
+}
+
+#[test]
+fn app_state_persists_between_runs() {
+    let dir = temp_dir("state");
+    {
+        let mut h = harness(app_with(synthetic(1), &dir));
+        h.run_steps(2);
+        h.get_by_label("Response").click();
+        h.run_steps(2);
+        h.state_mut().on_exit();
+    }
+    let h = harness(app_with(synthetic(1), &dir));
+    assert_eq!(h.state().persisted().view, MainView::Response);
+}
+
+#[test]
+fn failed_save_shows_error_and_keeps_the_old_file() {
+    let dir = temp_dir("failed-save");
+    // A directory where the preset should go: the rename fails, the old content stays.
+    let target = dir.join("preset.json");
+    assert!(std::fs::create_dir_all(target.join("old")).is_ok());
+    let mut h = harness(app_with(synthetic(1), &dir));
+    h.run_steps(2);
+    h.get_by_role_and_label(Role::Slider, DAMPING_SLIDER)
+        .set_value_accesskit(1.9);
+    h.run_steps(2);
+    assert!(!h.state_mut().save_preset_to(&target));
+    h.run_steps(2);
+    h.get_by_label_contains("Could not save the preset");
+    assert!(target.join("old").is_dir());
+    assert!(h.state().has_unsaved_changes());
+}
+
+#[test]
+fn quit_with_unsaved_changes_prompts() {
+    let dir = temp_dir("quit");
+    let mut h = harness(app_with(synthetic(1), &dir));
+    h.run_steps(2);
+    h.get_by_role_and_label(Role::Slider, DAMPING_SLIDER)
+        .set_value_accesskit(2.1);
+    h.run_steps(2);
+    assert!(
+        !h.state_mut().request_quit(),
+        "unsaved changes: no immediate quit"
+    );
+    h.run_steps(2);
+    h.get_by_label("Unsaved changes");
+    h.get_by_label("Cancel").click();
+    h.run_steps(2);
+    assert!(h.query_by_label("Unsaved changes").is_none());
+    assert!(!h.state().quit_confirmed());
+}
+
+#[test]
+fn sensitivity_synthetic_table_runs_from_the_button() {
+    let dir = temp_dir("sensitivity");
+    let mut h = harness(app_with(synthetic(1), &dir));
+    h.run_steps(2);
+    h.get_by_label("Sensitivity").click();
+    h.run_steps(2);
+    h.get_by_label("Run sensitivity").click();
+    run_until(
+        &mut h,
+        "the sensitivity table",
+        Duration::from_secs(30),
+        |h| h.state().sensitivity().table.is_some(),
+    );
+    let table = h.state().sensitivity().table.clone();
+    let Some(table) = table else { return };
+    let t1 = table
+        .metrics
+        .iter()
+        .position(|m| m.0 == "T1")
+        .unwrap_or(usize::MAX);
+    let damping = table
+        .param_labels
+        .iter()
+        .position(|p| p.starts_with("Active damping gain"))
+        .unwrap_or(usize::MAX);
+    let value = table
+        .values
+        .get(t1)
+        .and_then(|r| r.get(damping))
+        .copied()
+        .flatten();
+    assert!(
+        value.is_some_and(|v| v > 0.0),
+        "friction feel rises with damping: {value:?}"
+    );
+}
