@@ -58,6 +58,15 @@ impl eframe::App for EframeShell {
 /// Opens the GUI window with `setup` (the embedded default or the `--preset` file at
 /// `preset_path`) and runs until the window closes.
 pub fn run_gui(setup: Setup, preset_path: Option<PathBuf>) -> Result<(), eframe::Error> {
+    run_gui_with(setup, preset_path, AppOptions::desktop())
+}
+
+/// [`run_gui`] with explicit wiring (another backend, other state paths).
+pub fn run_gui_with(
+    setup: Setup,
+    preset_path: Option<PathBuf>,
+    app_options: AppOptions,
+) -> Result<(), eframe::Error> {
     let mut viewport = egui::ViewportBuilder::default()
         .with_title("epas-tuner")
         .with_app_id("epas-tuner")
@@ -76,7 +85,7 @@ pub fn run_gui(setup: Setup, preset_path: Option<PathBuf>) -> Result<(), eframe:
         options,
         Box::new(move |_creation_context| {
             Ok(Box::new(EframeShell {
-                app: TunerApp::new(setup, preset_path),
+                app: TunerApp::with_options(setup, preset_path, app_options),
                 close_sent: false,
             }))
         }),

@@ -79,6 +79,8 @@ pub fn metric_bars_ui(
     } else {
         metrics.to_vec()
     };
+    // Name, bar and value share the width: the bar takes what the text leaves.
+    let bar_width = (ui.available_width() * 0.3).clamp(80.0, 240.0);
     for (group, title) in GROUP_TITLES.iter().enumerate() {
         let in_group: Vec<&ShownMetric> = rows
             .iter()
@@ -102,7 +104,7 @@ pub fn metric_bars_ui(
                                     .find(|m| m.id == shown.result.id)
                                     .and_then(|m| m.value)
                             });
-                            metric_row_ui(ui, shown, baseline_value, targets);
+                            metric_row_ui(ui, shown, baseline_value, targets, bar_width);
                             ui.end_row();
                         }
                     });
@@ -121,6 +123,7 @@ fn metric_row_ui(
     shown: &ShownMetric,
     baseline_value: Option<f64>,
     targets: &BTreeMap<String, Target>,
+    bar_width: f32,
 ) {
     let m = &shown.result;
     let target = m
@@ -132,10 +135,18 @@ fn metric_row_ui(
     } else {
         format!("{} {}", m.id, m.name)
     };
-    ui.label(name);
+    // Long catalogue names would push the bars out of the window: shorten, full name on hover.
+    const NAME_CHARS: usize = 34;
+    if name.chars().count() > NAME_CHARS {
+        let short: String = name.chars().take(NAME_CHARS - 1).collect();
+        ui.label(format!("{short}…")).on_hover_text(name);
+    } else {
+        ui.label(name);
+    }
 
     // The bar: scale to cover the band and both markers, with margin.
-    let (rect, response) = ui.allocate_exact_size(egui::vec2(240.0, 16.0), egui::Sense::hover());
+    let (rect, response) =
+        ui.allocate_exact_size(egui::vec2(bar_width, 16.0), egui::Sense::hover());
     let mut lo = f64::INFINITY;
     let mut hi = f64::NEG_INFINITY;
     for v in [

@@ -180,7 +180,7 @@ pub fn bst_editor_ui(
         .enumerate()
         .map(|(i, c)| {
             (
-                format!("{:.0} km/h", c.speed_kph),
+                format!("V{i} {:.0} km/h", c.speed_kph),
                 curve_points(c, form, r_p),
                 i == selected,
             )
