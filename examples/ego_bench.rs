@@ -49,6 +49,24 @@ struct Args {
     /// Half-width (unit cube) of the local box.
     #[arg(long, default_value_t = 0.1)]
     local_radius: f64,
+    /// Space-filling infill candidates per dimension.
+    #[arg(long, default_value_t = 200)]
+    candidates_per_dim: usize,
+    /// Gradient refinements of the infill from the best candidates.
+    #[arg(long, default_value_t = 4)]
+    refine_starts: usize,
+    /// Full multistart hyper-parameter refit every N refits.
+    #[arg(long, default_value_t = 5)]
+    full_refit_every: usize,
+    /// Do not bar global steps from the incumbent's box when stalled.
+    #[arg(long)]
+    no_escape: bool,
+    /// Plain maximum-likelihood θ (no ln θ prior).
+    #[arg(long)]
+    no_prior: bool,
+    /// Skip the 2-thread rerun (tuning only; `deterministic` is then not checked).
+    #[arg(long)]
+    no_check: bool,
     /// Print one line per seed.
     #[arg(long)]
     verbose: bool,
@@ -96,6 +114,13 @@ fn run(problem: &Problem, args: &Args, seed: u64, design_unit: &[Vec<f64>]) -> R
     };
     config.log_transform = args.log_transform;
     config.local_every = args.local_every;
+    config.escape_stall = !args.no_escape;
+    if args.no_prior {
+        config.theta_prior = None;
+    }
+    config.candidates_per_dim = args.candidates_per_dim;
+    config.refine_starts = args.refine_starts;
+    config.full_refit_every = args.full_refit_every;
     config.local_radius = args.local_radius;
     let total = design_unit.len() + problem.budget;
     let mut ego = Ego::new(config)?;
@@ -119,6 +144,12 @@ fn run(problem: &Problem, args: &Args, seed: u64, design_unit: &[Vec<f64>]) -> R
         let report = ego.tell(&s.x, y)?;
         last_tell_ms = t1.elapsed().as_secs_f64() * 1e3;
         best = best.min(y);
+        if args.verbose && std::env::var_os("EGO_BENCH_THETA").is_some() && k % 10 == 0 {
+            eprintln!(
+                "  eval {k}: y {y:.4} best {best:.4} theta {:.3?} ll {:?}",
+                report.theta, report.log_likelihood
+            );
+        }
         for (m, g) in milestones.iter_mut().zip([1.0, 1e-1, 1e-2]) {
             if m.is_none() && y - problem.f_star <= g {
                 *m = Some(k + 1);
@@ -139,6 +170,17 @@ fn run(problem: &Problem, args: &Args, seed: u64, design_unit: &[Vec<f64>]) -> R
         milestones,
         trace,
     })
+}
+
+fn mean_p95(times: &mut [f64]) -> (f64, f64) {
+    times.sort_by(f64::total_cmp);
+    let mean = times.iter().sum::<f64>() / times.len().max(1) as f64;
+    let p95 = if times.is_empty() {
+        0.0
+    } else {
+        times[((0.95 * times.len() as f64).ceil() as usize).clamp(1, times.len()) - 1]
+    };
+    (mean, p95)
 }
 
 fn pool(threads: usize) -> Result<rayon::ThreadPool> {
@@ -183,14 +225,20 @@ fn main() -> Result<()> {
     let mut evals = Vec::new();
     let mut solved = 0usize;
     let mut times = Vec::new();
+    // The overhead targets are stated for ≤ 2d+1+60 points: the first 60 iterations.
+    let mut times_first60 = Vec::new();
     let mut deterministic = true;
     let design_len = read_design(&files[0].1, problem.dim())?.len();
     let unsolved = design_len + problem.budget + 1;
     for (seed, path) in &files {
         let design = read_design(path, problem.dim())?;
         let a = one.install(|| run(&problem, &args, *seed, &design))?;
-        let b = two.install(|| run(&problem, &args, *seed, &design))?;
-        let same = a.trace == b.trace;
+        let same = if args.no_check {
+            false
+        } else {
+            let b = two.install(|| run(&problem, &args, *seed, &design))?;
+            a.trace == b.trace
+        };
         deterministic &= same;
         if let Some(e) = a.evals_to_tol {
             solved += 1;
@@ -209,6 +257,7 @@ fn main() -> Result<()> {
                 a.milestones
             );
         }
+        times_first60.extend(a.iter_ms.iter().take(60).copied());
         times.extend(a.iter_ms);
     }
     evals.sort_by(f64::total_cmp);
@@ -218,13 +267,8 @@ fn main() -> Result<()> {
     } else {
         0.5 * (evals[m / 2 - 1] + evals[m / 2])
     };
-    times.sort_by(f64::total_cmp);
-    let cpu_mean = times.iter().sum::<f64>() / times.len().max(1) as f64;
-    let p95 = if times.is_empty() {
-        0.0
-    } else {
-        times[((0.95 * times.len() as f64).ceil() as usize).clamp(1, times.len()) - 1]
-    };
+    let (cpu_mean, p95) = mean_p95(&mut times);
+    let (cpu_mean_60, p95_60) = mean_p95(&mut times_first60);
     let success_rate = solved as f64 / m as f64;
     if args.json {
         let obj = serde_json::json!({
@@ -235,6 +279,8 @@ fn main() -> Result<()> {
             "cpu_ms_mean": cpu_mean,
             "cpu_ms_p95": p95,
             "deterministic": deterministic,
+            "cpu_ms_mean_first60": cpu_mean_60,
+            "cpu_ms_p95_first60": p95_60,
         });
         println!("{obj}");
     } else {
@@ -248,6 +294,10 @@ fn main() -> Result<()> {
         );
         println!("median evaluations  {median}");
         println!("cpu ms / iteration  mean {cpu_mean:.2}  p95 {p95:.2}");
+        println!(
+            "  first 60 (≤ {} points)  mean {cpu_mean_60:.2}  p95 {p95_60:.2}",
+            design_len + 60
+        );
         println!("deterministic       {deterministic} (1 vs 2 rayon threads, full traces)");
     }
     Ok(())

@@ -108,7 +108,7 @@ fn fit_improves_likelihood_within_bounds() {
     let data = LikelihoodData::new(Kernel::SquaredExponential, &x, &y).unwrap();
     let start = vec![1.0; 3];
     let ll0 = data.log_likelihood(&[0.0; 3]).unwrap();
-    let fit = Gp::fit(data, &[start], 50).unwrap();
+    let fit = Gp::fit(data, &[start], 50, None).unwrap();
     assert!(fit.gp.log_likelihood() >= ll0);
     assert!(fit.gp.theta().iter().all(|t| (1e-2..=1e2).contains(t)));
 }

@@ -22,7 +22,9 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use super::gp::{Gp, GpError, Kernel, LikelihoodData, THETA_MAX, THETA_MIN, minimize_box};
+use super::gp::{
+    Gp, GpError, Kernel, LikelihoodData, LogThetaPrior, THETA_MAX, THETA_MIN, minimize_box,
+};
 
 // ---------------------------------------------------------------------------------------------
 // Random numbers
@@ -303,6 +305,8 @@ pub struct EgoConfig {
     pub full_refit_every: usize,
     /// Latin-hypercube starts of a full refit.
     pub full_refit_starts: usize,
+    /// Gaussian prior on each ln θ_k (MAP fit); `None` for plain maximum likelihood.
+    pub theta_prior: Option<LogThetaPrior>,
     /// Quasi-Newton iterations per θ start.
     pub fit_max_iter: usize,
     /// Space-filling infill candidates per dimension.
@@ -315,6 +319,8 @@ pub struct EgoConfig {
     /// the incumbent, unit-cube half-width); 0 disables.
     pub local_every: usize,
     pub local_radius: f64,
+    /// Bar global steps from the incumbent's local box while the search stalls (see `propose`).
+    pub escape_stall: bool,
     /// No proposal closer than this (unit-cube Euclidean distance) to an existing point.
     pub min_distance: f64,
     /// Stop (ask returns [`EgoError::Stopped`]) after this many told evaluations.
@@ -326,7 +332,7 @@ pub struct EgoConfig {
 
 impl EgoConfig {
     /// Defaults (tuned on the EGO.md benchmark): 2d+1-point design (no start point), SE kernel,
-    /// LogEI, every second infill local, no log transform.
+    /// LogEI, every second infill local, ln θ prior N(1, 1), no log transform.
     pub fn new(bounds: Vec<(f64, f64)>, seed: u64) -> Self {
         let d = bounds.len();
         Self {
@@ -342,12 +348,14 @@ impl EgoConfig {
             fit_starts: 1,
             full_refit_every: 5,
             full_refit_starts: 6,
+            theta_prior: Some(LogThetaPrior { mean: 1.0, sd: 1.0 }),
             fit_max_iter: 50,
             candidates_per_dim: 200,
             refine_starts: 4,
             refine_max_iter: 40,
             local_every: 2,
             local_radius: 0.1,
+            escape_stall: true,
             min_distance: 1e-6,
             max_evaluations: None,
             ei_stop_fraction: None,
@@ -486,6 +494,9 @@ impl Surrogate<'_> {
 
 // ---------------------------------------------------------------------------------------------
 // The optimiser
+
+/// Relative improvement over two evaluations below which the search counts as stalled.
+const STALL_FRACTION: f64 = 1e-3;
 
 #[derive(Debug, Clone)]
 struct Observation {
@@ -636,6 +647,21 @@ impl Ego {
             bounds: &self.config.bounds,
             transform: self.transform,
         })
+    }
+
+    /// Whether the last two evaluations improved the best successful cost by less than
+    /// `STALL_FRACTION` of the observed cost range.
+    fn stalled(&self) -> bool {
+        let n = self.obs.len();
+        if n < 3 {
+            return false;
+        }
+        let best_of =
+            |obs: &[Observation]| obs.iter().filter_map(|o| o.y).fold(f64::INFINITY, f64::min);
+        let (before, now) = (best_of(&self.obs[..n - 2]), best_of(&self.obs));
+        let ys = self.obs.iter().filter_map(|o| o.y);
+        let range = ys.clone().fold(f64::NEG_INFINITY, f64::max) - ys.fold(f64::INFINITY, f64::min);
+        before.is_finite() && before - now <= STALL_FRACTION * range
     }
 
     fn best_index(&self) -> Option<usize> {
@@ -835,7 +861,7 @@ impl Ego {
         };
         starts.extend(self.theta_starts(k));
         let max_iter = self.config.fit_max_iter;
-        let mut outcome = Gp::fit(data.clone(), &starts, max_iter)?;
+        let mut outcome = Gp::fit(data.clone(), &starts, max_iter, self.config.theta_prior)?;
         let ll = outcome.gp.log_likelihood() / n as f64;
         if !full
             && let Some(prev) = self.last_ll_per_point
@@ -843,7 +869,7 @@ impl Ego {
         {
             // The warm-started optimum got much worse: the landscape changed, search widely.
             let more = self.theta_starts(self.config.full_refit_starts);
-            let extra = Gp::fit(data, &more, max_iter)?;
+            let extra = Gp::fit(data, &more, max_iter, self.config.theta_prior)?;
             if extra.gp.log_likelihood() > outcome.gp.log_likelihood() {
                 outcome = extra;
             }
@@ -919,6 +945,7 @@ impl Ego {
         // Every `local_every`-th infill searches only a box around the incumbent: plain EI
         // keeps visiting other basins while the incumbent's digits are still open.
         let every = self.config.local_every;
+        let stalled = self.config.escape_stall && self.stalled();
         let local = every > 0
             && self.gp.is_some()
             && best_unit.is_some()
@@ -933,6 +960,27 @@ impl Ego {
                 )
             }
             _ => (vec![0.0; d], vec![1.0; d]),
+        };
+        // Stall: the last two evaluations improved the best by less than STALL_FRACTION of the
+        // observed range. EI then tends to pile points into the incumbent's basin (a local
+        // optimum looks like the only hope once its neighbourhood is dense), so the global step
+        // is barred from the incumbent's local box; the local steps keep refining it.
+        let exclude = match (&best_unit, local) {
+            (Some(b), false) if stalled => {
+                let r = self.config.local_radius;
+                Some((
+                    b.iter().map(|v| v - r).collect::<Vec<f64>>(),
+                    b.iter().map(|v| v + r).collect::<Vec<f64>>(),
+                ))
+            }
+            _ => None,
+        };
+        let inside = |p: &[f64]| {
+            exclude.as_ref().is_some_and(|(lo, hi)| {
+                p.iter()
+                    .zip(lo.iter().zip(hi))
+                    .all(|(v, (l, h))| *v > *l && *v < *h)
+            })
         };
         let primes = first_primes(d);
         let shift: Vec<f64> = (0..d).map(|_| self.rng.next_f64()).collect();
@@ -977,7 +1025,13 @@ impl Ego {
         let f_best = gp.y_min();
         let values: Vec<f64> = cands
             .par_iter()
-            .map(|c| Self::acquisition(infill, gp, f_best, c))
+            .map(|c| {
+                if inside(c) {
+                    f64::NEG_INFINITY
+                } else {
+                    Self::acquisition(infill, gp, f_best, c)
+                }
+            })
             .collect();
         let mut order: Vec<usize> = (0..cands.len()).collect();
         order.sort_by(|&a, &b| {
@@ -994,7 +1048,7 @@ impl Ego {
                 starts.push(cands[i].clone());
             }
         }
-        if let Some(b) = &best_unit {
+        if let Some(b) = best_unit.as_ref().filter(|_| exclude.is_none()) {
             for _ in 0..2 {
                 let scale = 10f64.powf(-4.0 + 2.0 * self.rng.next_f64());
                 starts.push(
@@ -1040,13 +1094,17 @@ impl Ego {
         let chosen = idx
             .iter()
             .copied()
-            .find(|&i| pool[i].0 > f64::NEG_INFINITY && min_dist2(&pool[i].1, &existing) >= min_d2)
+            .find(|&i| {
+                pool[i].0 > f64::NEG_INFINITY
+                    && !inside(&pool[i].1)
+                    && min_dist2(&pool[i].1, &existing) >= min_d2
+            })
             .map(|i| pool[i].1.clone())
             .or_else(|| {
                 // Every scored point is (numerically) on the data: take the largest σ instead.
                 cands
                     .iter()
-                    .filter(|c| min_dist2(c, &existing) >= min_d2)
+                    .filter(|c| min_dist2(c, &existing) >= min_d2 && !inside(c))
                     .map(|c| (gp.predict(c).map(|p| p.1).unwrap_or(0.0), c))
                     .fold(None, |a: Option<(f64, &Vec<f64>)>, b| match a {
                         Some(a) if a.0 >= b.0 => Some(a),

@@ -309,6 +309,15 @@ fn inverse_from_cholesky(l: &DMatrix<f64>) -> Vec<f64> {
     rinv
 }
 
+/// Independent Gaussian prior on every `ln θ_k`. It keeps a basin crowded with points from
+/// declaring whole dimensions irrelevant (θ_k → 1e-2), which on Hartmann-6 hid the global
+/// minimum from EI.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LogThetaPrior {
+    pub mean: f64,
+    pub sd: f64,
+}
+
 /// Result of a hyper-parameter fit.
 #[derive(Debug, Clone)]
 pub struct FitOutcome {
@@ -361,16 +370,24 @@ impl Gp {
         })
     }
 
-    /// Maximum-likelihood fit of log θ by bounded quasi-Newton from each start (θ values, not
-    /// logs; clamped into bounds). Starts run in parallel and are reduced in index order, so the
-    /// result does not depend on the number of threads.
+    /// Fit of log θ by bounded quasi-Newton from each start (θ values, not logs; clamped into
+    /// bounds): maximum likelihood, or maximum a posteriori with a Gaussian `prior` on each
+    /// log θ_k. Starts run in parallel and are reduced in index order, so the result does not
+    /// depend on the number of threads. `start_log_lik` holds the objective (log-likelihood plus
+    /// log-prior) reached from each start.
     pub fn fit(
         data: LikelihoodData,
         starts: &[Vec<f64>],
         max_iter: usize,
+        prior: Option<LogThetaPrior>,
     ) -> Result<FitOutcome, GpError> {
         let d = data.d;
         if starts.is_empty() {
+            return Err(GpError::InvalidTheta);
+        }
+        if let Some(p) = prior
+            && !(p.mean.is_finite() && p.sd.is_finite() && p.sd > 0.0)
+        {
             return Err(GpError::InvalidTheta);
         }
         let lo = vec![THETA_MIN.ln(); d];
@@ -384,9 +401,23 @@ impl Gp {
                 let x0: Vec<f64> = s.iter().map(|v| v.ln()).collect();
                 minimize_box(
                     |lt| {
-                        data.log_likelihood_grad(lt)
-                            .ok()
-                            .map(|(f, g)| (-f, g.into_iter().map(|v| -v).collect()))
+                        data.log_likelihood_grad(lt).ok().map(|(f, g)| match prior {
+                            Some(LogThetaPrior { mean, sd }) => {
+                                let w = 1.0 / (sd * sd);
+                                let pen: f64 =
+                                    lt.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>()
+                                        * 0.5
+                                        * w;
+                                (
+                                    -f + pen,
+                                    g.into_iter()
+                                        .zip(lt)
+                                        .map(|(v, l)| -v + (l - mean) * w)
+                                        .collect(),
+                                )
+                            }
+                            None => (-f, g.into_iter().map(|v| -v).collect()),
+                        })
                     },
                     &x0,
                     &lo,

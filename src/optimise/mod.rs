@@ -8,5 +8,5 @@ pub use ego::{
     Ego, EgoConfig, EgoError, Infill, InitialDesign, IterationReport, StopReason, Suggestion,
     SuggestionKind, Surrogate,
 };
-pub use gp::{Gp, GpError, Kernel};
+pub use gp::{Gp, GpError, Kernel, LogThetaPrior};
 pub use problems::Problem;
