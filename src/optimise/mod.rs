@@ -8,7 +8,7 @@ pub use ego::{
     Ego, EgoConfig, EgoError, Infill, InitialDesign, IterationReport, StopReason, Suggestion,
     SuggestionKind, Surrogate,
 };
-pub use gp::{Gp, GpError, Kernel};
+pub use gp::{Gp, GpError, Kernel, LogThetaPrior};
 pub use problems::Problem;
 pub mod sensitivity;
 pub mod space;
