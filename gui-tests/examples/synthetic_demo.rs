@@ -20,7 +20,14 @@ fn main() -> ExitCode {
         backend: Backend::with_evaluate(synthetic.evaluate_fn()),
         native_dialogs: true,
     };
-    match run_gui_with(default_setup(), None, options) {
+    let setup = match default_setup() {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("synthetic_demo: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    match run_gui_with(setup, None, options) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("synthetic_demo: the window could not be opened: {e}");

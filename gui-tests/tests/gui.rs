@@ -1,8 +1,7 @@
 //! egui_kittest tests of the GUI, headless (no display needed): they drive `TunerApp::ui`
 //! frame by frame and find widgets by their accessible labels.
 //!
-//! Tests named `*_core_*` use the real `epas_tuner::evaluation::evaluate`; the ones that need
-//! real numbers from it are `#[ignore]`d until it lands (run them with `-- --ignored`). Tests
+//! Tests named `*_core_*` use the real `epas_tuner::evaluation::evaluate` and optimiser; tests
 //! named `*_synthetic_*` use the synthetic core of this package for controlled timing.
 
 use std::path::{Path, PathBuf};
@@ -36,7 +35,7 @@ fn temp_dir(test: &str) -> PathBuf {
 
 fn app_with(backend: Backend, dir: &Path) -> TunerApp {
     TunerApp::with_options(
-        default_setup(),
+        default_setup().expect("embedded preset"),
         None,
         AppOptions {
             paths: AppPaths::in_dir(dir),
@@ -159,7 +158,6 @@ fn damping_slider_core_triggers_reevaluation() {
 
 /// The acceptance test of "moving an active-damping slider changes the friction feel shown".
 #[test]
-#[ignore = "waits for the real epas_tuner::evaluation::evaluate (currently a stub returning an error)"]
 fn damping_slider_core_changes_friction_feel() {
     let dir = temp_dir("friction-core");
     let mut h = harness(app_with(Backend::core(), &dir));
@@ -237,6 +235,8 @@ fn optimise_synthetic_produces_iterations_and_stop_ends_them() {
     let mut h = harness(app_with(synthetic(5), &dir));
     h.run_steps(2);
     h.state_mut().optimise_mut().budget = 500;
+    // The synthetic evaluator reports friction feel, not the ramp metrics of the default cost.
+    h.state_mut().optimise_mut().metric_ids = vec!["T1".into()];
     open_optimisation_view(&mut h);
     h.get_by_label("Optimise").click();
     run_until(&mut h, "two iterations", Duration::from_secs(30), |h| {
@@ -319,7 +319,7 @@ fn invalid_preset_shows_error_and_keeps_setup() {
 #[test]
 fn valid_preset_loads_and_undo_returns() {
     let dir = temp_dir("valid-preset");
-    let mut other = default_setup();
+    let mut other = default_setup().expect("embedded preset");
     other.name = "Other car".into();
     other.ecu.active_return.gain = 0.25;
     let path = dir.join("other.json");
@@ -335,7 +335,11 @@ fn valid_preset_loads_and_undo_returns() {
     h.run_steps(2);
     assert_eq!(
         h.state().setup().ecu.active_return.gain,
-        default_setup().ecu.active_return.gain
+        default_setup()
+            .expect("embedded preset")
+            .ecu
+            .active_return
+            .gain
     );
 }
 

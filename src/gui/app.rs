@@ -529,6 +529,18 @@ impl TunerApp {
         self.autosave_if_due(&ctx);
     }
 
+    /// Applies an edit the way a slider does (undo step, autosave, background re-evaluation),
+    /// for scripted use such as the frame-time benchmark. Does nothing before the first frame.
+    pub fn apply_edit(&mut self, edit: impl FnOnce(&mut Setup)) {
+        let before = self.setup.clone();
+        edit(&mut self.setup);
+        if self.setup != before
+            && let Some(ctx) = self.repaint_ctx.clone()
+        {
+            self.on_setup_edited(&before, &ctx);
+        }
+    }
+
     fn on_setup_edited(&mut self, before: &Setup, ctx: &egui::Context) {
         self.undo.record_change(before);
         self.last_change = Some(Instant::now());

@@ -11,7 +11,6 @@
 //! The evaluation itself already calls the real [`crate::evaluation::evaluate`]
 //! ([`Backend::core`]); tests inject a synthetic one through [`Backend::with_evaluate`].
 
-use std::collections::BTreeMap;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -19,13 +18,12 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use crate::evaluation::{Cancel, EvalError, EvalOptions, Evaluation, Progress};
-use crate::setup::{
-    ActiveDampingParams, ActiveReturnParams, AmplitudeSpec, BstCurve, BstForm, BstParams,
-    CaseGroup, ColumnParams, CompensatorParams, Direction, EcuParams, LuGreParams, ModelOptions,
-    MotorParams, PRESET_FORMAT, RampSpec, Setup, SpeedControllerParams, SteeringParams, SwdSeries,
-    SwdSpec, SweepSpec, Target, TestPlan, TyreOffsets, TyreSetup, TyreSource, VehicleParams,
-    WeaveSpec,
+use crate::optimise::sensitivity::run_sensitivity_with;
+use crate::optimise::space::ParamSpec;
+use crate::optimise::study::{
+    MetricWeight, OptimisationSpec, StudyEvent, run_study_with, weighted_cost,
 };
+use crate::setup::Setup;
 
 // ---------------------------------------------------------------------------------------------
 // Evaluation
@@ -58,10 +56,10 @@ impl Backend {
     /// The given evaluation, with the study and sensitivity runners built on top of it.
     pub fn with_evaluate(evaluate: EvaluateFn) -> Self {
         Self {
-            study: Arc::new(CompassSearchStudy {
+            study: Arc::new(EgoStudy {
                 evaluate: evaluate.clone(),
             }),
-            sensitivity: Arc::new(OneAtATimeSensitivity {
+            sensitivity: Arc::new(SweepSensitivity {
                 evaluate: evaluate.clone(),
             }),
             evaluate,
@@ -152,6 +150,24 @@ impl TunableParam {
                 (0.2, 6.0)
             }
         }
+    }
+
+    /// The stable setup path of the parameter (see `crate::setup::load::set_param`).
+    pub fn path(&self) -> String {
+        match self {
+            TunableParam::BstA { curve } => format!("ecu.bst.curves[{curve}].a"),
+            TunableParam::BstB { curve } => format!("ecu.bst.curves[{curve}].b"),
+            TunableParam::ActiveReturnGain => "ecu.active_return.gain".into(),
+            TunableParam::ActiveDampingGain => "ecu.active_damping.gain".into(),
+            TunableParam::ActiveDampingFadeTorque => "ecu.active_damping.fade_torque_nm".into(),
+            TunableParam::ActiveReturnFadeTorque => "ecu.active_return.fade_torque_nm".into(),
+        }
+    }
+
+    /// The sweep range of the sensitivity table: the study box (the paper swept each ECU
+    /// function from 0, or its minimum, to its maximum allowed value).
+    pub fn sensitivity_range(&self) -> (f64, f64) {
+        self.default_study_box()
     }
 
     /// The default study box (the paper's A ∈ [0.1, 0.4], B ∈ [0.25, 0.4]).
@@ -245,33 +261,43 @@ pub trait StudyRunner: Send + Sync {
     ) -> Result<StudyOutcome, String>;
 }
 
-/// Cost of one evaluation for a study: seed eq. 4 over `metric_ids`, normalised by the target
-/// half-width; None when a metric in the cost was refused or has no target.
-// WIRING: replace with crate::optimise's cost J (seed eq. 4) when it lands.
+/// Seed eq. 4 over `metric_ids` with the setup's targets and weights; every metric with a
+/// positive weight when the list is empty. None when a metric in the cost was refused.
 pub fn study_cost(evaluation: &Evaluation, metric_ids: &[String], setup: &Setup) -> Option<f64> {
-    if metric_ids.is_empty() {
-        return evaluation.cost;
-    }
-    let mut cost = 0.0;
-    for id in metric_ids {
-        let metric = evaluation.metrics.iter().find(|m| &m.id == id)?;
-        let value = metric.value?;
-        let target = setup.targets.get(id)?;
-        let middle = 0.5 * (target.min + target.max);
-        let half_width = (0.5 * (target.max - target.min)).max(1e-12);
-        cost += target.weight * ((value - middle) / half_width).powi(2);
-    }
-    Some(cost)
+    weighted_cost(evaluation, setup, &study_metrics(metric_ids, setup)).ok()
 }
 
-/// TEMPORARY study runner: a deterministic compass search over the real evaluation, with an
-/// inverse-distance "surrogate" for the heat map.
-// WIRING: replace with crate::optimise (Study + Ego ask/tell; surrogate from `Ego::model()`).
-pub struct CompassSearchStudy {
+/// The study's metrics with their target weights (weight 1 when the target has 0).
+fn study_metrics(metric_ids: &[String], setup: &Setup) -> Vec<MetricWeight> {
+    if metric_ids.is_empty() {
+        return setup
+            .targets
+            .iter()
+            .filter(|(_, t)| t.weight > 0.0)
+            .map(|(id, t)| MetricWeight {
+                id: id.clone(),
+                weight: t.weight,
+            })
+            .collect();
+    }
+    metric_ids
+        .iter()
+        .map(|id| MetricWeight {
+            id: id.clone(),
+            weight: setup
+                .targets
+                .get(id)
+                .map_or(1.0, |t| if t.weight > 0.0 { t.weight } else { 1.0 }),
+        })
+        .collect()
+}
+
+/// Studies on the EGO optimiser of [`crate::optimise::study`], over the backend's evaluation.
+pub struct EgoStudy {
     pub evaluate: EvaluateFn,
 }
 
-impl StudyRunner for CompassSearchStudy {
+impl StudyRunner for EgoStudy {
     fn run(
         &self,
         setup: &Setup,
@@ -279,176 +305,103 @@ impl StudyRunner for CompassSearchStudy {
         cancel: &Cancel,
         on_iteration: &dyn Fn(IterationEvent),
     ) -> Result<StudyOutcome, String> {
-        let dims = spec.params.len();
-        if dims == 0 {
-            return Err("the study has no parameters: tick at least one".into());
-        }
-        for b in &spec.params {
-            // Also rejects NaN bounds.
-            if b.min.partial_cmp(&b.max) != Some(std::cmp::Ordering::Less) {
-                return Err(format!(
-                    "{}: the box must have min < max (got {} … {})",
-                    b.param.label(setup),
-                    b.min,
-                    b.max
-                ));
-            }
-        }
-        let to_x = |unit: &[f64]| -> Vec<f64> {
-            unit.iter()
-                .zip(&spec.params)
-                .map(|(u, b)| b.min + u.clamp(0.0, 1.0) * (b.max - b.min))
-                .collect()
-        };
-        let start: Vec<f64> = spec
+        let params: Vec<ParamSpec> = spec
             .params
             .iter()
-            .map(|b| {
-                let v = b.param.get(setup).unwrap_or(b.min);
-                ((v - b.min) / (b.max - b.min)).clamp(0.0, 1.0)
-            })
+            .map(|b| ParamSpec::new(&b.param.path(), &b.param.label(setup), b.min, b.max, None))
             .collect();
-
-        let mut samples: Vec<(Vec<f64>, Option<f64>)> = Vec::new();
-        let mut best: Option<(Vec<f64>, f64)> = None;
-        let mut centre = start.clone();
-        let mut step = 0.25;
-        let mut queue: Vec<Vec<f64>> = vec![start];
-        let mut reason = StopReason::BudgetReached;
-
-        while samples.len() < spec.budget {
-            if cancel.is_cancelled() {
-                reason = StopReason::StoppedByUser;
-                break;
-            }
-            let Some(unit) = queue.pop() else {
-                // Nothing left at this step size: shrink and poll around the best point again.
-                step *= 0.5;
-                if step < 1e-3 {
-                    reason = StopReason::Converged;
-                    break;
-                }
-                for d in (0..dims).rev() {
-                    for sign in [-1.0, 1.0] {
-                        let mut p = centre.clone();
-                        p[d] = (p[d] + sign * step).clamp(0.0, 1.0);
-                        if !samples.iter().any(|(s, _)| s == &p) {
-                            queue.push(p);
-                        }
-                    }
-                }
-                continue;
-            };
-            let x = to_x(&unit);
-            let mut candidate = setup.clone();
-            for (b, v) in spec.params.iter().zip(&x) {
-                b.param.set(&mut candidate, *v);
-            }
-            let options = EvalOptions {
-                cancel: cancel.clone(),
-                only_groups: None,
-            };
-            let cost = match (self.evaluate)(&candidate, &options, &|_| {}) {
-                Ok(evaluation) => study_cost(&evaluation, &spec.metric_ids, &candidate),
-                Err(EvalError::Cancelled) => {
-                    reason = StopReason::StoppedByUser;
-                    break;
-                }
-                Err(_) => None,
-            };
-            samples.push((unit.clone(), cost));
-            if let Some(c) = cost
-                && best.as_ref().is_none_or(|(_, b)| c < *b)
-            {
-                best = Some((unit.clone(), c));
-                centre = unit.clone();
-                // A better point: poll its neighbourhood at the current step.
-                queue.clear();
-                for d in (0..dims).rev() {
-                    for sign in [-1.0, 1.0] {
-                        let mut p = unit.clone();
-                        p[d] = (p[d] + sign * step).clamp(0.0, 1.0);
-                        if !samples.iter().any(|(s, _)| s == &p) {
-                            queue.push(p);
-                        }
-                    }
+        let metrics = study_metrics(&spec.metric_ids, setup);
+        let optimisation = crate::optimise::study::StudySpec::Optimisation(OptimisationSpec {
+            name: "GUI study".into(),
+            params,
+            metrics,
+            budget: spec.budget,
+            seed: 1,
+        });
+        let options = EvalOptions {
+            cancel: cancel.clone(),
+            ..EvalOptions::default()
+        };
+        let evaluate = self.evaluate.clone();
+        let evaluator =
+            move |s: &Setup, o: &EvalOptions, p: &(dyn Fn(Progress) + Sync)| evaluate(s, o, p);
+        // The study reports from this thread; the GUI callback need not be Sync.
+        let (tx, rx) = std::sync::mpsc::channel::<IterationEvent>();
+        let tx = std::sync::Mutex::new(tx);
+        let forward = |event: StudyEvent| {
+            if let StudyEvent::Iteration { record, surrogate } = event {
+                let e = IterationEvent {
+                    step: 0,
+                    iteration: record.iteration + 1,
+                    x: record.x,
+                    cost: record.cost,
+                    best: record.best_cost.unwrap_or(f64::INFINITY),
+                    surrogate: surrogate.map(|g| Grid2d {
+                        x_range: g.x_range,
+                        y_range: g.y_range,
+                        cols: g.n,
+                        rows: g.n,
+                        values: g.mean,
+                    }),
+                };
+                if let Ok(tx) = tx.lock() {
+                    let _ = tx.send(e);
                 }
             }
-            let surrogate = (dims >= 2).then(|| idw_surrogate(&samples, spec));
-            on_iteration(IterationEvent {
-                step: 0,
-                iteration: samples.len(),
-                x,
-                cost,
-                best: best.as_ref().map_or(f64::INFINITY, |(_, c)| *c),
-                surrogate: surrogate.flatten(),
-            });
-        }
+        };
+        let result = std::thread::scope(|scope| {
+            let worker = scope
+                .spawn(|| run_study_with(&evaluator, setup, &optimisation, &options, &forward));
+            // Relay events as they come, until the study ends and drops its sender.
+            loop {
+                match rx.recv_timeout(std::time::Duration::from_millis(20)) {
+                    Ok(e) => on_iteration(e),
+                    Err(std::sync::mpsc::RecvTimeoutError::Timeout) if !worker.is_finished() => {}
+                    Err(_) => break,
+                }
+            }
+            while let Ok(e) = rx.try_recv() {
+                on_iteration(e);
+            }
+            worker
+                .join()
+                .map_err(|_| "the study thread panicked".to_string())
+        })?;
+        let result = result.map_err(|e| e.to_string())?;
+        let step = result.steps.first();
         Ok(StudyOutcome {
-            best_x: best.as_ref().map(|(u, _)| to_x(u)),
-            best_cost: best.map(|(_, c)| c),
-            iterations: samples.len(),
-            reason,
+            best_x: step.and_then(|s| s.best_cost.map(|_| s.best_x.clone())),
+            best_cost: step.and_then(|s| s.best_cost),
+            iterations: result.history.len(),
+            reason: if result.stopped {
+                StopReason::StoppedByUser
+            } else {
+                StopReason::BudgetReached
+            },
         })
     }
-}
-
-/// Inverse-distance weighting of the feasible samples over the first two parameters' box.
-// WIRING: the real surrogate is the kriging mean from crate::optimise.
-fn idw_surrogate(samples: &[(Vec<f64>, Option<f64>)], spec: &StudySpec) -> Option<Grid2d> {
-    let feasible: Vec<(&[f64], f64)> = samples
-        .iter()
-        .filter_map(|(u, c)| c.map(|c| (u.as_slice(), c)))
-        .collect();
-    if feasible.is_empty() || spec.params.len() < 2 {
-        return None;
-    }
-    let (cols, rows) = (24, 24);
-    let mut values = Vec::with_capacity(cols * rows);
-    for r in 0..rows {
-        for c in 0..cols {
-            let (ux, uy) = (
-                (c as f64 + 0.5) / cols as f64,
-                (r as f64 + 0.5) / rows as f64,
-            );
-            let (mut num, mut den) = (0.0, 0.0);
-            for (u, cost) in &feasible {
-                let d2 = (u[0] - ux).powi(2) + (u[1] - uy).powi(2) + 1e-9;
-                let w = 1.0 / d2;
-                num += w * cost;
-                den += w;
-            }
-            values.push(num / den);
-        }
-    }
-    Some(Grid2d {
-        x_range: (spec.params[0].min, spec.params[0].max),
-        y_range: (spec.params[1].min, spec.params[1].max),
-        cols,
-        rows,
-        values,
-    })
 }
 
 // ---------------------------------------------------------------------------------------------
 // Sensitivity (seed eq. 3, Figure 12)
 // ---------------------------------------------------------------------------------------------
 
-/// Which parameters to perturb, and by how much (relative).
+/// Which parameters to sweep (seed eq. 3) and in how many points.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SensitivitySpec {
     pub params: Vec<TunableParam>,
-    /// Relative perturbation, e.g. 0.1 for +10 %.
-    pub relative_step: f64,
+    /// Points per parameter over its allowed range, both ends included (≥ 2).
+    pub steps: usize,
 }
 
-/// One row per metric, one column per parameter: normalised sensitivity (ΔM/M)/(ΔP/P).
+/// One row per metric, one column per parameter: the "% change" of the paper's Figure 12,
+/// (max/min − 1)·100 over the parameter's range.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SensitivityTable {
     pub param_labels: Vec<String>,
     /// (id, name, unit) per row.
     pub metrics: Vec<(String, String, String)>,
-    /// `values[row][col]`; None when the metric was refused in either run.
+    /// `values[row][col]` in %; None when refused somewhere in the sweep or the sign changes.
     pub values: Vec<Vec<Option<f64>>>,
 }
 
@@ -463,13 +416,12 @@ pub trait SensitivityRunner: Send + Sync {
     ) -> Result<SensitivityTable, String>;
 }
 
-/// TEMPORARY one-at-a-time sensitivity over the real evaluation.
-// WIRING: replace with crate::optimise's sensitivity (the `epas-tuner sensitivity` table).
-pub struct OneAtATimeSensitivity {
+/// The one-at-a-time sweep of [`crate::optimise::sensitivity`] over the backend's evaluation.
+pub struct SweepSensitivity {
     pub evaluate: EvaluateFn,
 }
 
-impl SensitivityRunner for OneAtATimeSensitivity {
+impl SensitivityRunner for SweepSensitivity {
     fn run(
         &self,
         setup: &Setup,
@@ -477,52 +429,59 @@ impl SensitivityRunner for OneAtATimeSensitivity {
         cancel: &Cancel,
         progress: &dyn Fn(usize, usize),
     ) -> Result<SensitivityTable, String> {
-        let total = spec.params.len() + 1;
+        let sweep = crate::optimise::sensitivity::SensitivitySpec {
+            params: spec
+                .params
+                .iter()
+                .map(|p| {
+                    let (lo, hi) = p.sensitivity_range();
+                    ParamSpec::new(&p.path(), &p.label(setup), lo, hi, None)
+                })
+                .collect(),
+            steps: spec.steps,
+        };
         let options = EvalOptions {
             cancel: cancel.clone(),
-            only_groups: None,
+            ..EvalOptions::default()
         };
-        let base = (self.evaluate)(setup, &options, &|_| {})
-            .map_err(|e| format!("sensitivity: the baseline evaluation failed: {e}"))?;
-        progress(1, total);
-        let metrics: Vec<(String, String, String)> = base
-            .metrics
-            .iter()
-            .map(|m| (m.id.clone(), m.name.clone(), m.unit.clone()))
-            .collect();
-        let mut values = vec![vec![None; spec.params.len()]; metrics.len()];
-        for (col, param) in spec.params.iter().enumerate() {
-            let p0 = param
-                .get(setup)
-                .ok_or_else(|| format!("sensitivity: {} does not exist", param.label(setup)))?;
-            let (lo, hi) = param.allowed_range();
-            // A zero parameter has no relative step: use a step of the allowed range instead.
-            let dp = if p0.abs() > 1e-12 {
-                p0 * spec.relative_step
-            } else {
-                (hi - lo) * spec.relative_step
-            };
-            let mut perturbed = setup.clone();
-            param.set(&mut perturbed, p0 + dp);
-            let run = (self.evaluate)(&perturbed, &options, &|_| {}).map_err(|e| {
-                format!(
-                    "sensitivity: evaluation with {} changed failed: {e}",
-                    param.label(setup)
-                )
-            })?;
-            for (row, m0) in base.metrics.iter().enumerate() {
-                let m1 = run.metrics.iter().find(|m| m.id == m0.id);
-                values[row][col] = match (m0.value, m1.and_then(|m| m.value)) {
-                    (Some(a), Some(b)) if a.abs() > 1e-12 && p0.abs() > 1e-12 => {
-                        Some(((b - a) / a) / (dp / p0))
-                    }
-                    // Relative change undefined: report the absolute change per relative step.
-                    (Some(a), Some(b)) => Some((b - a) / spec.relative_step),
-                    _ => None,
-                };
+        let evaluate = self.evaluate.clone();
+        let evaluator =
+            move |s: &Setup, o: &EvalOptions, p: &(dyn Fn(Progress) + Sync)| evaluate(s, o, p);
+        let (tx, rx) = std::sync::mpsc::channel::<(usize, usize)>();
+        let tx = std::sync::Mutex::new(tx);
+        let on_point = |done: usize, total: usize| {
+            if let Ok(tx) = tx.lock() {
+                let _ = tx.send((done, total));
             }
-            progress(col + 2, total);
-        }
+        };
+        let table = std::thread::scope(|scope| {
+            let worker = scope
+                .spawn(|| run_sensitivity_with(&evaluator, setup, &sweep, &options, &on_point));
+            loop {
+                match rx.recv_timeout(std::time::Duration::from_millis(20)) {
+                    Ok((d, t)) => progress(d, t),
+                    Err(std::sync::mpsc::RecvTimeoutError::Timeout) if !worker.is_finished() => {}
+                    Err(_) => break,
+                }
+            }
+            worker
+                .join()
+                .map_err(|_| "the sensitivity thread panicked".to_string())
+        })?
+        .map_err(|e| e.to_string())?;
+        let metrics: Vec<(String, String, String)> = crate::metrics::catalogue::CATALOGUE
+            .iter()
+            .map(|d| (d.id.to_string(), d.name.to_string(), d.unit.to_string()))
+            .collect();
+        let values = (0..metrics.len())
+            .map(|row| {
+                table
+                    .rows
+                    .iter()
+                    .map(|r| r.cells.get(row).and_then(|c| c.change_pct))
+                    .collect()
+            })
+            .collect();
         Ok(SensitivityTable {
             param_labels: spec.params.iter().map(|p| p.label(setup)).collect(),
             metrics,
@@ -554,63 +513,24 @@ pub enum FileError {
     Invalid { path: String, message: String },
     #[error("{path}: cannot write (the old file is unchanged): {message}")]
     Write { path: String, message: String },
+    /// Loading, validating or saving a preset.
+    #[error("{0}")]
+    Setup(#[from] crate::setup::load::SetupError),
 }
 
-/// Parses and checks a preset. `origin` names the file in errors.
-// WIRING: use crate::setup::load::parse_setup (full validation with field paths).
+/// Parses and validates a preset (field paths in errors). `origin` names the file in errors.
 pub fn parse_setup(text: &str, origin: &str) -> Result<Setup, FileError> {
-    let mut deserializer = serde_json::Deserializer::from_str(text);
-    let setup: Setup =
-        serde_path_to_error::deserialize(&mut deserializer).map_err(|e| FileError::Parse {
-            path: origin.to_string(),
-            field: e.path().to_string(),
-            message: e.inner().to_string(),
-        })?;
-    let invalid = |message: String| FileError::Invalid {
-        path: origin.to_string(),
-        message,
-    };
-    if setup.format != PRESET_FORMAT {
-        return Err(invalid(format!(
-            "`format` is {}, expected {PRESET_FORMAT}",
-            setup.format
-        )));
-    }
-    if setup.ecu.bst.curves.is_empty() {
-        return Err(invalid(
-            "`ecu.bst.curves` is empty; expected at least one curve".into(),
-        ));
-    }
-    for (i, pair) in setup.ecu.bst.curves.windows(2).enumerate() {
-        if pair[1].speed_kph <= pair[0].speed_kph {
-            return Err(invalid(format!(
-                "`ecu.bst.curves[{}].speed_kph` must be greater than the curve before it",
-                i + 1
-            )));
-        }
-    }
-    Ok(setup)
+    Ok(crate::setup::load::parse_setup(text, origin)?)
 }
 
-/// Reads and parses a preset file.
-// WIRING: use crate::setup::load::load_setup (it also resolves `.tir` paths).
+/// Reads, parses and validates a preset file.
 pub fn load_setup(path: &Path) -> Result<Setup, FileError> {
-    let label = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| FileError::Read {
-        path: label.clone(),
-        source,
-    })?;
-    parse_setup(&text, &label)
+    Ok(crate::setup::load::load_setup(path)?)
 }
 
 /// Writes a preset atomically (temp file + rename): a failed save keeps the old file.
-// WIRING: use crate::setup::load::save_setup_atomic.
 pub fn save_setup_atomic(path: &Path, setup: &Setup) -> Result<(), FileError> {
-    let text = serde_json::to_string_pretty(setup).map_err(|e| FileError::Write {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })?;
-    write_atomic(path, text.as_bytes())
+    Ok(crate::setup::load::save_setup_atomic(setup, path)?)
 }
 
 /// Writes `bytes` to a temp file next to `path`, syncs it, then renames it over `path`.
@@ -644,234 +564,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
     Ok(())
 }
 
-/// The embedded default setup ("MidSedan-1800", MODEL.md §2.6/§4.3 values, the 46-case plan).
-// WIRING: use crate::setup::load::default_setup (the embedded presets/sedan.json).
-pub fn default_setup() -> Setup {
-    let ramp = |id: &str, speed_kph: f64| {
-        CaseGroup::RampSteer(RampSpec {
-            id: id.into(),
-            speed_kph,
-            rate_dps: 13.5,
-            stop_ay_g: 0.55,
-            max_swa_deg: 270.0,
-            settle_s: 3.0,
-            hold_s: 2.0,
-            directions: vec![Direction::Left, Direction::Right],
-        })
-    };
-    let amplitude = |from: &str, target_ay_g: f64| AmplitudeSpec {
-        from: from.into(),
-        target_ay_g,
-        correct_iterations: 1,
-        tolerance: 0.15,
-    };
-    let sweep = |id: &str, speed_kph: f64, from: &str, ay: f64| {
-        CaseGroup::FrequencySweep(SweepSpec {
-            id: id.into(),
-            speed_kph,
-            start_hz: 0.2,
-            end_hz: 4.0,
-            sweep_s: 90.0,
-            taper_s: 2.0,
-            settle_s: 3.0,
-            rest_s: 5.0,
-            direction: Direction::Left,
-            amplitude: amplitude(from, ay),
-        })
-    };
-    let weave = |id: &str, speed_kph: f64, from: &str, ay: f64| {
-        CaseGroup::Weave(WeaveSpec {
-            id: id.into(),
-            speed_kph,
-            freq_hz: 0.2,
-            cycles: 6,
-            fade_in_cycles: 1,
-            settle_s: 3.0,
-            direction: Direction::Left,
-            amplitude: amplitude(from, ay),
-        })
-    };
-    let swd = |id: &str, first_direction| {
-        CaseGroup::SineWithDwell(SwdSpec {
-            id: id.into(),
-            speed_kph: 80.0,
-            freq_hz: 0.7,
-            dwell_s: 0.5,
-            first_direction,
-            series: SwdSeries::Seed,
-            multipliers: vec![1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0, 5.5, 6.0, 6.5],
-            stop_at_deg: 300.0,
-            reference_from: "RS-080".into(),
-            settle_s: 2.0,
-            after_s: 2.0,
-        })
-    };
-    let groups = vec![
-        ramp("RS-080", 80.0),
-        ramp("RS-100", 100.0),
-        ramp("RS-120", 120.0),
-        ramp("RS-060", 60.0),
-        sweep("FS-080-ay3", 80.0, "RS-080", 0.2),
-        sweep("FS-100-ay3", 100.0, "RS-100", 0.2),
-        sweep("FS-120-ay3", 120.0, "RS-120", 0.2),
-        sweep("FS-140-ay3", 140.0, "RS-120", 0.2),
-        sweep("FS-100-ay2", 100.0, "RS-100", 0.1),
-        sweep("FS-100-ay5", 100.0, "RS-100", 0.4),
-        weave("OC-060-ay3", 60.0, "RS-060", 0.2),
-        weave("OC-080-ay3", 80.0, "RS-080", 0.2),
-        weave("OC-100-ay3", 100.0, "RS-100", 0.2),
-        weave("OC-120-ay3", 120.0, "RS-120", 0.2),
-        weave("OC-140-ay3", 140.0, "RS-120", 0.2),
-        weave("OC-100-ay1", 100.0, "RS-100", 0.05),
-        weave("OC-100-ay2", 100.0, "RS-100", 0.1),
-        weave("OC-100-ay4", 100.0, "RS-100", 0.3),
-        weave("OC-080-ay2", 80.0, "RS-080", 0.1),
-        weave("OC-120-ay2", 120.0, "RS-120", 0.1),
-        swd("SWD-L", Direction::Left),
-        swd("SWD-R", Direction::Right),
-    ];
-    let target = |min: f64, max: f64| Target {
-        min,
-        max,
-        weight: 1.0,
-    };
-    let targets: BTreeMap<String, Target> = [
-        ("T1", target(0.8, 1.3)),
-        ("T2", target(8.0, 14.0)),
-        ("T6", target(0.15, 0.3)),
-        ("T7", target(1.5, 2.6)),
-        ("T9", target(1.0, 3.0)),
-        ("T10", target(0.1, 0.25)),
-        ("R1", target(4.0, 7.0)),
-        ("R2", target(0.8, 1.3)),
-        ("R3", target(0.2, 0.35)),
-        ("R8", target(0.05, 0.15)),
-        ("S3", target(3.0, 4.5)),
-        ("E2", target(0.0, 35.0)),
-        ("E3", target(0.0, 20.0)),
-        ("E4", target(1.83, 3.5)),
-    ]
-    .into_iter()
-    .map(|(id, t)| (id.to_string(), t))
-    .collect();
-    let bst_curve = |speed_kph: f64, a: f64, b: f64| BstCurve {
-        speed_kph,
-        a,
-        b,
-        swt_nm: Vec::new(),
-        assist_nm: Vec::new(),
-    };
-    Setup {
-        format: PRESET_FORMAT,
-        name: "MidSedan-1800 (GUI fallback)".into(),
-        description: "Built-in fallback until presets/sedan.json lands (MODEL.md §2.6, §4.3)."
-            .into(),
-        vehicle: VehicleParams {
-            mass_kg: 1800.0,
-            wheelbase_m: 2.872,
-            cog_to_front_axle_m: 1.206,
-            cog_height_m: 0.55,
-            track_front_m: 1.6,
-            track_rear_m: 1.6,
-            yaw_inertia_kgm2: 3600.0,
-            roll_inertia_kgm2: 650.0,
-            unsprung_mass_front_kg: 90.0,
-            unsprung_mass_rear_kg: 80.0,
-            unsprung_cog_height_m: 0.33,
-            roll_centre_height_front_m: 0.06,
-            roll_centre_height_rear_m: 0.10,
-            roll_stiffness_front_nm_per_rad: 75_000.0,
-            roll_stiffness_rear_nm_per_rad: 50_000.0,
-            roll_damping_front_nms_per_rad: 6_500.0,
-            roll_damping_rear_nms_per_rad: 4_500.0,
-            compliance_steer_front_deg_per_kn: 0.15,
-            compliance_steer_rear_deg_per_kn: 0.03,
-            roll_steer_front_deg_per_deg: 0.08,
-            roll_steer_rear_deg_per_deg: 0.0,
-            drag_area_m2: 0.65,
-            air_density_kg_per_m3: 1.205,
-            speed_controller: SpeedControllerParams {
-                kp_n_per_mps: 2000.0,
-                ki_n_per_m: 400.0,
-                max_force_n: 8000.0,
-            },
-        },
-        tyres: TyreSetup {
-            front: TyreSource::Coefficients(Box::default()),
-            rear: TyreSource::Coefficients(Box::default()),
-            offsets: TyreOffsets::Zeroed,
-        },
-        steering: SteeringParams {
-            torsion_bar_stiffness_nm_per_deg: 2.0,
-            torsion_bar_damping_nms_per_rad: 0.05,
-            rack_travel_per_rev_mm: 54.0,
-            steering_arm_m: 0.135,
-            rack_mass_kg: 4.0,
-            pinion_inertia_kgm2: 1.0e-3,
-            kingpin_inertia_kgm2: 1.2,
-            motor_inertia_kgm2: 2.5e-4,
-            belt_ratio: 2.7,
-            ballscrew_lead_mm: 7.0,
-            assist_efficiency: 1.0,
-            rack_damping_ns_per_m: 800.0,
-            motor_damping_nms_per_rad: 1e-4,
-            caster_trail_m: 0.02,
-            scrub_radius_m: 0.01,
-            jacking_m_per_rad: 0.0,
-            friction: LuGreParams {
-                coulomb_n: 250.0,
-                static_n: 300.0,
-                stribeck_velocity_mps: 0.002,
-                bristle_stiffness_n_per_m: 8e6,
-                bristle_damping_ns_per_m: 1.6e5,
-                bristle_damping_velocity_mps: 0.002,
-                viscous_ns_per_m: 0.0,
-            },
-            column: ColumnParams::default(),
-        },
-        ecu: EcuParams {
-            torque_sensor_filter_s: 0.0005,
-            bst: BstParams {
-                form: BstForm::PowerLaw,
-                curves: vec![
-                    bst_curve(0.0, 0.12, 0.42),
-                    bst_curve(40.0, 0.16, 0.40),
-                    bst_curve(80.0, 0.22, 0.37),
-                    bst_curve(100.0, 0.2864, 0.3421),
-                    bst_curve(140.0, 0.32, 0.33),
-                ],
-            },
-            compensator: CompensatorParams {
-                enabled: true,
-                lead_time_s: 0.003,
-                derivative_filter_s: 0.0008,
-            },
-            active_return: ActiveReturnParams {
-                gain: 1.0,
-                speeds_kph: vec![0.0, 10.0, 40.0, 100.0, 150.0],
-                stiffness_nm_per_deg: vec![0.0, 0.02, 0.015, 0.005, 0.0],
-                rate_damping_nms_per_rad: 0.0,
-                fade_torque_nm: 2.0,
-                max_torque_nm: 2.0,
-            },
-            active_damping: ActiveDampingParams {
-                gain: 1.0,
-                speeds_kph: vec![0.0, 50.0, 100.0, 150.0],
-                damping_nms_per_rad: vec![0.02, 0.06, 0.10, 0.14],
-                fade_torque_nm: 2.0,
-            },
-            motor: MotorParams {
-                torque_limit_nm: 5.0,
-                base_speed_rad_s: 250.0,
-                max_speed_rad_s: 500.0,
-                time_constant_s: 0.001,
-                torque_constant_nm_per_a: 0.0556,
-            },
-        },
-        options: ModelOptions::default(),
-        test_plan: TestPlan { groups },
-        targets,
-    }
+/// The embedded default setup (presets/sedan.json, validated by a unit test of the loader).
+pub fn default_setup() -> Result<Setup, FileError> {
+    Ok(crate::setup::load::default_setup()?)
 }
 
 #[cfg(test)]
@@ -880,7 +575,7 @@ mod tests {
 
     #[test]
     fn default_setup_round_trips_through_json() {
-        let setup = default_setup();
+        let setup = default_setup().expect("embedded preset");
         let text = serde_json::to_string(&setup).unwrap_or_default();
         let back = parse_setup(&text, "memory");
         assert!(matches!(back, Ok(ref s) if *s == setup), "{back:?}");
@@ -888,7 +583,8 @@ mod tests {
 
     #[test]
     fn parse_error_names_file_and_field() {
-        let mut value = serde_json::to_value(default_setup()).unwrap_or_default();
+        let mut value =
+            serde_json::to_value(default_setup().expect("embedded preset")).unwrap_or_default();
         value["ecu"]["active_damping"]["gain"] = serde_json::json!("high");
         let err = parse_setup(&value.to_string(), "bad.json").err();
         let text = err.map(|e| e.to_string()).unwrap_or_default();

@@ -60,8 +60,18 @@ impl Default for OptimiseState {
         };
         Self {
             choices: vec![
-                choice(TunableParam::BstA { curve: 0 }, true),
-                choice(TunableParam::BstB { curve: 0 }, true),
+                choice(
+                    TunableParam::BstA {
+                        curve: crate::optimise::space::PAPER_BST_CURVE,
+                    },
+                    true,
+                ),
+                choice(
+                    TunableParam::BstB {
+                        curve: crate::optimise::space::PAPER_BST_CURVE,
+                    },
+                    true,
+                ),
                 choice(TunableParam::ActiveReturnGain, false),
                 choice(TunableParam::ActiveDampingGain, false),
             ],

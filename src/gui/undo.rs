@@ -91,7 +91,7 @@ mod tests {
     use crate::gui::backend::default_setup;
 
     fn with_gain(g: f64) -> Setup {
-        let mut s = default_setup();
+        let mut s = default_setup().expect("embedded preset");
         s.ecu.active_damping.gain = g;
         s
     }

@@ -316,6 +316,7 @@ fn run_pass(
             Pass::Quick => Some(QUICK_GROUPS.iter().map(|g| (*g).to_string()).collect()),
             Pass::Full => None,
         },
+        ..EvalOptions::default()
     };
     let generation = job.generation;
     let repaint = job.repaint.clone();

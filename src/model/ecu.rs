@@ -3,7 +3,7 @@
 //! limits and lag. All torques here are pinion-equivalent N·m unless named `motor_`.
 
 use super::util::{DEG_PER_RAD, bracket, interp_clamped};
-use crate::setup::{BstForm, EcuParams};
+use crate::setup::{BstCurve, BstForm, EcuParams};
 
 /// One BST curve, ready to evaluate.
 #[derive(Debug, Clone)]
@@ -20,6 +20,24 @@ enum Curve {
 }
 
 impl Curve {
+    fn new(c: &BstCurve, form: BstForm) -> Self {
+        match form {
+            BstForm::PowerLaw => Curve::PowerLaw {
+                a: c.a,
+                inv_b: 1.0 / c.b,
+            },
+            BstForm::Boost => Curve::Boost {
+                a: c.a,
+                b: c.b,
+                t0: c.t0_nm,
+            },
+            BstForm::Table => Curve::Table {
+                swt_nm: c.swt_nm.clone(),
+                assist_nm: c.assist_nm.clone(),
+            },
+        }
+    }
+
     /// Assist magnitude and its gradient d(assist)/d|T| at torque magnitude `t_abs`.
     fn assist(&self, t_abs: f64, pinion_radius_m: f64) -> (f64, f64) {
         match self {
@@ -65,6 +83,14 @@ impl Curve {
     }
 }
 
+/// Assist torque magnitude of one curve alone (no speed blending, no overall gain) at
+/// torsion-bar torque `t_nm`: what the GUI plots for each speed curve.
+pub fn curve_assist_nm(curve: &BstCurve, form: BstForm, t_nm: f64, pinion_radius_m: f64) -> f64 {
+    Curve::new(curve, form)
+        .assist(t_nm.abs(), pinion_radius_m)
+        .0
+}
+
 /// The velocity-dependent boost: curves at increasing speeds, blended linearly in speed.
 #[derive(Debug, Clone)]
 pub struct Bst {
@@ -80,21 +106,7 @@ impl Bst {
         let curves = params
             .curves
             .iter()
-            .map(|c| match params.form {
-                BstForm::PowerLaw => Curve::PowerLaw {
-                    a: c.a,
-                    inv_b: 1.0 / c.b,
-                },
-                BstForm::Boost => Curve::Boost {
-                    a: c.a,
-                    b: c.b,
-                    t0: c.t0_nm,
-                },
-                BstForm::Table => Curve::Table {
-                    swt_nm: c.swt_nm.clone(),
-                    assist_nm: c.assist_nm.clone(),
-                },
-            })
+            .map(|c| Curve::new(c, params.form))
             .collect();
         Self {
             speeds_mps: params.curves.iter().map(|c| c.speed_kph / 3.6).collect(),

@@ -6,6 +6,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::space::{ParamSpec, apply};
+use super::study::Evaluator;
 use crate::evaluation::{Cancel, EvalOptions, Evaluation, evaluate};
 use crate::metrics::catalogue::CATALOGUE;
 use crate::setup::Setup;
@@ -144,6 +145,17 @@ pub fn run_sensitivity(
     base: &EvalOptions,
     on_point: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<SensitivityTable, SensitivityError> {
+    run_sensitivity_with(&evaluate, setup, spec, base, on_point)
+}
+
+/// [`run_sensitivity`] with another evaluation function.
+pub fn run_sensitivity_with(
+    evaluator: Evaluator<'_>,
+    setup: &Setup,
+    spec: &SensitivitySpec,
+    base: &EvalOptions,
+    on_point: &(dyn Fn(usize, usize) + Sync),
+) -> Result<SensitivityTable, SensitivityError> {
     if spec.steps < 2 {
         return Err(SensitivityError::Invalid(format!(
             "steps = {}: at least 2 are needed",
@@ -169,7 +181,7 @@ pub fn run_sensitivity(
             .map(|v| {
                 let r = apply(setup, std::slice::from_ref(p), &[*v])
                     .map_err(|e| e.to_string())
-                    .and_then(|s| evaluate(&s, base, &|_| {}).map_err(|e| e.to_string()));
+                    .and_then(|s| evaluator(&s, base, &|_| {}).map_err(|e| e.to_string()));
                 on_point(
                     done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1,
                     total,

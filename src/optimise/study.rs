@@ -9,7 +9,16 @@ use super::ego::{Ego, EgoConfig, EgoError, InitialDesign};
 use super::space::{
     PAPER_BST_CURVE, ParamSpec, active_damping_space, apply, paper_bst_space, start_point,
 };
-use crate::evaluation::{Cancel, EvalOptions, Evaluation, evaluate, groups_for_metrics};
+use crate::evaluation::{
+    Cancel, EvalError, EvalOptions, Evaluation, Progress, evaluate, groups_for_metrics,
+};
+
+/// The evaluation a study or sensitivity run calls: [`crate::evaluation::evaluate`] by default,
+/// another function in tests (e.g. the GUI's synthetic evaluator).
+pub type Evaluator<'a> = &'a (
+        dyn Fn(&Setup, &EvalOptions, &(dyn Fn(Progress) + Sync)) -> Result<Evaluation, EvalError>
+            + Sync
+    );
 use crate::setup::Setup;
 use crate::setup::load::SetupError;
 
@@ -182,6 +191,7 @@ pub struct StudyResult {
 
 /// Shared run state of a study.
 struct Runner<'a> {
+    evaluator: Evaluator<'a>,
     base_options: EvalOptions,
     cancel: Cancel,
     on_event: &'a (dyn Fn(StudyEvent) + Sync),
@@ -255,7 +265,7 @@ impl Runner<'_> {
     /// Evaluates `setup` on the groups the metrics need.
     fn evaluate(&mut self, setup: &Setup, metric_ids: &[String]) -> Result<Evaluation, String> {
         self.evaluations += 1;
-        evaluate(setup, &self.options_for(metric_ids), &|_| {}).map_err(|e| e.to_string())
+        (self.evaluator)(setup, &self.options_for(metric_ids), &|_| {}).map_err(|e| e.to_string())
     }
 
     /// One EGO optimisation from `setup`; returns the step result and the setup at its best.
@@ -273,10 +283,9 @@ impl Runner<'_> {
                 "{step}: needs parameters and metrics"
             )));
         }
-        if budget < 2 * params.len() + 2 {
+        if budget == 0 {
             return Err(StudyError::Invalid(format!(
-                "{step}: a budget of {budget} is below the initial design of {} points",
-                2 * params.len() + 2
+                "{step}: the budget is 0 evaluations"
             )));
         }
         let ids: Vec<String> = metrics.iter().map(|m| m.id.clone()).collect();
@@ -407,7 +416,19 @@ pub fn run_study(
     base: &EvalOptions,
     on_event: &(dyn Fn(StudyEvent) + Sync),
 ) -> Result<StudyResult, StudyError> {
+    run_study_with(&evaluate, setup, spec, base, on_event)
+}
+
+/// [`run_study`] with another evaluation function.
+pub fn run_study_with(
+    evaluator: Evaluator<'_>,
+    setup: &Setup,
+    spec: &StudySpec,
+    base: &EvalOptions,
+    on_event: &(dyn Fn(StudyEvent) + Sync),
+) -> Result<StudyResult, StudyError> {
     let mut runner = Runner {
+        evaluator,
         base_options: base.clone(),
         cancel: base.cancel.clone(),
         on_event,

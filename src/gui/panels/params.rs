@@ -32,29 +32,9 @@ pub fn power_law_assist_nm(a: f64, b: f64, swt_nm: f64, pinion_radius_m: f64) ->
     (pinion_radius_m * rack_force_n - torque).max(0.0)
 }
 
-/// Assist torque of a curve at `swt_nm` in the given form (tables interpolate linearly).
+/// Assist torque of a curve at `swt_nm` in the given form: the ECU's own curve evaluation.
 pub fn curve_assist_nm(curve: &BstCurve, form: BstForm, swt_nm: f64, pinion_radius_m: f64) -> f64 {
-    match form {
-        BstForm::PowerLaw => power_law_assist_nm(curve.a, curve.b, swt_nm, pinion_radius_m),
-        BstForm::Table => {
-            let (xs, ys) = (&curve.swt_nm, &curve.assist_nm);
-            let n = xs.len().min(ys.len());
-            if n == 0 {
-                return 0.0;
-            }
-            let x = swt_nm.abs();
-            if x <= xs[0] {
-                return ys[0];
-            }
-            for i in 1..n {
-                if x <= xs[i] {
-                    let span = (xs[i] - xs[i - 1]).max(1e-12);
-                    return ys[i - 1] + (ys[i] - ys[i - 1]) * (x - xs[i - 1]) / span;
-                }
-            }
-            ys[n - 1]
-        }
-    }
+    crate::model::ecu::curve_assist_nm(curve, form, swt_nm, pinion_radius_m)
 }
 
 fn curve_points(curve: &BstCurve, form: BstForm, r_p: f64) -> Vec<[f64; 2]> {
@@ -65,10 +45,10 @@ fn curve_points(curve: &BstCurve, form: BstForm, r_p: f64) -> Vec<[f64; 2]> {
             .zip(&curve.assist_nm)
             .map(|(x, y)| [*x, *y])
             .collect(),
-        BstForm::PowerLaw => (0..=120)
+        BstForm::PowerLaw | BstForm::Boost => (0..=120)
             .map(|i| {
                 let swt = BST_PLOT_MAX_SWT_NM * i as f64 / 120.0;
-                [swt, power_law_assist_nm(curve.a, curve.b, swt, r_p)]
+                [swt, curve_assist_nm(curve, form, swt, r_p)]
             })
             .collect(),
     }
@@ -151,10 +131,12 @@ pub fn bst_editor_ui(
             .selected_text(match bst.form {
                 BstForm::PowerLaw => "Power law A·F^B",
                 BstForm::Table => "Table",
+                BstForm::Boost => "Boost A·(T−T0)^B",
             })
             .show_ui(ui, |ui| {
                 ui.selectable_value(&mut bst.form, BstForm::PowerLaw, "Power law A·F^B");
                 ui.selectable_value(&mut bst.form, BstForm::Table, "Table");
+                ui.selectable_value(&mut bst.form, BstForm::Boost, "Boost A·(T−T0)^B");
             })
             .response
             .labelled_by(label.id);
@@ -243,6 +225,11 @@ pub fn bst_editor_ui(
             slider_row_ui(ui, &mut curve.b, b_lo..=b_hi, "B [-]");
         }
         BstForm::Table => bst_table_ui(ui, curve, index),
+        BstForm::Boost => {
+            slider_row_ui(ui, &mut curve.a, 0.0..=10.0, "A [N·m^(1−B)]");
+            slider_row_ui(ui, &mut curve.b, 1.0..=3.0, "B [-]");
+            slider_row_ui(ui, &mut curve.t0_nm, 0.0..=2.0, "T0 [N·m]");
+        }
     }
 }
 
@@ -717,16 +704,18 @@ mod tests {
     }
 
     #[test]
-    fn table_interpolates_and_clamps() {
+    fn table_interpolates_and_extrapolates_like_the_ecu() {
         let curve = BstCurve {
             speed_kph: 0.0,
             a: 0.0,
             b: 0.0,
+            t0_nm: 0.0,
             swt_nm: vec![0.0, 1.0, 2.0],
             assist_nm: vec![0.0, 2.0, 6.0],
         };
         assert_eq!(curve_assist_nm(&curve, BstForm::Table, 1.5, 0.01), 4.0);
         assert_eq!(curve_assist_nm(&curve, BstForm::Table, -1.5, 0.01), 4.0);
-        assert_eq!(curve_assist_nm(&curve, BstForm::Table, 9.0, 0.01), 6.0);
+        // Beyond the last point the ECU continues with the last slope (the motor limit caps it).
+        assert_eq!(curve_assist_nm(&curve, BstForm::Table, 9.0, 0.01), 34.0);
     }
 }

@@ -27,7 +27,8 @@ struct SensitivityRun {
 pub struct SensitivityState {
     /// Candidate parameters and whether each is ticked.
     pub params: Vec<(TunableParam, bool)>,
-    pub relative_step: f64,
+    /// Points per parameter over its range (seed eq. 3 sweep).
+    pub steps: usize,
     pub table: Option<SensitivityTable>,
     pub progress: (usize, usize),
     run: Option<SensitivityRun>,
@@ -37,14 +38,24 @@ impl Default for SensitivityState {
     fn default() -> Self {
         Self {
             params: vec![
-                (TunableParam::BstA { curve: 0 }, true),
-                (TunableParam::BstB { curve: 0 }, true),
+                (
+                    TunableParam::BstA {
+                        curve: crate::optimise::space::PAPER_BST_CURVE,
+                    },
+                    true,
+                ),
+                (
+                    TunableParam::BstB {
+                        curve: crate::optimise::space::PAPER_BST_CURVE,
+                    },
+                    true,
+                ),
                 (TunableParam::ActiveReturnGain, true),
                 (TunableParam::ActiveDampingGain, true),
                 (TunableParam::ActiveDampingFadeTorque, false),
                 (TunableParam::ActiveReturnFadeTorque, false),
             ],
-            relative_step: 0.1,
+            steps: 5,
             table: None,
             progress: (0, 0),
             run: None,
@@ -75,7 +86,7 @@ impl SensitivityState {
                 .filter(|(_, on)| *on)
                 .map(|(p, _)| *p)
                 .collect(),
-            relative_step: self.relative_step,
+            steps: self.steps,
         };
         if spec.params.is_empty() {
             return Err("sensitivity: tick at least one parameter".into());
@@ -140,14 +151,11 @@ impl SensitivityState {
 }
 
 /// A diverging colour: blue for negative, red for positive, stronger with |s| (saturating at 1).
-fn sensitivity_colour(s: f64) -> egui::Color32 {
-    let strength = (s.abs().min(1.0)) as f32;
-    let base = if s >= 0.0 {
-        egui::Color32::from_rgb(220, 60, 50)
-    } else {
-        egui::Color32::from_rgb(50, 100, 220)
-    };
-    egui::Color32::TRANSPARENT.lerp_to_gamma(base, 0.12 + 0.88 * strength)
+/// The paper's Figure 12 scale: no colour at 0 %, full colour at 15 % and above.
+fn sensitivity_colour(change_pct: f64) -> egui::Color32 {
+    let strength = (change_pct.abs() / 15.0).min(1.0) as f32;
+    egui::Color32::TRANSPARENT
+        .lerp_to_gamma(egui::Color32::from_rgb(220, 60, 50), 0.05 + 0.95 * strength)
 }
 
 /// The controls and the table.
@@ -174,12 +182,12 @@ pub fn sensitivity_view_ui(
         ui.add_enabled(!running, egui::Checkbox::new(on, param.label(setup)));
     }
     ui.horizontal(|ui| {
-        let label = ui.label("Relative step [-]");
+        let label = ui.label("Points per parameter [-]");
         ui.add_enabled(
             !running,
-            egui::DragValue::new(&mut state.relative_step)
-                .range(0.01..=0.5)
-                .speed(0.005),
+            egui::DragValue::new(&mut state.steps)
+                .range(2..=21)
+                .speed(0.1),
         )
         .labelled_by(label.id);
     });
@@ -235,11 +243,13 @@ pub fn sensitivity_view_ui(
                                         .fill(sensitivity_colour(s))
                                         .inner_margin(egui::Margin::symmetric(6, 1))
                                         .show(ui, |ui| {
-                                            ui.label(format!("{s:+.2}"));
+                                            ui.label(format!("{s:.1} %"));
                                         });
                                 }
                                 None => {
-                                    ui.weak("refused");
+                                    ui.weak("n/a").on_hover_text(
+                                        "refused somewhere in the sweep, or the metric changes sign",
+                                    );
                                 }
                             }
                         }

@@ -1,0 +1,217 @@
+//! The paper's three-step tuning process and the sensitivity analysis on the default preset,
+//! through the public API: the outcome the seed reports, determinism, and bad study input.
+
+use std::sync::OnceLock;
+
+use epas_tuner::evaluation::{EvalOptions, QUICK_GROUPS};
+use epas_tuner::optimise::sensitivity::{SensitivitySpec, run_sensitivity};
+use epas_tuner::optimise::space::{ParamSpec, paper_bst_space};
+use epas_tuner::optimise::study::{
+    MetricWeight, OptimisationSpec, StudyEvent, StudyResult, StudySpec, ThreeStepSpec, run_study,
+};
+use epas_tuner::setup::load::default_setup;
+
+fn paper_result() -> &'static StudyResult {
+    static RESULT: OnceLock<StudyResult> = OnceLock::new();
+    RESULT.get_or_init(|| {
+        let setup = default_setup().expect("embedded preset");
+        let spec = StudySpec::ThreeStep(ThreeStepSpec::paper());
+        run_study(&setup, &spec, &EvalOptions::default(), &|_| {}).expect("the study runs")
+    })
+}
+
+fn within(result: &StudyResult, step: &str) -> Vec<(String, bool)> {
+    let s = result
+        .steps
+        .iter()
+        .find(|s| s.step == step)
+        .unwrap_or_else(|| panic!("step {step}"));
+    s.best_metrics
+        .iter()
+        .map(|m| (m.id.clone(), m.within == Some(true)))
+        .collect()
+}
+
+#[test]
+fn three_step_process_reproduces_the_papers_outcome() {
+    let r = paper_result();
+    let names: Vec<&str> = r.steps.iter().map(|s| s.step.as_str()).collect();
+    assert_eq!(
+        names,
+        ["single T9", "single T10", "single T1", "multi", "global"]
+    );
+
+    // i) Each single-metric optimum lies in its own target range (the paper's Table 4).
+    for id in ["T9", "T10", "T1"] {
+        let w = within(r, &format!("single {id}"));
+        assert_eq!(w, vec![(id.to_string(), true)], "single {id}");
+    }
+    // ii) Eq. 7 weights are positive; iii) the multi-metric step gets at least the two most
+    // sensitive metrics (largest weights) into range.
+    assert_eq!(r.weights.len(), 3);
+    assert!(
+        r.weights
+            .iter()
+            .all(|w| w.weight > 0.0 && w.weight.is_finite()),
+        "{:?}",
+        r.weights
+    );
+    let mut by_weight = r.weights.clone();
+    by_weight.sort_by(|a, b| b.weight.total_cmp(&a.weight));
+    let multi = within(r, "multi");
+    for w in &by_weight[..2] {
+        assert!(
+            multi.iter().any(|(id, ok)| *id == w.id && *ok),
+            "multi: {} out of range ({multi:?}, weights {by_weight:?})",
+            w.id
+        );
+    }
+    // iv) The global step (active damping, BST fixed) brings all three in.
+    assert!(
+        within(r, "global").iter().all(|(_, ok)| *ok),
+        "global: {:?}",
+        within(r, "global")
+    );
+
+    // The tuned preset carries the multi-metric BST and the global damping gain.
+    let multi_x = &r.steps[3].best_x;
+    assert_eq!(r.tuned.ecu.bst.curves[5].a, multi_x[0]);
+    assert_eq!(r.tuned.ecu.bst.curves[5].b, multi_x[1]);
+    assert_eq!(r.tuned.ecu.active_damping.gain, r.steps[4].best_x[0]);
+}
+
+#[test]
+fn the_history_records_every_iteration_with_x_cost_metrics_and_theta() {
+    let r = paper_result();
+    let budgets = ThreeStepSpec::paper();
+    let expected = 3 * budgets.budget_single + budgets.budget_multi + budgets.budget_global;
+    assert_eq!(r.history.len(), expected);
+    assert!(
+        r.evaluations > expected,
+        "the eq. 7 differences are extra evaluations"
+    );
+    for rec in &r.history {
+        assert!(!rec.x.is_empty());
+        assert!(rec.cost.is_some() || rec.failure.is_some(), "{rec:?}");
+        assert!(!rec.metrics.is_empty());
+    }
+    // θ is reported once the surrogate is fitted (after the initial design).
+    assert!(
+        r.history
+            .iter()
+            .rfind(|h| h.step == "multi")
+            .is_some_and(|h| h.theta.len() == 2)
+    );
+    let json = serde_json::to_value(r).expect("serialises");
+    assert!(json["history"][0]["x"].is_array() && json["tuned"]["format"] == 1);
+}
+
+fn small_study() -> StudySpec {
+    StudySpec::Optimisation(OptimisationSpec {
+        name: "T10 only".into(),
+        params: paper_bst_space(5),
+        metrics: vec![MetricWeight {
+            id: "T10".into(),
+            weight: 1.0,
+        }],
+        budget: 8,
+        seed: 7,
+    })
+}
+
+#[test]
+fn one_seed_gives_bit_identical_histories_on_one_and_two_threads() {
+    let setup = default_setup().expect("embedded preset");
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool");
+        pool.install(|| run_study(&setup, &small_study(), &EvalOptions::default(), &|_| {}))
+            .expect("runs")
+    };
+    let (a, b) = (run(1), run(2));
+    let bits = |r: &StudyResult| -> Vec<(Vec<u64>, Option<u64>)> {
+        r.history
+            .iter()
+            .map(|h| {
+                (
+                    h.x.iter().map(|v| v.to_bits()).collect(),
+                    h.cost.map(f64::to_bits),
+                )
+            })
+            .collect()
+    };
+    assert_eq!(bits(&a), bits(&b));
+    assert_eq!(a.history.len(), 8);
+}
+
+#[test]
+fn progress_events_come_once_per_iteration_and_cancel_stops_the_study() {
+    let setup = default_setup().expect("embedded preset");
+    let options = EvalOptions::default();
+    let cancel = options.cancel.clone();
+    let seen = std::sync::Mutex::new(0usize);
+    let result = run_study(&setup, &small_study(), &options, &|e| {
+        if let StudyEvent::Iteration { .. } = e
+            && let Ok(mut n) = seen.lock()
+        {
+            *n += 1;
+            if *n == 3 {
+                cancel.cancel();
+            }
+        }
+    })
+    .expect("a stopped study still returns its best so far");
+    assert!(result.stopped);
+    assert_eq!(result.history.len(), 3);
+    assert_eq!(seen.lock().map(|n| *n).unwrap_or(0), 3);
+}
+
+#[test]
+fn a_bad_study_is_an_error_not_a_panic() {
+    let setup = default_setup().expect("embedded preset");
+    let mut spec = small_study();
+    if let StudySpec::Optimisation(o) = &mut spec {
+        o.params[0].path = "ecu.bst.curves[9].a".into();
+    }
+    let err = run_study(&setup, &spec, &EvalOptions::default(), &|_| {})
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default();
+    assert!(err.contains("curves[9]"), "{err}");
+
+    let text = r#"{"kind": "optimisation", "params": [], "metrics": [], "budget": 10, "sede": 1}"#;
+    let parsed: Result<StudySpec, _> = serde_json::from_str(text);
+    assert!(parsed.is_err(), "unknown key in a study is rejected");
+}
+
+#[test]
+fn sensitivity_follows_eq_3_and_the_figure_12_pattern() {
+    let setup = default_setup().expect("embedded preset");
+    let spec = SensitivitySpec {
+        params: vec![ParamSpec::new("ecu.bst.gain", "BST factor", 0.0, 2.0, None)],
+        steps: 3,
+    };
+    let options = EvalOptions {
+        only_groups: Some(QUICK_GROUPS.iter().map(|s| s.to_string()).collect()),
+        ..EvalOptions::default()
+    };
+    let table = run_sensitivity(&setup, &spec, &options, &|_, _| {}).expect("runs");
+    assert_eq!(table.evaluations, 3);
+    let row = &table.rows[0];
+    assert_eq!(row.values, vec![0.0, 1.0, 2.0]);
+    let cell = |id: &str| row.cells.iter().find(|c| c.metric == id).expect("metric");
+    let t10 = cell("T10");
+    let (lo, hi) = (t10.min.expect("min"), t10.max.expect("max"));
+    assert!((t10.delta_pct.expect("eq. 3") - hi / lo * 100.0).abs() < 1e-9);
+    assert!((t10.change_pct.expect("change") - (hi / lo - 1.0) * 100.0).abs() < 1e-9);
+    let r3 = cell("R3").change_pct.expect("R3");
+    assert!(
+        t10.change_pct.expect("T10") > 10.0 * r3,
+        "T10 {:?} vs R3 {r3}",
+        t10.change_pct
+    );
+    // Metrics whose cases did not run are refused, never 0 %.
+    assert!(cell("R8").change_pct.is_none() && cell("R8").note.is_some());
+}

@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Takes a screenshot of the real window under Xvfb after the first full evaluation.
+# usage: tools/screenshot.sh BINARY OUT.png [seconds]
+# Needs: apt-get install -y --no-install-recommends xvfb xauth imagemagick xdotool
+set -euo pipefail
+BIN=$1; OUT=$2; WAIT=${3:-25}
+export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp/xdg-runtime}; mkdir -p "$XDG_RUNTIME_DIR"; chmod 700 "$XDG_RUNTIME_DIR"
+export WGPU_BACKEND=gl
+# Keep the user's real state and autosave out of it.
+export XDG_CONFIG_HOME=$(mktemp -d) XDG_DATA_HOME=$(mktemp -d)
+unset WAYLAND_DISPLAY
+xvfb-run -a -s "-screen 0 1600x1000x24 -nolisten tcp" bash -c '
+  "$0" & APP=$!
+  xdotool search --sync --name "epas-tuner" >/dev/null
+  sleep "$2"
+  import -window root "$1"
+  kill "$APP"; wait "$APP" 2>/dev/null || true
+' "$BIN" "$OUT" "$WAIT"
