@@ -615,3 +615,35 @@ fn two_runs_are_bit_identical() {
     let b = simulate(&model, &RunSpec::at_speed(100.0), &mut weave(12.0)).expect("runs");
     assert_eq!(a, b);
 }
+
+#[test]
+fn a_preset_can_take_its_tyres_from_a_tir_file() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/tyres");
+    let mut s = sedan();
+    let file = dir.join("Sedan_Pac02Tire.tir").display().to_string();
+    s.tyres.front = epas_tuner::setup::TyreSource::TirFile(file.clone());
+    s.tyres.rear = epas_tuner::setup::TyreSource::TirFile(file);
+    let model = Model::new(&s, None).expect("the .tir file loads");
+    // The Chrono copy has LFZO = 0.81, so its cornering stiffness differs from the inline set.
+    let inline = Model::new(&sedan(), None)
+        .expect("model")
+        .static_cornering_stiffness()[0];
+    let from_file = model.static_cornering_stiffness()[0];
+    assert!(
+        from_file < 0.0 && (from_file / inline - 1.0).abs() > 0.01,
+        "{from_file} vs {inline}"
+    );
+    let trace =
+        simulate(&model, &RunSpec::at_speed(100.0), &mut Hold::new(10.0, 4.0)).expect("runs");
+    assert!(last(&trace, "ay_g") > 0.1);
+
+    s.tyres.front = epas_tuner::setup::TyreSource::TirFile("no/such/file.tir".into());
+    let err = Model::new(&s, None)
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default();
+    assert!(
+        err.contains("tyres.front") && err.contains("no/such/file.tir"),
+        "{err}"
+    );
+}

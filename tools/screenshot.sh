@@ -9,10 +9,10 @@ export WGPU_BACKEND=gl
 # Keep the user's real state and autosave out of it.
 export XDG_CONFIG_HOME=$(mktemp -d) XDG_DATA_HOME=$(mktemp -d)
 unset WAYLAND_DISPLAY
-xvfb-run -a -s "-screen 0 1600x1000x24 -nolisten tcp" bash -c '
+xvfb-run -a -s "-screen 0 1680x1050x24 -nolisten tcp" bash -c '
   "$0" & APP=$!
-  xdotool search --sync --name "epas-tuner" >/dev/null
+  WID=$(xdotool search --sync --name "epas-tuner" | head -n 1)
   sleep "$2"
-  import -window root "$1"
+  import -window "$WID" "$1"
   kill "$APP"; wait "$APP" 2>/dev/null || true
 ' "$BIN" "$OUT" "$WAIT"

@@ -70,7 +70,7 @@ pub fn run_gui_with(
     let mut viewport = egui::ViewportBuilder::default()
         .with_title("epas-tuner")
         .with_app_id("epas-tuner")
-        .with_inner_size([1360.0, 860.0])
+        .with_inner_size([1600.0, 1000.0])
         .with_min_inner_size([800.0, 500.0]);
     // A broken icon must not stop the app: the window then has the platform's default icon.
     if let Ok(icon) = eframe::icon_data::from_png_bytes(ICON_PNG) {

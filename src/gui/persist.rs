@@ -87,7 +87,7 @@ impl Default for PersistedState {
             view: MainView::Feel,
             show_parameter_panel: true,
             show_messages_panel: false,
-            selected_curve: 0,
+            selected_curve: crate::optimise::space::PAPER_BST_CURVE,
             study: None,
         }
     }

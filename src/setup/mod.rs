@@ -1,10 +1,12 @@
 //! Preset types (serde), validation with field paths, load/save (atomic), `.tir` reader.
 
 pub mod load;
+pub mod param_path;
 pub mod params;
 pub mod plan;
 pub mod tir;
 pub mod tyre;
+pub mod validate;
 
 pub use load::*;
 pub use params::*;

@@ -1,0 +1,711 @@
+//! Validation of a parsed preset: every field's range and the consistency of tables, curves,
+//! the test plan and the targets, each problem reported with its JSON path.
+
+use std::collections::HashSet;
+
+use super::load::{Problem, SetupError};
+use super::params::*;
+use super::plan::{AmplitudeSpec, CaseGroup, Direction, TestPlan};
+use super::tyre::{MfCoefficients, TyreSource};
+
+/// Checks a setup; on failure the error holds every problem (file label "setup").
+pub fn validate(setup: &Setup) -> Result<(), SetupError> {
+    let problems = validation_problems(setup);
+    if problems.is_empty() {
+        Ok(())
+    } else {
+        Err(SetupError::Invalid {
+            file: "setup".to_owned(),
+            problems,
+        })
+    }
+}
+
+/// All validation problems of a setup, in field order (empty = valid). For the GUI.
+pub fn validation_problems(setup: &Setup) -> Vec<Problem> {
+    let mut c = Checker::default();
+    if setup.format != PRESET_FORMAT {
+        c.push(
+            "format",
+            format!("{PRESET_FORMAT}"),
+            setup.format.to_string(),
+        );
+    }
+    check_vehicle(&mut c, &setup.vehicle);
+    check_tyre(&mut c, "tyres.front", &setup.tyres.front);
+    check_tyre(&mut c, "tyres.rear", &setup.tyres.rear);
+    check_steering(&mut c, &setup.steering);
+    check_ecu(&mut c, &setup.ecu);
+    check_options(&mut c, &setup.options);
+    check_plan(&mut c, &setup.test_plan);
+    for (id, t) in &setup.targets {
+        let p = format!("targets.{id}");
+        if id.trim().is_empty() {
+            c.push(&p, "a non-empty metric id", format!("{id:?}"));
+        }
+        if c.finite(&format!("{p}.min"), t.min) && c.finite(&format!("{p}.max"), t.max) {
+            c.require(
+                t.min < t.max,
+                &format!("{p}.max"),
+                format!("greater than min ({})", t.min),
+                t.max,
+            );
+        }
+        c.non_negative(&format!("{p}.weight"), t.weight);
+    }
+    c.problems
+}
+
+/// Collects problems; each check returns whether the value passed.
+#[derive(Default)]
+struct Checker {
+    problems: Vec<Problem>,
+}
+
+impl Checker {
+    fn push(&mut self, path: &str, expected: impl Into<String>, found: impl Into<String>) {
+        self.problems.push(Problem {
+            path: path.to_owned(),
+            expected: expected.into(),
+            found: found.into(),
+        });
+    }
+
+    fn require(&mut self, ok: bool, path: &str, expected: impl Into<String>, v: f64) -> bool {
+        if !ok {
+            self.push(path, expected, v.to_string());
+        }
+        ok
+    }
+
+    fn finite(&mut self, path: &str, v: f64) -> bool {
+        self.require(v.is_finite(), path, "a finite number", v)
+    }
+
+    fn positive(&mut self, path: &str, v: f64) -> bool {
+        self.require(v.is_finite() && v > 0.0, path, "a finite number > 0", v)
+    }
+
+    fn non_negative(&mut self, path: &str, v: f64) -> bool {
+        self.require(v.is_finite() && v >= 0.0, path, "a finite number >= 0", v)
+    }
+
+    /// A speed/breakpoint axis: at least one point, finite, >= 0, strictly increasing.
+    fn axis(&mut self, path: &str, xs: &[f64]) -> bool {
+        if xs.is_empty() {
+            self.push(path, "at least one value", "an empty list");
+            return false;
+        }
+        let mut ok = true;
+        for (i, &x) in xs.iter().enumerate() {
+            ok &= self.non_negative(&format!("{path}[{i}]"), x);
+            if i > 0 && x.is_finite() && xs[i - 1].is_finite() && x <= xs[i - 1] {
+                self.push(
+                    &format!("{path}[{i}]"),
+                    format!("strictly increasing values (greater than {})", xs[i - 1]),
+                    x.to_string(),
+                );
+                ok = false;
+            }
+        }
+        ok
+    }
+
+    /// A table column that must have as many entries as its axis.
+    fn same_len(&mut self, path: &str, len: usize, axis_name: &str, axis_len: usize) -> bool {
+        if len != axis_len {
+            self.push(
+                path,
+                format!("as many values as `{axis_name}` ({axis_len})"),
+                format!("{len} values"),
+            );
+        }
+        len == axis_len
+    }
+}
+
+fn at(prefix: &str, key: &str) -> String {
+    format!("{prefix}.{key}")
+}
+
+fn check_vehicle(c: &mut Checker, v: &VehicleParams) {
+    let p = "vehicle";
+    c.positive(&at(p, "mass_kg"), v.mass_kg);
+    if c.positive(&at(p, "wheelbase_m"), v.wheelbase_m)
+        && c.finite(&at(p, "cog_to_front_axle_m"), v.cog_to_front_axle_m)
+    {
+        c.require(
+            v.cog_to_front_axle_m > 0.0 && v.cog_to_front_axle_m < v.wheelbase_m,
+            &at(p, "cog_to_front_axle_m"),
+            format!("a number in (0, wheelbase_m = {})", v.wheelbase_m),
+            v.cog_to_front_axle_m,
+        );
+    }
+    c.positive(&at(p, "cog_height_m"), v.cog_height_m);
+    c.positive(&at(p, "track_front_m"), v.track_front_m);
+    c.positive(&at(p, "track_rear_m"), v.track_rear_m);
+    c.positive(&at(p, "yaw_inertia_kgm2"), v.yaw_inertia_kgm2);
+    c.positive(&at(p, "roll_inertia_kgm2"), v.roll_inertia_kgm2);
+    let uf = c.positive(&at(p, "unsprung_mass_front_kg"), v.unsprung_mass_front_kg);
+    let ur = c.positive(&at(p, "unsprung_mass_rear_kg"), v.unsprung_mass_rear_kg);
+    if uf && ur && v.mass_kg.is_finite() {
+        // The sprung mass m − m_uf − m_ur carries the roll DOF.
+        let unsprung = v.unsprung_mass_front_kg + v.unsprung_mass_rear_kg;
+        if unsprung >= v.mass_kg {
+            c.push(
+                &at(p, "unsprung_mass_rear_kg"),
+                format!(
+                    "unsprung_mass_front_kg + unsprung_mass_rear_kg < mass_kg ({})",
+                    v.mass_kg
+                ),
+                format!("a sum of {unsprung}"),
+            );
+        }
+    }
+    c.positive(&at(p, "unsprung_cog_height_m"), v.unsprung_cog_height_m);
+    c.finite(
+        &at(p, "roll_centre_height_front_m"),
+        v.roll_centre_height_front_m,
+    );
+    c.finite(
+        &at(p, "roll_centre_height_rear_m"),
+        v.roll_centre_height_rear_m,
+    );
+    let kf = c.non_negative(
+        &at(p, "roll_stiffness_front_nm_per_rad"),
+        v.roll_stiffness_front_nm_per_rad,
+    );
+    let kr = c.non_negative(
+        &at(p, "roll_stiffness_rear_nm_per_rad"),
+        v.roll_stiffness_rear_nm_per_rad,
+    );
+    if kf && kr && v.roll_stiffness_front_nm_per_rad + v.roll_stiffness_rear_nm_per_rad <= 0.0 {
+        c.push(
+            &at(p, "roll_stiffness_front_nm_per_rad"),
+            "a total roll stiffness (front + rear) > 0",
+            "0 at both axles",
+        );
+    }
+    c.non_negative(
+        &at(p, "roll_damping_front_nms_per_rad"),
+        v.roll_damping_front_nms_per_rad,
+    );
+    c.non_negative(
+        &at(p, "roll_damping_rear_nms_per_rad"),
+        v.roll_damping_rear_nms_per_rad,
+    );
+    c.finite(
+        &at(p, "compliance_steer_front_deg_per_kn"),
+        v.compliance_steer_front_deg_per_kn,
+    );
+    c.finite(
+        &at(p, "compliance_steer_rear_deg_per_kn"),
+        v.compliance_steer_rear_deg_per_kn,
+    );
+    c.finite(
+        &at(p, "roll_steer_front_deg_per_deg"),
+        v.roll_steer_front_deg_per_deg,
+    );
+    c.finite(
+        &at(p, "roll_steer_rear_deg_per_deg"),
+        v.roll_steer_rear_deg_per_deg,
+    );
+    c.non_negative(&at(p, "drag_area_m2"), v.drag_area_m2);
+    c.non_negative(&at(p, "air_density_kg_per_m3"), v.air_density_kg_per_m3);
+    let s = &v.speed_controller;
+    let p = "vehicle.speed_controller";
+    c.non_negative(&at(p, "kp_n_per_mps"), s.kp_n_per_mps);
+    c.non_negative(&at(p, "ki_n_per_m"), s.ki_n_per_m);
+    c.positive(&at(p, "max_force_n"), s.max_force_n);
+}
+
+fn check_tyre(c: &mut Checker, prefix: &str, source: &TyreSource) {
+    match source {
+        TyreSource::TirFile(path) => {
+            if path.trim().is_empty() {
+                c.push(
+                    &at(prefix, "tir_file"),
+                    "the path of a .tir file",
+                    "an empty string",
+                );
+            }
+        }
+        TyreSource::Coefficients(mf) => check_mf(c, &at(prefix, "coefficients"), mf),
+    }
+}
+
+fn check_mf(c: &mut Checker, p: &str, mf: &MfCoefficients) {
+    for key in MfCoefficients::KEYS {
+        if let Some(v) = mf.get(key) {
+            c.finite(&at(p, key), v);
+        }
+    }
+    c.positive(&at(p, "fnomin_n"), mf.fnomin);
+    c.positive(&at(p, "unloaded_radius_m"), mf.unloaded_radius);
+    c.positive(&at(p, "PCY1"), mf.pcy1);
+    c.positive(&at(p, "PDY1"), mf.pdy1);
+    // LFZO scales the nominal load, which divides in dfz.
+    c.positive(&at(p, "LFZO"), mf.lfzo);
+    c.positive(&at(p, "vxlow_mps"), mf.vxlow);
+    c.positive(&at(p, "longvl_mps"), mf.longvl);
+    for key in [
+        "lateral_stiffness_n_per_m",
+        "vertical_stiffness_n_per_m",
+        "nompres_pa",
+        "inflpres_pa",
+    ] {
+        if let Some(v) = mf.get(key) {
+            c.non_negative(&at(p, key), v);
+        }
+    }
+}
+
+fn check_steering(c: &mut Checker, s: &SteeringParams) {
+    let p = "steering";
+    c.positive(
+        &at(p, "torsion_bar_stiffness_nm_per_deg"),
+        s.torsion_bar_stiffness_nm_per_deg,
+    );
+    c.non_negative(
+        &at(p, "torsion_bar_damping_nms_per_rad"),
+        s.torsion_bar_damping_nms_per_rad,
+    );
+    c.positive(&at(p, "rack_travel_per_rev_mm"), s.rack_travel_per_rev_mm);
+    c.positive(&at(p, "steering_arm_m"), s.steering_arm_m);
+    c.positive(&at(p, "rack_mass_kg"), s.rack_mass_kg);
+    c.non_negative(&at(p, "pinion_inertia_kgm2"), s.pinion_inertia_kgm2);
+    c.non_negative(&at(p, "kingpin_inertia_kgm2"), s.kingpin_inertia_kgm2);
+    c.non_negative(&at(p, "motor_inertia_kgm2"), s.motor_inertia_kgm2);
+    c.positive(&at(p, "belt_ratio"), s.belt_ratio);
+    c.positive(&at(p, "ballscrew_lead_mm"), s.ballscrew_lead_mm);
+    c.require(
+        s.assist_efficiency > 0.0 && s.assist_efficiency <= 1.0,
+        &at(p, "assist_efficiency"),
+        "a number in (0, 1]",
+        s.assist_efficiency,
+    );
+    c.non_negative(&at(p, "rack_damping_ns_per_m"), s.rack_damping_ns_per_m);
+    c.non_negative(
+        &at(p, "motor_damping_nms_per_rad"),
+        s.motor_damping_nms_per_rad,
+    );
+    c.finite(&at(p, "caster_trail_m"), s.caster_trail_m);
+    c.finite(&at(p, "scrub_radius_m"), s.scrub_radius_m);
+    c.finite(&at(p, "jacking_m_per_rad"), s.jacking_m_per_rad);
+
+    let f = &s.friction;
+    let p = "steering.friction";
+    if c.non_negative(&at(p, "coulomb_n"), f.coulomb_n) && c.finite(&at(p, "static_n"), f.static_n)
+    {
+        c.require(
+            f.static_n >= f.coulomb_n,
+            &at(p, "static_n"),
+            format!("a number >= coulomb_n ({})", f.coulomb_n),
+            f.static_n,
+        );
+    }
+    c.positive(&at(p, "stribeck_velocity_mps"), f.stribeck_velocity_mps);
+    c.positive(
+        &at(p, "bristle_stiffness_n_per_m"),
+        f.bristle_stiffness_n_per_m,
+    );
+    c.non_negative(
+        &at(p, "bristle_damping_ns_per_m"),
+        f.bristle_damping_ns_per_m,
+    );
+    c.positive(
+        &at(p, "bristle_damping_velocity_mps"),
+        f.bristle_damping_velocity_mps,
+    );
+    c.non_negative(&at(p, "viscous_ns_per_m"), f.viscous_ns_per_m);
+
+    let col = &s.column;
+    let p = "steering.column";
+    c.positive(
+        &at(p, "steering_wheel_inertia_kgm2"),
+        col.steering_wheel_inertia_kgm2,
+    );
+    c.non_negative(&at(p, "friction_nm"), col.friction_nm);
+    c.positive(
+        &at(p, "friction_velocity_rad_s"),
+        col.friction_velocity_rad_s,
+    );
+    c.non_negative(&at(p, "damping_nms_per_rad"), col.damping_nms_per_rad);
+}
+
+fn check_ecu(c: &mut Checker, e: &EcuParams) {
+    c.non_negative("ecu.torque_sensor_filter_s", e.torque_sensor_filter_s);
+    check_bst(c, &e.bst);
+
+    let p = "ecu.compensator";
+    c.non_negative(&at(p, "lead_time_s"), e.compensator.lead_time_s);
+    c.non_negative(
+        &at(p, "derivative_filter_s"),
+        e.compensator.derivative_filter_s,
+    );
+
+    let r = &e.active_return;
+    let p = "ecu.active_return";
+    c.non_negative(&at(p, "gain"), r.gain);
+    c.axis(&at(p, "speeds_kph"), &r.speeds_kph);
+    c.same_len(
+        &at(p, "stiffness_nm_per_deg"),
+        r.stiffness_nm_per_deg.len(),
+        "speeds_kph",
+        r.speeds_kph.len(),
+    );
+    for (i, &k) in r.stiffness_nm_per_deg.iter().enumerate() {
+        c.non_negative(&format!("{p}.stiffness_nm_per_deg[{i}]"), k);
+    }
+    c.non_negative(
+        &at(p, "rate_damping_nms_per_rad"),
+        r.rate_damping_nms_per_rad,
+    );
+    c.positive(&at(p, "fade_torque_nm"), r.fade_torque_nm);
+    c.non_negative(&at(p, "max_torque_nm"), r.max_torque_nm);
+
+    let d = &e.active_damping;
+    let p = "ecu.active_damping";
+    c.non_negative(&at(p, "gain"), d.gain);
+    c.axis(&at(p, "speeds_kph"), &d.speeds_kph);
+    c.same_len(
+        &at(p, "damping_nms_per_rad"),
+        d.damping_nms_per_rad.len(),
+        "speeds_kph",
+        d.speeds_kph.len(),
+    );
+    for (i, &k) in d.damping_nms_per_rad.iter().enumerate() {
+        c.non_negative(&format!("{p}.damping_nms_per_rad[{i}]"), k);
+    }
+    c.positive(&at(p, "fade_torque_nm"), d.fade_torque_nm);
+
+    let m = &e.motor;
+    let p = "ecu.motor";
+    c.positive(&at(p, "torque_limit_nm"), m.torque_limit_nm);
+    if c.positive(&at(p, "base_speed_rad_s"), m.base_speed_rad_s)
+        && c.finite(&at(p, "max_speed_rad_s"), m.max_speed_rad_s)
+    {
+        c.require(
+            m.max_speed_rad_s > m.base_speed_rad_s,
+            &at(p, "max_speed_rad_s"),
+            format!("a number > base_speed_rad_s ({})", m.base_speed_rad_s),
+            m.max_speed_rad_s,
+        );
+    }
+    c.non_negative(&at(p, "time_constant_s"), m.time_constant_s);
+    c.positive(
+        &at(p, "torque_constant_nm_per_a"),
+        m.torque_constant_nm_per_a,
+    );
+}
+
+/// The form in use is checked strictly; the other form's numbers only need to be finite, so
+/// a preset can carry both (the default does) and switch `form` without edits.
+fn check_bst(c: &mut Checker, bst: &BstParams) {
+    let p = "ecu.bst.curves";
+    if bst.curves.is_empty() {
+        c.push(p, "at least one BST curve", "an empty list");
+        return;
+    }
+    c.non_negative("ecu.bst.gain", bst.gain);
+    let speeds: Vec<f64> = bst.curves.iter().map(|k| k.speed_kph).collect();
+    for (i, curve) in bst.curves.iter().enumerate() {
+        let cp = format!("{p}[{i}]");
+        let speed_path = at(&cp, "speed_kph");
+        if c.non_negative(&speed_path, curve.speed_kph)
+            && i > 0
+            && speeds[i - 1].is_finite()
+            && curve.speed_kph <= speeds[i - 1]
+        {
+            c.push(
+                &speed_path,
+                format!(
+                    "curves sorted by strictly increasing speed_kph (greater than curves[{}].speed_kph = {})",
+                    i - 1,
+                    speeds[i - 1]
+                ),
+                curve.speed_kph.to_string(),
+            );
+        }
+        match bst.form {
+            BstForm::PowerLaw => {
+                c.positive(&at(&cp, "a"), curve.a);
+                c.require(
+                    curve.b > 0.0 && curve.b < 1.0,
+                    &at(&cp, "b"),
+                    "a number in (0, 1)",
+                    curve.b,
+                );
+                finite_all(c, &at(&cp, "swt_nm"), &curve.swt_nm);
+                finite_all(c, &at(&cp, "assist_nm"), &curve.assist_nm);
+            }
+            BstForm::Table => {
+                c.finite(&at(&cp, "a"), curve.a);
+                c.finite(&at(&cp, "b"), curve.b);
+                check_bst_table(c, &cp, curve);
+            }
+            BstForm::Boost => {
+                c.non_negative(&at(&cp, "a"), curve.a);
+                c.require(
+                    curve.b >= 1.0 && curve.b.is_finite(),
+                    &at(&cp, "b"),
+                    "an exponent ≥ 1 (the boost law grows at least linearly)",
+                    curve.b,
+                );
+                c.non_negative(&at(&cp, "t0_nm"), curve.t0_nm);
+                finite_all(c, &at(&cp, "swt_nm"), &curve.swt_nm);
+                finite_all(c, &at(&cp, "assist_nm"), &curve.assist_nm);
+            }
+        }
+    }
+}
+
+fn finite_all(c: &mut Checker, path: &str, xs: &[f64]) {
+    for (i, &x) in xs.iter().enumerate() {
+        c.finite(&format!("{path}[{i}]"), x);
+    }
+}
+
+fn check_bst_table(c: &mut Checker, cp: &str, curve: &BstCurve) {
+    let swt_path = at(cp, "swt_nm");
+    let assist_path = at(cp, "assist_nm");
+    let swt = &curve.swt_nm;
+    if swt.len() < 2 {
+        c.push(
+            &swt_path,
+            "at least 2 points for form = table",
+            format!("{} points", swt.len()),
+        );
+    }
+    for (i, &x) in swt.iter().enumerate() {
+        let pi = format!("{swt_path}[{i}]");
+        if !c.finite(&pi, x) {
+            continue;
+        }
+        if i == 0 && x != 0.0 {
+            c.push(&pi, "0 (the table starts at zero torque)", x.to_string());
+        }
+        if i > 0 && swt[i - 1].is_finite() && x <= swt[i - 1] {
+            c.push(
+                &pi,
+                format!(
+                    "strictly increasing values (greater than swt_nm[{}] = {})",
+                    i - 1,
+                    swt[i - 1]
+                ),
+                x.to_string(),
+            );
+        }
+    }
+    if curve.assist_nm.len() != swt.len() {
+        c.push(
+            &assist_path,
+            format!("as many values as swt_nm ({} values)", swt.len()),
+            format!("{} values", curve.assist_nm.len()),
+        );
+    }
+    let assist = &curve.assist_nm;
+    for (i, &y) in assist.iter().enumerate() {
+        let pi = format!("{assist_path}[{i}]");
+        if !c.finite(&pi, y) {
+            continue;
+        }
+        if i == 0 && y < 0.0 {
+            c.push(&pi, "a number >= 0 (assist at zero torque)", y.to_string());
+        }
+        if i > 0 && assist[i - 1].is_finite() && y < assist[i - 1] {
+            c.push(
+                &pi,
+                format!(
+                    "non-decreasing values (at least assist_nm[{}] = {})",
+                    i - 1,
+                    assist[i - 1]
+                ),
+                y.to_string(),
+            );
+        }
+    }
+}
+
+fn check_options(c: &mut Checker, o: &ModelOptions) {
+    let p = "options";
+    let step_ok = c.positive(&at(p, "step_s"), o.step_s);
+    if step_ok {
+        // The ECU runs at 1 kHz on the plant's clock.
+        let ratio = 0.001 / o.step_s;
+        c.require(
+            ratio >= 1.0 - 1e-9 && (ratio - ratio.round()).abs() <= 1e-9,
+            &at(p, "step_s"),
+            "a step that divides 1 ms (0.001 / step_s an integer)",
+            o.step_s,
+        );
+    }
+    if c.positive(&at(p, "record_interval_s"), o.record_interval_s) {
+        c.require(
+            o.record_interval_s >= 0.001 - 1e-12,
+            &at(p, "record_interval_s"),
+            "at least 0.001 s",
+            o.record_interval_s,
+        );
+        if step_ok {
+            let ratio = o.record_interval_s / o.step_s;
+            c.require(
+                (ratio - ratio.round()).abs() <= 1e-9 * ratio.max(1.0),
+                &at(p, "record_interval_s"),
+                format!("a multiple of step_s ({})", o.step_s),
+                o.record_interval_s,
+            );
+        }
+    }
+}
+
+fn check_plan(c: &mut Checker, plan: &TestPlan) {
+    let ramps: HashSet<&str> = plan
+        .groups
+        .iter()
+        .filter(|g| matches!(g, CaseGroup::RampSteer(_)))
+        .map(|g| g.id())
+        .collect();
+    let mut seen = HashSet::new();
+    for (i, group) in plan.groups.iter().enumerate() {
+        let p = format!("test_plan.groups[{i}]");
+        let id = group.id();
+        if id.trim().is_empty() {
+            c.push(&at(&p, "id"), "a non-empty id", format!("{id:?}"));
+        } else if !seen.insert(id) {
+            c.push(
+                &at(&p, "id"),
+                "an id not used by another group",
+                format!("{id:?} (used twice)"),
+            );
+        }
+        let ramp_ref = |c: &mut Checker, key: &str, from: &str| {
+            if !ramps.contains(from) {
+                let mut known: Vec<&str> = ramps.iter().copied().collect();
+                known.sort_unstable();
+                c.push(
+                    &at(&p, key),
+                    format!("the id of a ramp_steer group ({})", known.join(", ")),
+                    format!("{from:?}"),
+                );
+            }
+        };
+        match group {
+            CaseGroup::RampSteer(s) => {
+                c.positive(&at(&p, "speed_kph"), s.speed_kph);
+                c.positive(&at(&p, "rate_dps"), s.rate_dps);
+                c.positive(&at(&p, "stop_ay_g"), s.stop_ay_g);
+                c.positive(&at(&p, "max_swa_deg"), s.max_swa_deg);
+                c.non_negative(&at(&p, "settle_s"), s.settle_s);
+                c.non_negative(&at(&p, "hold_s"), s.hold_s);
+                if s.directions.is_empty() {
+                    c.push(
+                        &at(&p, "directions"),
+                        "at least one of \"left\", \"right\"",
+                        "an empty list",
+                    );
+                }
+                let left = s
+                    .directions
+                    .iter()
+                    .filter(|d| **d == Direction::Left)
+                    .count();
+                let right = s.directions.len() - left;
+                if left > 1 || right > 1 {
+                    c.push(
+                        &at(&p, "directions"),
+                        "each direction at most once (case ids would repeat)",
+                        format!("{:?}", s.directions),
+                    );
+                }
+            }
+            CaseGroup::FrequencySweep(s) => {
+                c.positive(&at(&p, "speed_kph"), s.speed_kph);
+                if c.positive(&at(&p, "start_hz"), s.start_hz)
+                    && c.finite(&at(&p, "end_hz"), s.end_hz)
+                {
+                    c.require(
+                        s.end_hz > s.start_hz,
+                        &at(&p, "end_hz"),
+                        format!("a frequency > start_hz ({})", s.start_hz),
+                        s.end_hz,
+                    );
+                }
+                if c.positive(&at(&p, "sweep_s"), s.sweep_s)
+                    && c.non_negative(&at(&p, "taper_s"), s.taper_s)
+                {
+                    c.require(
+                        2.0 * s.taper_s <= s.sweep_s,
+                        &at(&p, "taper_s"),
+                        format!("at most half of sweep_s ({})", s.sweep_s),
+                        s.taper_s,
+                    );
+                }
+                c.non_negative(&at(&p, "settle_s"), s.settle_s);
+                c.non_negative(&at(&p, "rest_s"), s.rest_s);
+                check_amplitude(c, &at(&p, "amplitude"), &s.amplitude);
+                ramp_ref(c, "amplitude.from", &s.amplitude.from);
+            }
+            CaseGroup::Weave(s) => {
+                c.positive(&at(&p, "speed_kph"), s.speed_kph);
+                c.positive(&at(&p, "freq_hz"), s.freq_hz);
+                if s.cycles == 0 {
+                    c.push(&at(&p, "cycles"), "at least 1 cycle", "0");
+                }
+                if s.fade_in_cycles > s.cycles {
+                    c.push(
+                        &at(&p, "fade_in_cycles"),
+                        format!("at most cycles ({})", s.cycles),
+                        s.fade_in_cycles.to_string(),
+                    );
+                }
+                c.non_negative(&at(&p, "settle_s"), s.settle_s);
+                check_amplitude(c, &at(&p, "amplitude"), &s.amplitude);
+                ramp_ref(c, "amplitude.from", &s.amplitude.from);
+            }
+            CaseGroup::SineWithDwell(s) => {
+                c.positive(&at(&p, "speed_kph"), s.speed_kph);
+                c.positive(&at(&p, "freq_hz"), s.freq_hz);
+                c.non_negative(&at(&p, "dwell_s"), s.dwell_s);
+                if s.multipliers.is_empty() {
+                    c.push(
+                        &at(&p, "multipliers"),
+                        "at least one multiplier",
+                        "an empty list",
+                    );
+                }
+                for (k, &m) in s.multipliers.iter().enumerate() {
+                    let mp = format!("{p}.multipliers[{k}]");
+                    if c.positive(&mp, m)
+                        && k > 0
+                        && s.multipliers[k - 1].is_finite()
+                        && m <= s.multipliers[k - 1]
+                    {
+                        c.push(
+                            &mp,
+                            format!(
+                                "strictly increasing multipliers (greater than {})",
+                                s.multipliers[k - 1]
+                            ),
+                            m.to_string(),
+                        );
+                    }
+                }
+                c.positive(&at(&p, "stop_at_deg"), s.stop_at_deg);
+                ramp_ref(c, "reference_from", &s.reference_from);
+                c.non_negative(&at(&p, "settle_s"), s.settle_s);
+                c.non_negative(&at(&p, "after_s"), s.after_s);
+            }
+        }
+    }
+}
+
+fn check_amplitude(c: &mut Checker, p: &str, a: &AmplitudeSpec) {
+    c.positive(&at(p, "target_ay_g"), a.target_ay_g);
+    c.require(
+        a.tolerance > 0.0 && a.tolerance < 1.0,
+        &at(p, "tolerance"),
+        "a relative error in (0, 1)",
+        a.tolerance,
+    );
+}
