@@ -292,6 +292,35 @@ fn study_metrics(metric_ids: &[String], setup: &Setup) -> Vec<MetricWeight> {
         .collect()
 }
 
+/// Runs `work` on a scoped thread and hands each message it sends to `on_message` on this
+/// thread, so the GUI's callbacks need not be `Sync`. A panic in `work` becomes an error.
+fn relay_on_this_thread<M: Send, R: Send>(
+    work: impl FnOnce(&(dyn Fn(M) + Sync)) -> R + Send,
+    on_message: impl Fn(M),
+) -> Result<R, String> {
+    let (tx, rx) = std::sync::mpsc::channel::<M>();
+    let tx = std::sync::Mutex::new(tx);
+    let send = move |m: M| {
+        if let Ok(tx) = tx.lock() {
+            let _ = tx.send(m);
+        }
+    };
+    std::thread::scope(|scope| {
+        let worker = scope.spawn(move || work(&send));
+        loop {
+            match rx.recv_timeout(std::time::Duration::from_millis(20)) {
+                Ok(m) => on_message(m),
+                Err(std::sync::mpsc::RecvTimeoutError::Timeout) if !worker.is_finished() => {}
+                Err(_) => break,
+            }
+        }
+        while let Ok(m) = rx.try_recv() {
+            on_message(m);
+        }
+        worker.join().map_err(|_| "the background thread panicked".to_string())
+    })
+}
+
 /// Studies on the EGO optimiser of [`crate::optimise::study`], over the backend's evaluation.
 pub struct EgoStudy {
     pub evaluate: EvaluateFn,
@@ -325,48 +354,29 @@ impl StudyRunner for EgoStudy {
         let evaluate = self.evaluate.clone();
         let evaluator =
             move |s: &Setup, o: &EvalOptions, p: &(dyn Fn(Progress) + Sync)| evaluate(s, o, p);
-        // The study reports from this thread; the GUI callback need not be Sync.
-        let (tx, rx) = std::sync::mpsc::channel::<IterationEvent>();
-        let tx = std::sync::Mutex::new(tx);
-        let forward = |event: StudyEvent| {
-            if let StudyEvent::Iteration { record, surrogate } = event {
-                let e = IterationEvent {
-                    step: 0,
-                    iteration: record.iteration + 1,
-                    x: record.x,
-                    cost: record.cost,
-                    best: record.best_cost.unwrap_or(f64::INFINITY),
-                    surrogate: surrogate.map(|g| Grid2d {
-                        x_range: g.x_range,
-                        y_range: g.y_range,
-                        cols: g.n,
-                        rows: g.n,
-                        values: g.mean,
-                    }),
-                };
-                if let Ok(tx) = tx.lock() {
-                    let _ = tx.send(e);
-                }
-            }
-        };
-        let result = std::thread::scope(|scope| {
-            let worker = scope
-                .spawn(|| run_study_with(&evaluator, setup, &optimisation, &options, &forward));
-            // Relay events as they come, until the study ends and drops its sender.
-            loop {
-                match rx.recv_timeout(std::time::Duration::from_millis(20)) {
-                    Ok(e) => on_iteration(e),
-                    Err(std::sync::mpsc::RecvTimeoutError::Timeout) if !worker.is_finished() => {}
-                    Err(_) => break,
-                }
-            }
-            while let Ok(e) = rx.try_recv() {
-                on_iteration(e);
-            }
-            worker
-                .join()
-                .map_err(|_| "the study thread panicked".to_string())
-        })?;
+        let result = relay_on_this_thread(
+            |send| {
+                run_study_with(&evaluator, setup, &optimisation, &options, &|event| {
+                    if let StudyEvent::Iteration { record, surrogate } = event {
+                        send(IterationEvent {
+                            step: 0,
+                            iteration: record.iteration + 1,
+                            x: record.x,
+                            cost: record.cost,
+                            best: record.best_cost.unwrap_or(f64::INFINITY),
+                            surrogate: surrogate.map(|g| Grid2d {
+                                x_range: g.x_range,
+                                y_range: g.y_range,
+                                cols: g.n,
+                                rows: g.n,
+                                values: g.mean,
+                            }),
+                        });
+                    }
+                })
+            },
+            on_iteration,
+        )?;
         let result = result.map_err(|e| e.to_string())?;
         let step = result.steps.first();
         Ok(StudyOutcome {
@@ -447,27 +457,14 @@ impl SensitivityRunner for SweepSensitivity {
         let evaluate = self.evaluate.clone();
         let evaluator =
             move |s: &Setup, o: &EvalOptions, p: &(dyn Fn(Progress) + Sync)| evaluate(s, o, p);
-        let (tx, rx) = std::sync::mpsc::channel::<(usize, usize)>();
-        let tx = std::sync::Mutex::new(tx);
-        let on_point = |done: usize, total: usize| {
-            if let Ok(tx) = tx.lock() {
-                let _ = tx.send((done, total));
-            }
-        };
-        let table = std::thread::scope(|scope| {
-            let worker = scope
-                .spawn(|| run_sensitivity_with(&evaluator, setup, &sweep, &options, &on_point));
-            loop {
-                match rx.recv_timeout(std::time::Duration::from_millis(20)) {
-                    Ok((d, t)) => progress(d, t),
-                    Err(std::sync::mpsc::RecvTimeoutError::Timeout) if !worker.is_finished() => {}
-                    Err(_) => break,
-                }
-            }
-            worker
-                .join()
-                .map_err(|_| "the sensitivity thread panicked".to_string())
-        })?
+        let table = relay_on_this_thread(
+            |send| {
+                run_sensitivity_with(&evaluator, setup, &sweep, &options, &|done, total| {
+                    send((done, total))
+                })
+            },
+            |(done, total)| progress(done, total),
+        )?
         .map_err(|e| e.to_string())?;
         let metrics: Vec<(String, String, String)> = crate::metrics::catalogue::CATALOGUE
             .iter()
