@@ -299,6 +299,10 @@ pub struct EgoConfig {
     /// Model `ln(y − y_min + δ)` instead of y (costs spanning decades); δ is a small fraction
     /// of the observed range.
     pub log_transform: bool,
+    /// When `log_transform` is off, model the log of the shifted cost whenever a Box–Cox
+    /// likelihood comparison on the observed costs prefers it to the identity (costs spanning
+    /// decades, e.g. Goldstein–Price).
+    pub auto_transform: bool,
     /// Latin-hypercube starts of the θ fit on every refit, besides the warm start.
     pub fit_starts: usize,
     /// A full multistart refit every this many refits (and on a likelihood drop).
@@ -332,7 +336,7 @@ pub struct EgoConfig {
 
 impl EgoConfig {
     /// Defaults (tuned on the EGO.md benchmark): 2d+1-point design (no start point), SE kernel,
-    /// LogEI, every second infill local, ln θ prior N(1, 1), no log transform.
+    /// LogEI, every second infill local, ln θ prior N(1, 1), automatic log transform.
     pub fn new(bounds: Vec<(f64, f64)>, seed: u64) -> Self {
         let d = bounds.len();
         Self {
@@ -345,6 +349,7 @@ impl EgoConfig {
             kernel: Kernel::SquaredExponential,
             infill: Infill::LogEi,
             log_transform: false,
+            auto_transform: true,
             fit_starts: 1,
             full_refit_every: 5,
             full_refit_starts: 6,
@@ -527,6 +532,8 @@ pub struct Ego {
     refits_since_full: usize,
     infills: usize,
     last_ll_per_point: Option<f64>,
+    /// Whether the surrogate models the log of the shifted cost (see `refit`).
+    use_log: bool,
     history: Vec<IterationReport>,
     stop: Option<StopReason>,
 }
@@ -606,6 +613,7 @@ impl Ego {
             refits_since_full: 0,
             infills: 0,
             last_ll_per_point: None,
+            use_log: false,
             history: Vec::new(),
             stop: None,
         })
@@ -793,26 +801,21 @@ impl Ego {
 
     /// Training set: failed points get the worst successful cost, near-duplicates are merged
     /// (mean y) so the correlation matrix stays factorable.
-    fn training_set(&mut self) -> Option<(Vec<Vec<f64>>, Vec<f64>)> {
+    fn training_set(&self, log: bool) -> Option<(Vec<Vec<f64>>, Vec<f64>, YTransform)> {
         let ys: Vec<f64> = self.obs.iter().filter_map(|o| o.y).collect();
         if ys.is_empty() {
             return None;
         }
-        let y_min = ys.iter().copied().fold(f64::INFINITY, f64::min);
         let y_max = ys.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        self.transform = if self.config.log_transform {
-            let range = y_max - y_min;
-            let delta = (1e-3 * range).max(1e-12 * y_min.abs().max(1.0));
-            YTransform::Log {
-                offset: y_min - delta,
-            }
+        let transform = if log {
+            log_transform_of(&ys)
         } else {
             YTransform::Identity
         };
         let mut xs: Vec<Vec<f64>> = Vec::with_capacity(self.obs.len());
         let mut sums: Vec<(f64, usize)> = Vec::with_capacity(self.obs.len());
         for o in &self.obs {
-            let t = self.transform.forward(o.y.unwrap_or(y_max));
+            let t = transform.forward(o.y.unwrap_or(y_max));
             match xs.iter().position(|p| dist2(p, &o.unit) < 1e-20) {
                 Some(i) => {
                     sums[i].0 += t;
@@ -825,7 +828,7 @@ impl Ego {
             }
         }
         let y = sums.iter().map(|(s, c)| s / *c as f64).collect();
-        Some((xs, y))
+        Some((xs, y, transform))
     }
 
     fn theta_starts(&mut self, k: usize) -> Vec<Vec<f64>> {
@@ -837,14 +840,17 @@ impl Ego {
     }
 
     /// Refit the surrogate; returns whether a full multistart was run.
+    ///
+    /// With `auto_transform`, every full refit fits both the identity and the log of the shifted
+    /// cost and keeps the one of higher likelihood of the original costs (kriging likelihood
+    /// plus the standardisation scale and the transform's Jacobian); the refits in between keep
+    /// that choice.
     fn refit(&mut self) -> Result<bool, EgoError> {
         self.model_dirty = false;
-        let Some((xs, ys)) = self.training_set() else {
+        if self.obs.iter().all(|o| o.y.is_none()) {
             self.gp = None;
             return Ok(false);
-        };
-        let data = LikelihoodData::new(self.config.kernel, &xs, &ys)?;
-        let n = data.n();
+        }
         let warm = self.gp.as_ref().map(|g| g.theta().to_vec());
         let mut full = warm.is_none() || self.refits_since_full + 1 >= self.config.full_refit_every;
         let mut starts: Vec<Vec<f64>> = Vec::new();
@@ -860,8 +866,49 @@ impl Ego {
             self.config.fit_starts
         };
         starts.extend(self.theta_starts(k));
+        let kinds: Vec<bool> = if self.config.log_transform {
+            vec![true]
+        } else if !self.config.auto_transform {
+            vec![false]
+        } else if full {
+            vec![false, true]
+        } else {
+            vec![self.use_log]
+        };
         let max_iter = self.config.fit_max_iter;
-        let mut outcome = Gp::fit(data.clone(), &starts, max_iter, self.config.theta_prior)?;
+        let prior = self.config.theta_prior;
+        let mut chosen: Option<(f64, bool, LikelihoodData, super::gp::FitOutcome, YTransform)> =
+            None;
+        for &log in &kinds {
+            let Some((xs, ys, transform)) = self.training_set(log) else {
+                continue;
+            };
+            let data = LikelihoodData::new(self.config.kernel, &xs, &ys)?;
+            // The challenger transform gets the warm start and one Latin-hypercube start only,
+            // which keeps the comparison cheap; a switch then gets its own full refits.
+            let these = if kinds.len() > 1 && log != self.use_log && warm.is_some() {
+                &starts[..starts.len().min(2)]
+            } else {
+                &starts[..]
+            };
+            let outcome = match Gp::fit(data.clone(), these, max_iter, prior) {
+                Ok(o) => o,
+                // The challenger failing to fit leaves the first kind's model.
+                Err(_) if chosen.is_some() => continue,
+                Err(e) => return Err(e.into()),
+            };
+            let n = ys.len() as f64;
+            let jacobian = if log { -ys.iter().sum::<f64>() } else { 0.0 };
+            let score = outcome.gp.log_likelihood() - n * outcome.gp.y_scale().ln() + jacobian;
+            if chosen.as_ref().is_none_or(|c| score > c.0) {
+                chosen = Some((score, log, data, outcome, transform));
+            }
+        }
+        let Some((_, log, data, mut outcome, transform)) = chosen else {
+            self.gp = None;
+            return Ok(false);
+        };
+        let n = data.n();
         let ll = outcome.gp.log_likelihood() / n as f64;
         if !full
             && let Some(prev) = self.last_ll_per_point
@@ -869,12 +916,14 @@ impl Ego {
         {
             // The warm-started optimum got much worse: the landscape changed, search widely.
             let more = self.theta_starts(self.config.full_refit_starts);
-            let extra = Gp::fit(data, &more, max_iter, self.config.theta_prior)?;
+            let extra = Gp::fit(data, &more, max_iter, prior)?;
             if extra.gp.log_likelihood() > outcome.gp.log_likelihood() {
                 outcome = extra;
             }
             full = true;
         }
+        self.use_log = log;
+        self.transform = transform;
         self.refits_since_full = if full { 0 } else { self.refits_since_full + 1 };
         self.last_ll_per_point = Some(outcome.gp.log_likelihood() / n as f64);
         self.gp = Some(outcome.gp);
@@ -1133,6 +1182,21 @@ impl Ego {
             YTransform::Log { offset } => (m_t.exp() + offset, m_t.exp() * s_t),
         };
         Ok((unit, Some(mean), Some(sigma), Some(log_ei)))
+    }
+}
+
+/// `ln(y − y_min + δ)` for the observed costs `ys`. δ is the median gap to the best among the
+/// best quarter of the costs: it follows the scale of the costs near the incumbent (a fraction of
+/// the whole range would flatten the basin's last digits once the range spans decades).
+fn log_transform_of(ys: &[f64]) -> YTransform {
+    let y_min = ys.iter().copied().fold(f64::INFINITY, f64::min);
+    let floor = 1e-12 * y_min.abs().max(1.0);
+    let mut gaps: Vec<f64> = ys.iter().map(|y| y - y_min).collect();
+    gaps.sort_by(f64::total_cmp);
+    let q = gaps.len().div_ceil(4).max(2).min(gaps.len());
+    let delta = gaps[q / 2].max(floor);
+    YTransform::Log {
+        offset: y_min - delta,
     }
 }
 

@@ -479,6 +479,11 @@ impl Gp {
         self.log_lik
     }
 
+    /// Standard deviation used to standardise the fitted outputs (1 for constant data).
+    pub fn y_scale(&self) -> f64 {
+        self.data.y_scale
+    }
+
     /// Profiled process variance in the fitted y units.
     pub fn process_variance(&self) -> f64 {
         self.sigma2 * self.data.y_scale * self.data.y_scale
