@@ -317,7 +317,9 @@ fn relay_on_this_thread<M: Send, R: Send>(
         while let Ok(m) = rx.try_recv() {
             on_message(m);
         }
-        worker.join().map_err(|_| "the background thread panicked".to_string())
+        worker
+            .join()
+            .map_err(|_| "the background thread panicked".to_string())
     })
 }
 

@@ -296,6 +296,10 @@ impl Runner<'_> {
             n: 2 * params.len() + 1,
         };
         config.max_evaluations = Some(budget);
+        // J is an RMS of relative deviations: bounded, never spanning decades, so the identity
+        // model is right. With the automatic log switch the multi-metric step of the default
+        // three-step study ended at J = 0.381 instead of 0.231 (same seed and budget).
+        config.auto_transform = false;
         let mut ego = Ego::new(config)?;
         (self.on_event)(StudyEvent::StepStarted {
             step: step.to_string(),
