@@ -17,6 +17,22 @@ fn percentile(v: &mut [f64], p: f64) -> f64 {
     v[((v.len() - 1) as f64 * p).round() as usize]
 }
 
+/// CPU time this thread has run [ms] and its involuntary context switches, from the
+/// scheduler (Linux), to tell slow UI code from a UI thread that was merely preempted.
+fn thread_sched() -> Option<(f64, u64)> {
+    let text = std::fs::read_to_string("/proc/thread-self/sched").ok()?;
+    let field = |name: &str| -> Option<String> {
+        text.lines()
+            .find(|l| l.starts_with(name))
+            .and_then(|l| l.split(':').nth(1))
+            .map(|v| v.trim().to_string())
+    };
+    Some((
+        field("se.sum_exec_runtime")?.parse().ok()?,
+        field("nr_involuntary_switches")?.parse().ok()?,
+    ))
+}
+
 struct Driver {
     ctx: egui::Context,
     start: Instant,
@@ -34,9 +50,20 @@ impl Driver {
             ..Default::default()
         };
         let t = Instant::now();
+        let sched = thread_sched();
         let output = self.ctx.run_ui(input, |ui| app.ui(ui));
         let _meshes = self.ctx.tessellate(output.shapes, output.pixels_per_point);
-        t.elapsed().as_secs_f64() * 1e3
+        let wall = t.elapsed().as_secs_f64() * 1e3;
+        if wall > 16.0
+            && let (Some((c0, s0)), Some((c1, s1))) = (sched, thread_sched())
+        {
+            println!(
+                "slow frame: {wall:.1} ms wall, {:.1} ms on the CPU, {} involuntary switches",
+                c1 - c0,
+                s1 - s0
+            );
+        }
+        wall
     }
 }
 
@@ -107,6 +134,12 @@ fn main() -> anyhow::Result<()> {
         );
     }
 
+    let mut worst: Vec<(usize, f64)> = busy.iter().copied().enumerate().collect();
+    worst.sort_by(|a, b| b.1.total_cmp(&a.1));
+    println!(
+        "slowest frames while evaluating (index, ms): {:?}",
+        &worst[..3.min(worst.len())]
+    );
     println!(
         "frames while evaluating: {} frames, median {:.2} ms, p95 {:.2} ms, max {:.2} ms",
         busy.len(),

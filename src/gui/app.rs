@@ -670,6 +670,7 @@ impl TunerApp {
                 self.status.pass = Some(Pass::Full);
                 self.status.done = 0;
                 self.status.total = 0;
+                drop_in_background(result);
             }
             Pass::Full => {
                 self.metrics = evaluation
@@ -687,7 +688,7 @@ impl TunerApp {
                     self.baseline.result = Some(result.clone());
                     self.baseline_worker.cancel();
                 }
-                self.full_result = Some(result);
+                drop_in_background(self.full_result.replace(result));
             }
         }
     }
@@ -1183,4 +1184,14 @@ fn file_name(path: &Path) -> String {
         || path.display().to_string(),
         |n| n.to_string_lossy().into_owned(),
     )
+}
+
+/// Frees a value on another thread. An evaluation holds 46 traces (≈ 80 MB of samples); freeing
+/// them on the UI thread took 25–50 ms, a visible stutter.
+fn drop_in_background<T: Send + 'static>(value: T) {
+    let spawned = std::thread::Builder::new()
+        .name("epas-gui-free".into())
+        .spawn(move || drop(value));
+    // If no thread can be started the value was dropped with the closure: the same as before.
+    let _ = spawned;
 }
