@@ -215,12 +215,6 @@ pub fn extract_nominal(
     runs: &[CaseRun],
     pre: &PreEvents,
 ) -> BTreeMap<&'static str, Result<f64, Refusal>> {
-    let mut out: BTreeMap<&'static str, Result<f64, Refusal>> = BTreeMap::new();
-    let mut put = |list: Vec<Extracted>| {
-        for (id, r) in list {
-            out.insert(id, r);
-        }
-    };
     let trace_of = |id: &str| -> Result<&Trace, Refusal> {
         match runs.iter().find(|r| r.info.id == id) {
             None => Err(Refusal::new(format!("case {id} was not run"))),
@@ -235,43 +229,87 @@ pub fn extract_nominal(
             .map(|id| (*id, Err(e.clone())))
             .collect::<Vec<_>>()
     };
-
-    // On-centre weave.
     let weave_spec = setup.test_plan.groups.iter().find_map(|g| match g {
         CaseGroup::Weave(s) if s.id == NOMINAL_WEAVE => Some(s),
         _ => None,
     });
+    // The manoeuvre groups are independent: extract them in parallel (the SWD series and the
+    // sweep's four frequency responses are most of the time).
+    let ((weave, ramp), (sweep, rest)) = rayon::join(
+        || {
+            rayon::join(
+                || weave_part(&trace_of, &all_err, weave_spec),
+                || ramp_part(setup, &trace_of, &all_err),
+            )
+        },
+        || {
+            rayon::join(
+                || sweep_part(&trace_of, &all_err),
+                || fmvss_part(runs, pre, &trace_of, &all_err, weave_spec),
+            )
+        },
+    );
+    let mut out: BTreeMap<&'static str, Result<f64, Refusal>> = BTreeMap::new();
+    for (id, r) in weave.into_iter().chain(ramp).chain(sweep).chain(rest) {
+        out.insert(id, r);
+    }
+    out
+}
+
+type TraceOf<'a> = dyn Fn(&str) -> Result<&'a Trace, Refusal> + Sync + 'a;
+type AllErr<'a> = dyn Fn(&[&'static str], Refusal) -> Vec<Extracted> + Sync + 'a;
+
+fn weave_part<'a>(
+    trace_of: &TraceOf<'a>,
+    all_err: &AllErr<'a>,
+    weave_spec: Option<&crate::setup::WeaveSpec>,
+) -> Vec<Extracted> {
+    // On-centre weave.
     const WEAVE_IDS: [&str; 14] = [
         "T1", "T2", "T3", "T4", "T5", "T6", "T7", "T8", "R1", "R2", "R3", "R4", "R6", "R7",
     ];
     match (trace_of(NOMINAL_WEAVE), weave_spec) {
-        (Ok(t), Some(s)) => put(weave_metrics(
+        (Ok(t), Some(s)) => weave_metrics(
             t,
             s.freq_hz,
             Some(s.speed_kph),
             Some(s.amplitude.target_ay_g),
-        )),
-        (Err(e), _) => put(all_err(&WEAVE_IDS, e)),
-        (_, None) => put(all_err(
+        ),
+        (Err(e), _) => all_err(&WEAVE_IDS, e),
+        (_, None) => all_err(
             &WEAVE_IDS,
             Refusal::new(format!("the plan has no weave {NOMINAL_WEAVE}")),
-        )),
+        ),
     }
+}
 
+fn ramp_part<'a>(setup: &Setup, trace_of: &TraceOf<'a>, all_err: &AllErr<'a>) -> Vec<Extracted> {
     // Ramp steer, both directions.
     let ramp_ids = [format!("{NOMINAL_RAMP}-L"), format!("{NOMINAL_RAMP}-R")];
     let ramps: Result<Vec<&Trace>, Refusal> = ramp_ids.iter().map(|id| trace_of(id)).collect();
     match ramps {
-        Ok(t) => put(ramp_metrics(&t, &setup.metric_options)),
-        Err(e) => put(all_err(&["T9", "T10", "T11", "S1", "S2", "S3"], e)),
+        Ok(t) => ramp_metrics(&t, &setup.metric_options),
+        Err(e) => all_err(&["T9", "T10", "T11", "S1", "S2", "S3"], e),
     }
+}
 
-    // Frequency sweep.
+fn sweep_part<'a>(trace_of: &TraceOf<'a>, all_err: &AllErr<'a>) -> Vec<Extracted> {
     match trace_of(NOMINAL_SWEEP) {
-        Ok(t) => put(sweep_metrics(t)),
-        Err(e) => put(all_err(&["T12", "R8", "R9", "R10", "R11", "S4", "S5"], e)),
+        Ok(t) => sweep_metrics(t),
+        Err(e) => all_err(&["T12", "R8", "R9", "R10", "R11", "S4", "S5"], e),
     }
+}
 
+/// Gain linearity (two weave levels), FMVSS "A" and the SWD series.
+fn fmvss_part<'a>(
+    runs: &'a [CaseRun],
+    pre: &PreEvents,
+    trace_of: &TraceOf<'a>,
+    all_err: &AllErr<'a>,
+    weave_spec: Option<&crate::setup::WeaveSpec>,
+) -> Vec<Extracted> {
+    let mut out: Vec<Extracted> = Vec::new();
+    let mut put = |list: Vec<Extracted>| out.extend(list);
     // Gain linearity from two weave levels.
     let freq = weave_spec.map_or(0.2, |s| s.freq_hz);
     put(vec![(

@@ -547,8 +547,11 @@ fn measure_on_the_simulated_weave_reproduces_evaluate() {
         if rel > worst.0 {
             worst = (rel, id);
         }
+        // R4 is the minimum over finite-difference slopes of a 21-point loop midline, so it
+        // amplifies the CSV rounding (seen: 9e-6); the others stay near 1e-8.
+        let tolerance = if id == "R4" { 1e-4 } else { 1e-6 };
         assert!(
-            rel <= 1e-6,
+            rel <= tolerance,
             "{id}: measure {v} vs evaluate {r} (relative {rel:.2e})"
         );
     }

@@ -267,7 +267,7 @@ fn optimise_synthetic_produces_iterations_and_stop_ends_them() {
         .and_then(|o| o.best_x.clone());
     h.get_by_label("Apply best").click();
     h.run_steps(2);
-    let a = h.state().setup().ecu.bst.curves[0].a;
+    let a = h.state().setup().ecu.bst.curves[epas_tuner::optimise::space::PAPER_BST_CURVE].a;
     assert_eq!(best.map(|b| b[0]), Some(a));
 }
 

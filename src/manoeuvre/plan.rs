@@ -242,6 +242,7 @@ pub fn run_plan(
         rack_load: crate::sim::engine::RackLoad::Vehicle,
         assist: true,
         cancel: Some(cancel.clone()),
+        record_interval_s: None,
     };
     let finish = |info: &CaseInfo, amplitude: Option<f64>, r: Result<Trace, String>| {
         let run = CaseRun {
@@ -346,8 +347,14 @@ pub fn run_plan(
                             settle_s: s.settle_s,
                             rest_s: s.rest_s,
                         };
-                        let r =
-                            simulate(model, &run_spec(c.speed_kph, SpeedMode::Hold), &mut input);
+                        let r = simulate(
+                            model,
+                            &RunSpec {
+                                record_interval_s: Some(s.record_interval_s),
+                                ..run_spec(c.speed_kph, SpeedMode::Hold)
+                            },
+                            &mut input,
+                        );
                         finish(c, Some(a), r.map_err(|e| e.to_string()))
                     }
                 },
@@ -424,7 +431,7 @@ fn ramp_input(spec: &RampSpec, sign: f64) -> Ramp {
 
 /// Runs a weave at the amplitude that gives the target peak ay. The ramp's quasi-static first
 /// guess is 3–50 % high at 0.2 Hz (lag and friction), so each correction is measured on a short
-/// pilot (fade-in plus two cycles, the second one read) instead of a whole weave; the final run
+/// pilot (fade-in plus one full cycle, that one read) instead of a whole weave; the final run
 /// is the full weave, and it fails when its error exceeds the spec's tolerance.
 fn run_weave(
     model: &Model,
@@ -441,7 +448,7 @@ fn run_weave(
         settle_s: s.settle_s,
     };
     let mut amplitude = first_guess_deg;
-    let pilot_cycles = s.fade_in_cycles + 2;
+    let pilot_cycles = s.fade_in_cycles + 1;
     for _ in 0..s.amplitude.correct_iterations {
         let trace = match simulate(model, run, &mut weave(amplitude, pilot_cycles)) {
             Ok(t) => t,

@@ -8,6 +8,8 @@ use super::{
     branch_gradient_symmetric, cycle_window, etfe, etfe_with, first_harmonic, fmvss_swd,
     freq::default_grid_hz, ramp::ols, range_gradient,
 };
+use rayon::prelude::*;
+
 use crate::setup::MetricOptions;
 use crate::sim::{Trace, ch};
 
@@ -642,24 +644,27 @@ pub struct SwdRun<'a> {
 /// E2–E4 over a series of SWD runs (E4 only over runs with multiplier ≥ 5; with no multiplier
 /// known, as for a measured run, every run counts).
 pub fn swd_metrics(runs: &[SwdRun<'_>]) -> Vec<Extracted> {
-    let mut results = Vec::with_capacity(runs.len());
-    for run in runs {
-        let r = (|| {
+    // The runs are independent; collecting a parallel iterator keeps their order.
+    let results: Vec<(Option<f64>, BlockResult<super::SwdResult>)> = runs
+        .par_iter()
+        .map(|run| {
             let dir = if run.sign >= 0.0 {
                 SteerDirection::Left
             } else {
                 SteerDirection::Right
             };
-            fmvss_swd(
-                channel(run.trace, ch::T_S)?,
-                channel(run.trace, ch::SWA_DEG)?,
-                channel(run.trace, ch::YAW_RATE_DPS)?,
-                channel(run.trace, ch::AY_G)?,
-                dir,
-            )
-        })();
-        results.push((run.multiplier, r));
-    }
+            let r = (|| {
+                fmvss_swd(
+                    channel(run.trace, ch::T_S)?,
+                    channel(run.trace, ch::SWA_DEG)?,
+                    channel(run.trace, ch::YAW_RATE_DPS)?,
+                    channel(run.trace, ch::AY_G)?,
+                    dir,
+                )
+            })();
+            (run.multiplier, r)
+        })
+        .collect();
     let fold = |pick: &dyn Fn(&super::SwdResult) -> f64,
                 worst_is_max: bool,
                 filter: &dyn Fn(Option<f64>) -> bool|

@@ -233,6 +233,14 @@ pub struct SweepSpec {
     pub rest_s: f64,
     pub direction: Direction,
     pub amplitude: AmplitudeSpec,
+    /// Trace sample interval. The analysis band ends at 4 Hz, so 100 Hz loses nothing and
+    /// keeps a 98 s record at 1.3 MB instead of 13 MB.
+    #[serde(default = "sweep_record_interval")]
+    pub record_interval_s: f64,
+}
+
+fn sweep_record_interval() -> f64 {
+    0.01
 }
 
 /// On-centre weave (METRICS.md §3.3).

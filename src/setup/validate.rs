@@ -621,6 +621,17 @@ fn check_plan(c: &mut Checker, plan: &TestPlan) {
             }
             CaseGroup::FrequencySweep(s) => {
                 c.positive(&at(&p, "speed_kph"), s.speed_kph);
+                c.require(
+                    s.record_interval_s.is_finite()
+                        && s.record_interval_s >= 0.001 - 1e-12
+                        && s.record_interval_s * 2.0 * s.end_hz <= 0.5,
+                    &at(&p, "record_interval_s"),
+                    format!(
+                        "between 0.001 s and 1/(4·end_hz) = {:.4} s (four samples per cycle at the top frequency)",
+                        0.25 / s.end_hz
+                    ),
+                    s.record_interval_s,
+                );
                 if c.positive(&at(&p, "start_hz"), s.start_hz)
                     && c.finite(&at(&p, "end_hz"), s.end_hz)
                 {

@@ -82,6 +82,9 @@ pub struct RunSpec {
     /// False turns the ECU off (manual steering through the same hardware).
     pub assist: bool,
     pub cancel: Option<Cancel>,
+    /// Trace sample interval for this run, instead of the model's `record_interval_s`
+    /// (rounded to a whole number of steps, at least one).
+    pub record_interval_s: Option<f64>,
 }
 
 impl RunSpec {
@@ -93,6 +96,7 @@ impl RunSpec {
             rack_load: RackLoad::Vehicle,
             assist: true,
             cancel: None,
+            record_interval_s: None,
         }
     }
 }
@@ -243,7 +247,10 @@ pub fn simulate(
     input: &mut dyn SteerInput,
 ) -> Result<Trace, SimError> {
     let h = model.options.step_s;
-    let record_every = ((model.options.record_interval_s / h).round() as usize).max(1);
+    let interval = run
+        .record_interval_s
+        .unwrap_or(model.options.record_interval_s);
+    let record_every = ((interval / h).round() as usize).max(1);
     let capacity = (input.max_duration_s() / (h * record_every as f64)).ceil() as usize + 4;
     let mut trace = Trace::with_channels(&CHANNELS, capacity);
 
