@@ -266,7 +266,11 @@ fn base_dir(preset: Option<&Path>) -> Option<PathBuf> {
 #[cfg(feature = "gui")]
 fn gui(preset: Option<PathBuf>) -> CliResult {
     let setup = load(preset.as_deref())?;
-    epas_tuner::gui::run_gui(setup, preset).map_err(runtime)
+    epas_tuner::gui::run_gui(setup, preset).map_err(|e| {
+        runtime(anyhow!(
+            "cannot open the window ({e}); without a display, use the headless subcommands (see --help)"
+        ))
+    })
 }
 
 #[cfg(not(feature = "gui"))]
