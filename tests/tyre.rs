@@ -633,30 +633,3 @@ fn load_or_parse(text: &str, label: &str) -> TirError {
         Err(e) => e,
     }
 }
-
-// ---------------------------------------------------------------- timing (manual)
-
-/// Prints ns per `forces` call. Run in release:
-/// `cargo test --release --no-default-features --test tyre -- --ignored --nocapture forces_timing`
-#[test]
-#[ignore = "timing; run manually in release mode"]
-fn forces_timing() {
-    use std::hint::black_box;
-    for (name, t) in [
-        ("PAC2002 table A", MfTyre::new(&table_a()).unwrap()),
-        ("MF6.1 PacejkaBook", book()),
-    ] {
-        let n = 20_000_000u32;
-        let mut acc = 0.0;
-        let start = std::time::Instant::now();
-        for i in 0..n {
-            // Varying load and slip so nothing is hoisted out of the loop.
-            let k = f64::from(i % 1000);
-            let f = t.forces(black_box(3000.0 + 2.0 * k), black_box(-0.1 + 2e-4 * k));
-            acc += f.fy_n + f.mz_nm;
-        }
-        let ns = start.elapsed().as_nanos() as f64 / f64::from(n);
-        black_box(acc);
-        println!("{name}: {ns:.1} ns per forces() call");
-    }
-}
