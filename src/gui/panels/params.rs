@@ -27,9 +27,15 @@ pub fn power_law_assist_nm(a: f64, b: f64, swt_nm: f64, pinion_radius_m: f64) ->
     if a <= 0.0 || b <= 0.0 {
         return 0.0;
     }
-    let torque = swt_nm.abs();
-    let rack_force_n = (torque / a).powf(1.0 / b);
-    (pinion_radius_m * rack_force_n - torque).max(0.0)
+    let curve = BstCurve {
+        speed_kph: 0.0,
+        a,
+        b,
+        t0_nm: 0.0,
+        swt_nm: Vec::new(),
+        assist_nm: Vec::new(),
+    };
+    curve_assist_nm(&curve, BstForm::PowerLaw, swt_nm, pinion_radius_m)
 }
 
 /// Assist torque of a curve at `swt_nm` in the given form: the ECU's own curve evaluation.
