@@ -491,3 +491,51 @@ fn a_diverging_assist_loop_fails_its_cases_without_nan_or_panic() {
     }
     assert_eq!(eval.cost, None);
 }
+
+/// FMVSS 126 S7.9.4 as an option: 0.5A steps continue past 6.5A to the greater of 6.5A or 270°,
+/// capped at 300°. With A = 27.2° that is 1.5A … 9.5A and a final run at 270°: 18 runs.
+#[test]
+fn the_full_fmvss_series_continues_to_270_degrees() {
+    use epas_tuner::manoeuvre::plan::run_plan;
+    use epas_tuner::setup::{CaseGroup, SwdSeries};
+    use epas_tuner::sim::engine::Model;
+    let mut setup = default_car();
+    for g in &mut setup.test_plan.groups {
+        if let CaseGroup::SineWithDwell(s) = g {
+            s.series = SwdSeries::Fmvss126Full;
+        }
+    }
+    let model = Model::new(&setup, None).expect("model");
+    let only = vec!["SWD-L".to_string()];
+    let (runs, pre) = run_plan(
+        &model,
+        &setup.test_plan,
+        Some(&only),
+        &Default::default(),
+        &|_| {},
+    );
+    let a = pre
+        .fmvss_a_deg
+        .iter()
+        .find(|(g, _)| g == "RS-080")
+        .and_then(|(_, a)| a.clone().ok())
+        .expect("A");
+    assert!((a - 27.2).abs() < 0.05, "A = {a}");
+    let swd: Vec<_> = runs.iter().filter(|r| r.info.group == "SWD-L").collect();
+    assert_eq!(
+        swd.len(),
+        18,
+        "{:?}",
+        swd.iter().map(|r| &r.info.id).collect::<Vec<_>>()
+    );
+    let amplitudes: Vec<f64> = swd.iter().filter_map(|r| r.amplitude_deg).collect();
+    assert!((amplitudes[0] - 1.5 * a).abs() < 1e-9);
+    assert!((amplitudes[16] - 9.5 * a).abs() < 1e-9);
+    assert!(
+        (amplitudes[17] - 270.0).abs() < 1e-9,
+        "final run {}",
+        amplitudes[17]
+    );
+    assert_eq!(swd[17].info.id, "SWD-L-18");
+    assert!(swd.iter().all(|r| r.result.is_ok()), "every run simulated");
+}

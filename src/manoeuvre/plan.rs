@@ -317,6 +317,9 @@ pub fn run_plan(
             .unwrap_or_else(|| Err(format!("no ramp group {group}")))
     };
 
+    // The full FMVSS 126 series depends on "A": its runs are expanded now that A is known.
+    let cases = expand_full_swd_series(plan, cases, &a_for);
+
     // Stage 3: everything else, longest first for load balance, reduced in plan order.
     let mut rest: Vec<&CaseInfo> = cases
         .iter()
@@ -416,6 +419,43 @@ pub fn run_plan(
     let position = |id: &str| cases.iter().position(|c| c.id == id).unwrap_or(usize::MAX);
     all.sort_by_key(|r| position(&r.info.id));
     (all, pre)
+}
+
+/// Replaces the listed multipliers of every `fmvss126_full` SWD group by the series S7.9.4
+/// gives for its "A" (when A is known), keeping the plan order.
+fn expand_full_swd_series(
+    plan: &TestPlan,
+    cases: Vec<CaseInfo>,
+    a_for: &dyn Fn(&str) -> Result<f64, String>,
+) -> Vec<CaseInfo> {
+    let mut out: Vec<CaseInfo> = Vec::with_capacity(cases.len());
+    let mut done: Vec<usize> = Vec::new();
+    for c in cases {
+        let CaseGroup::SineWithDwell(spec) = &plan.groups[c.group_index] else {
+            out.push(c);
+            continue;
+        };
+        let Ok(a) = a_for(&spec.reference_from) else {
+            out.push(c);
+            continue;
+        };
+        if spec.series != SwdSeries::Fmvss126Full {
+            out.push(c);
+            continue;
+        }
+        if done.contains(&c.group_index) {
+            continue;
+        }
+        done.push(c.group_index);
+        for (k, m) in swd_multipliers(spec, a).into_iter().enumerate() {
+            out.push(CaseInfo {
+                id: format!("{}-{:02}", spec.id, k + 1),
+                multiplier: Some(m),
+                ..c.clone()
+            });
+        }
+    }
+    out
 }
 
 fn ramp_input(spec: &RampSpec, sign: f64) -> Ramp {
