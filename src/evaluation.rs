@@ -153,7 +153,8 @@ pub fn evaluate(
             id: run.info.id.clone(),
             ok: run.result.is_ok(),
             done: n,
-            total,
+            // The full FMVSS series only knows its length once "A" is known.
+            total: total.max(n),
         });
     };
     let (runs, pre) = run_plan(&model, &setup.test_plan, only, &options.cancel, &on_case);
