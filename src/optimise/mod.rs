@@ -1,6 +1,9 @@
 //! Kriging (Gaussian process), EGO ask/tell, cost J, weights, studies, sensitivity.
 
+pub mod acquisition;
+pub mod design;
 pub mod ego;
+pub mod ego_types;
 pub mod gp;
 pub mod problems;
 
@@ -13,3 +16,4 @@ pub use problems::Problem;
 pub mod sensitivity;
 pub mod space;
 pub mod study;
+pub mod surrogate;
