@@ -353,12 +353,9 @@ impl StudyRunner for EgoStudy {
             cancel: cancel.clone(),
             ..EvalOptions::default()
         };
-        let evaluate = self.evaluate.clone();
-        let evaluator =
-            move |s: &Setup, o: &EvalOptions, p: &(dyn Fn(Progress) + Sync)| evaluate(s, o, p);
         let result = relay_on_this_thread(
             |send| {
-                run_study_with(&evaluator, setup, &optimisation, &options, &|event| {
+                run_study_with(&*self.evaluate, setup, &optimisation, &options, &|event| {
                     if let StudyEvent::Iteration { record, surrogate } = event {
                         send(IterationEvent {
                             step: 0,
@@ -456,12 +453,9 @@ impl SensitivityRunner for SweepSensitivity {
             cancel: cancel.clone(),
             ..EvalOptions::default()
         };
-        let evaluate = self.evaluate.clone();
-        let evaluator =
-            move |s: &Setup, o: &EvalOptions, p: &(dyn Fn(Progress) + Sync)| evaluate(s, o, p);
         let table = relay_on_this_thread(
             |send| {
-                run_sensitivity_with(&evaluator, setup, &sweep, &options, &|done, total| {
+                run_sensitivity_with(&*self.evaluate, setup, &sweep, &options, &|done, total| {
                     send((done, total))
                 })
             },

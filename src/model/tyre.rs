@@ -440,28 +440,12 @@ fn signum0(x: f64) -> f64 {
 }
 
 /// One step of the first-order slip lag (σα/|Vcx|)·d(tan α′)/dt + tan α′ = tan α_kin
-/// (MODEL.md §3.3), with the implicit-Euler factor c = |Vcx|·h/σα, which is stable for any
-/// speed and step. σα ≤ 0 (or NaN) means no lag: the kinematic slip is returned.
+/// (MODEL.md §3.3), exact for a kinematic slip frozen over the step, so stable for any speed and
+/// step. Unlike MODEL.md's implicit-Euler factor its error does not grow with c = |Vcx|·h/σα,
+/// so halving the step leaves the on-centre torque loop unchanged. σα ≤ 0 (or NaN) means no
+/// lag: the kinematic slip is returned.
 #[inline]
 pub fn relax_tan_alpha(
-    prev: f64,
-    kinematic: f64,
-    vcx_abs_mps: f64,
-    sigma_m: f64,
-    dt_s: f64,
-) -> f64 {
-    if !is_positive(sigma_m) {
-        return kinematic;
-    }
-    let c = vcx_abs_mps.abs() * dt_s / sigma_m;
-    (prev + c * kinematic) / (1.0 + c)
-}
-
-/// The same lag with the exact exponential factor for a kinematic slip frozen over the step.
-/// Its error does not grow with c = |Vcx|·h/σα, so halving the step leaves the on-centre
-/// torque loop unchanged (the implicit factor lags an extra ≈ c/2 per step at 100 km/h).
-#[inline]
-pub fn relax_tan_alpha_exact(
     prev: f64,
     kinematic: f64,
     vcx_abs_mps: f64,

@@ -410,13 +410,8 @@ pub fn simulate(
                 let slip = if model.options.relaxation {
                     let sigma = axle.mf.relaxation_length_m(fz).max(1e-3);
                     let slip = tan_alpha[i];
-                    tan_alpha[i] = crate::model::tyre::relax_tan_alpha_exact(
-                        slip,
-                        tan_kin,
-                        vcx.abs(),
-                        sigma,
-                        h,
-                    );
+                    tan_alpha[i] =
+                        crate::model::tyre::relax_tan_alpha(slip, tan_kin, vcx.abs(), sigma, h);
                     slip
                 } else {
                     tan_kin
