@@ -58,9 +58,15 @@ struct Args {
     /// Full multistart hyper-parameter refit every N refits.
     #[arg(long, default_value_t = 5)]
     full_refit_every: usize,
-    /// Do not bar global steps from the incumbent's box when stalled.
+    /// Do not bar global steps from the incumbent's basin when stalled.
     #[arg(long)]
     no_escape: bool,
+    /// Scaled squared distance Σθ(x−c)² per dimension that bounds the incumbent's basin.
+    #[arg(long, default_value_t = 0.5)]
+    basin_extent_per_dim: f64,
+    /// Evaluations without improvement after which the search counts as stalled.
+    #[arg(long, default_value_t = 3)]
+    stall_window: usize,
     /// Plain maximum-likelihood θ (no ln θ prior).
     #[arg(long)]
     no_prior: bool,
@@ -122,6 +128,8 @@ fn run(problem: &Problem, args: &Args, seed: u64, design_unit: &[Vec<f64>]) -> R
     config.refine_starts = args.refine_starts;
     config.full_refit_every = args.full_refit_every;
     config.local_radius = args.local_radius;
+    config.basin_extent_per_dim = args.basin_extent_per_dim;
+    config.stall_window = args.stall_window;
     let total = design_unit.len() + problem.budget;
     let mut ego = Ego::new(config)?;
     let mut evals_to_tol = None;

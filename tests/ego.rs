@@ -358,3 +358,85 @@ fn invalid_input_is_an_error() {
     assert!(matches!(ego.ask(), Err(EgoError::Stopped(_))));
     assert!(ego.stop_reason().is_some());
 }
+
+/// Scaled squared distance `Σ θ_k (u_k − c_k)²` between two unit-cube points.
+fn scaled_h2(theta: &[f64], a: &[f64], b: &[f64]) -> f64 {
+    theta
+        .iter()
+        .zip(a.iter().zip(b))
+        .map(|(t, (x, y))| t * (x - y) * (x - y))
+        .sum()
+}
+
+#[test]
+fn stalled_global_steps_leave_the_incumbents_basin() {
+    // A single smooth bowl: once the incumbent has converged, plain EI keeps sampling right
+    // next to it, which is how EGO gets stuck in a local basin. With the escape, every global
+    // step taken while the search is stalled must land outside the incumbent's basin as the
+    // current fit measures it (and each such step must have a point outside to aim from).
+    let bounds = vec![(-2.0, 2.0), (-1.0, 3.0)];
+    let to_unit = |x: &[f64]| -> Vec<f64> {
+        x.iter()
+            .zip(&bounds)
+            .map(|(v, (lo, hi))| (v - lo) / (hi - lo))
+            .collect()
+    };
+    let bowl = |x: &[f64]| (x[0] - 0.4).powi(2) + 2.0 * (x[1] - 1.7).powi(2);
+    let mut c = EgoConfig::new(bounds.clone(), 11);
+    c.initial_design = InitialDesign::StartPlusLhs { start: None, n: 5 };
+    c.local_every = 0; // every infill is a global step
+    let (window, extent) = (c.stall_window, c.basin_extent_per_dim * 2.0);
+    const STALL_FRACTION: f64 = 1e-3;
+    let mut ego = Ego::new(c).unwrap();
+    let mut theta: Vec<f64> = Vec::new();
+    let mut checked = 0;
+    for _ in 0..40 {
+        let s = ego.ask().unwrap();
+        let h = ego.history();
+        let ys: Vec<f64> = h.iter().map(|r| r.y).collect();
+        let n = ys.len();
+        if s.kind == SuggestionKind::Infill && n > window {
+            let best_of = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+            let range = ys.iter().copied().fold(f64::NEG_INFINITY, f64::max) - best_of(&ys);
+            let stalled = best_of(&ys[..n - window]) - best_of(&ys) <= STALL_FRACTION * range;
+            let best = h.iter().min_by(|a, b| a.y.total_cmp(&b.y)).unwrap();
+            let centre = to_unit(&best.x);
+            let any_outside = h
+                .iter()
+                .any(|r| scaled_h2(&theta, &to_unit(&r.x), &centre) >= extent);
+            if stalled && any_outside {
+                let h2 = scaled_h2(&theta, &to_unit(&s.x), &centre);
+                assert!(
+                    h2 >= extent,
+                    "stalled global step at evaluation {n} stays in the basin: h² {h2} < {extent}"
+                );
+                checked += 1;
+            }
+        }
+        theta = ego.tell(&s.x, bowl(&s.x)).unwrap().theta;
+    }
+    assert!(checked >= 5, "only {checked} stalled global steps to check");
+    let (_, best) = ego.best().unwrap();
+    assert!(
+        best < 1e-3,
+        "the bowl's minimum 0 is still found: best {best}"
+    );
+}
+
+#[test]
+fn a_basin_covering_the_whole_cube_still_yields_new_points() {
+    // The fallback (largest σ) must take over when every candidate is tabu.
+    let mut c = branin_config(5);
+    c.basin_extent_per_dim = 1e12;
+    let mut ego = Ego::new(c).unwrap();
+    for _ in 0..30 {
+        let s = ego.ask().unwrap();
+        ego.tell(&s.x, branin(&s.x)).unwrap();
+    }
+    let xs: Vec<&Vec<f64>> = ego.history().iter().map(|r| &r.x).collect();
+    for (i, a) in xs.iter().enumerate() {
+        for b in &xs[..i] {
+            assert_ne!(a, b, "a point was proposed twice");
+        }
+    }
+}

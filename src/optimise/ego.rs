@@ -32,7 +32,8 @@ use super::surrogate::YTransform;
 // ---------------------------------------------------------------------------------------------
 // The optimiser
 
-/// Relative improvement over two evaluations below which the search counts as stalled.
+/// Relative improvement (of the observed cost range) over the stall window below which the
+/// search counts as stalled.
 const STALL_FRACTION: f64 = 1e-3;
 
 #[derive(Debug, Clone)]
@@ -189,16 +190,16 @@ impl Ego {
         })
     }
 
-    /// Whether the last two evaluations improved the best successful cost by less than
+    /// Whether the last `window` evaluations improved the best successful cost by less than
     /// `STALL_FRACTION` of the observed cost range.
-    fn stalled(&self) -> bool {
+    fn stalled(&self, window: usize) -> bool {
         let n = self.obs.len();
-        if n < 3 {
+        if n < window + 1 {
             return false;
         }
         let best_of =
             |obs: &[Observation]| obs.iter().filter_map(|o| o.y).fold(f64::INFINITY, f64::min);
-        let (before, now) = (best_of(&self.obs[..n - 2]), best_of(&self.obs));
+        let (before, now) = (best_of(&self.obs[..n - window]), best_of(&self.obs));
         let ys = self.obs.iter().filter_map(|o| o.y);
         let range = ys.clone().fold(f64::NEG_INFINITY, f64::max) - ys.fold(f64::INFINITY, f64::min);
         before.is_finite() && before - now <= STALL_FRACTION * range
@@ -513,26 +514,62 @@ impl Ego {
     }
 
     /// Choose the next infill point (unit cube) with its mean, sigma (original units) and log EI.
+    ///
+    /// Three kinds of step:
+    /// - global: LogEI over the whole cube;
+    /// - local (every `local_every`-th infill): LogEI within `local_radius` of an anchor, the
+    ///   incumbent, which closes the last digits of the optimum;
+    /// - once the search stalls, the incumbent's basin (see [`Basin`]) becomes tabu for the
+    ///   global steps, which then model only the points outside it and seek improvement over
+    ///   the best of those; the local steps keep refining the incumbent.
     #[allow(clippy::type_complexity)]
     fn propose(&mut self) -> Result<(Vec<f64>, Option<f64>, Option<f64>, Option<f64>), EgoError> {
         let d = self.d;
         let existing: Vec<Vec<f64>> = self.obs.iter().map(|o| o.unit.clone()).collect();
         let min_d2 = self.config.min_distance * self.config.min_distance;
         let m = self.config.candidates_per_dim * d;
-        // Space-filling candidates: a Halton sequence under a random shift (Cranley–Patterson),
-        // three quarters of them; the rest Gaussian around the incumbent at log-uniform scales,
-        // which is what closes the last digits of the optimum.
         let best_unit = self.best_index().map(|i| self.obs[i].unit.clone());
-        // Every `local_every`-th infill searches only a box around the incumbent: plain EI
-        // keeps visiting other basins while the incumbent's digits are still open.
         let every = self.config.local_every;
-        let stalled = self.config.escape_stall && self.stalled();
         let local = every > 0
             && self.gp.is_some()
             && best_unit.is_some()
             && self.infills % every == every - 1;
         self.infills += 1;
-        let (blo, bhi): (Vec<f64>, Vec<f64>) = match (&best_unit, local) {
+        // Stall: the last `stall_window` evaluations improved the best by less than
+        // STALL_FRACTION of the observed range. EI then piles points into the incumbent's basin (a local optimum
+        // looks like the only hope once its neighbourhood is dense, and the fit, dominated by
+        // that basin, calls the directions it is flat in irrelevant), so the basin is set
+        // aside for the steps that should look elsewhere.
+        let stalled = self.config.escape_stall && self.stalled(self.config.stall_window);
+        let basin = match (&best_unit, &self.gp) {
+            (Some(b), Some(gp)) if stalled && self.config.basin_extent_per_dim > 0.0 => {
+                Some(Basin {
+                    centre: b.clone(),
+                    theta: gp.theta().to_vec(),
+                    h2_max: self.config.basin_extent_per_dim * d as f64,
+                })
+            }
+            _ => None,
+        };
+        let outside_best: Option<Vec<f64>> = basin.as_ref().and_then(|bs| {
+            self.obs
+                .iter()
+                .filter_map(|o| o.y.map(|y| (y, &o.unit)))
+                .filter(|(_, u)| !bs.contains(u))
+                .fold(None, |a: Option<(f64, &Vec<f64>)>, b| match a {
+                    Some(a) if a.0 <= b.0 => Some(a),
+                    _ => Some(b),
+                })
+                .map(|b| b.1.clone())
+        });
+        // Whether this step ignores the incumbent's basin.
+        let tabu = basin.is_some() && outside_best.is_some() && !local;
+        let anchor = if tabu {
+            outside_best.clone()
+        } else {
+            best_unit.clone()
+        };
+        let (blo, bhi): (Vec<f64>, Vec<f64>) = match (&anchor, local) {
             (Some(b), true) => {
                 let r = self.config.local_radius;
                 (
@@ -542,27 +579,10 @@ impl Ego {
             }
             _ => (vec![0.0; d], vec![1.0; d]),
         };
-        // Stall: the last two evaluations improved the best by less than STALL_FRACTION of the
-        // observed range. EI then tends to pile points into the incumbent's basin (a local
-        // optimum looks like the only hope once its neighbourhood is dense), so the global step
-        // is barred from the incumbent's local box; the local steps keep refining it.
-        let exclude = match (&best_unit, local) {
-            (Some(b), false) if stalled => {
-                let r = self.config.local_radius;
-                Some((
-                    b.iter().map(|v| v - r).collect::<Vec<f64>>(),
-                    b.iter().map(|v| v + r).collect::<Vec<f64>>(),
-                ))
-            }
-            _ => None,
-        };
-        let inside = |p: &[f64]| {
-            exclude.as_ref().is_some_and(|(lo, hi)| {
-                p.iter()
-                    .zip(lo.iter().zip(hi))
-                    .all(|(v, (l, h))| *v > *l && *v < *h)
-            })
-        };
+        let in_basin = |p: &[f64]| tabu && basin.as_ref().is_some_and(|b| b.contains(p));
+        // Space-filling candidates: a Halton sequence under a random shift (Cranley–Patterson),
+        // three quarters of them; the rest Gaussian around the anchor at log-uniform scales,
+        // which is what closes the last digits of the optimum.
         let primes = first_primes(d);
         let shift: Vec<f64> = (0..d).map(|_| self.rng.next_f64()).collect();
         let offset = self.rng.below(1 << 20) as u64;
@@ -578,7 +598,7 @@ impl Ego {
                     .collect()
             })
             .collect();
-        if let Some(b) = &best_unit {
+        if let Some(b) = &anchor {
             for _ in 0..n_local {
                 let scale = 10f64.powf(-3.0 + 2.3 * self.rng.next_f64());
                 cands.push(
@@ -589,7 +609,7 @@ impl Ego {
                 );
             }
         }
-        let Some(gp) = self.gp.as_ref() else {
+        let Some(full_gp) = self.gp.as_ref() else {
             // No successful evaluation yet: fill space.
             let pick = cands
                 .iter()
@@ -602,12 +622,29 @@ impl Ego {
                 .0;
             return Ok((cands.swap_remove(pick), None, None, None));
         };
+        // A tabu step models only the points outside the basin (same θ), so the improvement it
+        // seeks is over the best of those. Should that reduced set not form a model (too few or
+        // coincident points), the step uses the full model with the basin still barred: that
+        // is a weaker escape, not an error.
+        let outside_gp = if tabu {
+            self.training_set(self.use_log).and_then(|(xs, ys, _)| {
+                let keep: Vec<usize> = (0..xs.len()).filter(|&i| !in_basin(&xs[i])).collect();
+                let kx: Vec<Vec<f64>> = keep.iter().map(|&i| xs[i].clone()).collect();
+                let ky: Vec<f64> = keep.iter().map(|&i| ys[i]).collect();
+                LikelihoodData::new(self.config.kernel, &kx, &ky)
+                    .and_then(|data| Gp::with_theta(data, full_gp.theta()))
+                    .ok()
+            })
+        } else {
+            None
+        };
+        let gp = outside_gp.as_ref().unwrap_or(full_gp);
         let infill = self.config.infill;
         let f_best = gp.y_min();
         let values: Vec<f64> = cands
             .par_iter()
             .map(|c| {
-                if inside(c) {
+                if in_basin(c) {
                     f64::NEG_INFINITY
                 } else {
                     Self::acquisition(infill, gp, f_best, c)
@@ -619,7 +656,7 @@ impl Ego {
             let (va, vb) = (nan_low(values[a]), nan_low(values[b]));
             vb.total_cmp(&va).then(a.cmp(&b))
         });
-        // Refinement starts: the best few mutually distinct candidates, and the incumbent nudged.
+        // Refinement starts: the best few mutually distinct candidates, and the anchor nudged.
         let mut starts: Vec<Vec<f64>> = Vec::new();
         for &i in &order {
             if starts.len() >= self.config.refine_starts {
@@ -629,7 +666,7 @@ impl Ego {
                 starts.push(cands[i].clone());
             }
         }
-        if let Some(b) = best_unit.as_ref().filter(|_| exclude.is_none()) {
+        if let Some(b) = anchor.as_ref() {
             for _ in 0..2 {
                 let scale = 10f64.powf(-4.0 + 2.0 * self.rng.next_f64());
                 starts.push(
@@ -672,21 +709,21 @@ impl Ego {
         );
         let mut idx: Vec<usize> = (0..pool.len()).collect();
         idx.sort_by(|&a, &b| pool[b].0.total_cmp(&pool[a].0).then(a.cmp(&b)));
+        let far_enough = |p: &[f64]| min_dist2(p, &existing) >= min_d2;
         let chosen = idx
             .iter()
             .copied()
             .find(|&i| {
-                pool[i].0 > f64::NEG_INFINITY
-                    && !inside(&pool[i].1)
-                    && min_dist2(&pool[i].1, &existing) >= min_d2
+                pool[i].0 > f64::NEG_INFINITY && !in_basin(&pool[i].1) && far_enough(&pool[i].1)
             })
             .map(|i| pool[i].1.clone())
             .or_else(|| {
-                // Every scored point is (numerically) on the data: take the largest σ instead.
+                // Every scored point is (numerically) on the data, or in the tabu basin: take
+                // the largest σ of the full model instead.
                 cands
                     .iter()
-                    .filter(|c| min_dist2(c, &existing) >= min_d2 && !inside(c))
-                    .map(|c| (gp.predict(c).map(|p| p.1).unwrap_or(0.0), c))
+                    .filter(|c| far_enough(c))
+                    .map(|c| (full_gp.predict(c).map(|p| p.1).unwrap_or(0.0), c))
                     .fold(None, |a: Option<(f64, &Vec<f64>)>, b| match a {
                         Some(a) if a.0 >= b.0 => Some(a),
                         _ => Some(b),
@@ -700,7 +737,9 @@ impl Ego {
         };
         let (m_t, s_t) = gp.predict(&unit)?;
         let log_ei = log_expected_improvement(m_t, s_t, f_best);
-        if let Some(frac) = self.config.ei_stop_fraction {
+        if let Some(frac) = self.config.ei_stop_fraction
+            && !tabu
+        {
             let max_ei = log_ei.exp();
             let threshold = frac * f_best.abs();
             if max_ei < threshold {
@@ -714,6 +753,28 @@ impl Ego {
             YTransform::Log { offset } => (m_t.exp() + offset, m_t.exp() * s_t),
         };
         Ok((unit, Some(mean), Some(sigma), Some(log_ei)))
+    }
+}
+
+/// The incumbent's basin of attraction as the surrogate sees it: the points whose scaled
+/// distance `Σ θ_k (x_k − c_k)²` to the incumbent is below `h2_max`. In the fit's own metric the
+/// basin stretches along the directions the fit found flat, which a Euclidean ball or box
+/// would not (on Hartmann-6 the local basin's sample points reach 0.7 from its centre).
+struct Basin {
+    centre: Vec<f64>,
+    theta: Vec<f64>,
+    h2_max: f64,
+}
+
+impl Basin {
+    fn contains(&self, p: &[f64]) -> bool {
+        let h2: f64 = p
+            .iter()
+            .zip(&self.centre)
+            .zip(&self.theta)
+            .map(|((a, c), t)| t * (a - c) * (a - c))
+            .sum();
+        h2 < self.h2_max
     }
 }
 

@@ -66,8 +66,17 @@ pub struct EgoConfig {
     /// the incumbent, unit-cube half-width); 0 disables.
     pub local_every: usize,
     pub local_radius: f64,
-    /// Bar global steps from the incumbent's local box while the search stalls (see `propose`).
+    /// Once the search stalls, bar the global steps from the incumbent's basin and let them
+    /// seek improvement over the best point outside it.
     pub escape_stall: bool,
+    /// Extent of that basin per dimension: a point belongs to the incumbent's basin when its
+    /// scaled squared distance `Σ θ_k (x_k − c_k)²` (unit cube, fitted θ) is below `d` times
+    /// this. Per dimension because that distance is a sum over the `d` coordinates. 0 disables
+    /// the escape.
+    pub basin_extent_per_dim: f64,
+    /// The search counts as stalled when the last this many evaluations improved the best by
+    /// less than a thousandth of the observed cost range.
+    pub stall_window: usize,
     /// No proposal closer than this (unit-cube Euclidean distance) to an existing point.
     pub min_distance: f64,
     /// Stop (ask returns [`EgoError::Stopped`]) after this many told evaluations.
@@ -104,6 +113,8 @@ impl EgoConfig {
             local_every: 2,
             local_radius: 0.1,
             escape_stall: true,
+            basin_extent_per_dim: 0.5,
+            stall_window: 3,
             min_distance: 1e-6,
             max_evaluations: None,
             ei_stop_fraction: None,
