@@ -127,3 +127,27 @@ pub fn log_expected_improvement(mean: f64, sd: f64, best: f64) -> f64 {
     }
     sd.ln() + log_h((best - mean) / sd)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn erfc_matches_reference_values() {
+        // Reference values from the C library's erfc.
+        let cases = [
+            (0.5, 0.4795001221869535),
+            (1.5, 0.033894853524689274),
+            (2.5, 0.0004069520174449589),
+            (5.0, 1.5374597944280351e-12),
+            (-1.0, 1.842700792949715),
+        ];
+        for (x, r) in cases {
+            assert!(
+                (erfc(x) / r - 1.0).abs() < 1e-13,
+                "erfc({x}) = {} vs {r}",
+                erfc(x)
+            );
+        }
+    }
+}

@@ -1,5 +1,6 @@
-//! The optimiser's seeded randomness and space-filling designs: SplitMix64, (maximin) Latin
-//! hypercubes, Halton points. Everything here is deterministic for a given seed.
+//! The optimiser's seeded randomness, space-filling designs and unit-cube geometry: SplitMix64,
+//! (maximin) Latin hypercubes, Halton points, distances and the correlation-scaled basin the
+//! stall escape bars. Everything here is deterministic for a given seed.
 
 // Index loops mirror the matrix formulas they implement.
 #![allow(clippy::needless_range_loop)]
@@ -68,6 +69,28 @@ pub(crate) fn min_dist2(p: &[f64], set: &[Vec<f64>]) -> f64 {
     set.iter()
         .map(|q| dist2(p, q))
         .fold(f64::INFINITY, f64::min)
+}
+
+/// The incumbent's basin of attraction as the surrogate sees it: the points whose scaled
+/// distance `Σ θ_k (x_k − c_k)²` to the incumbent is below `h2_max`. In the fit's own metric the
+/// basin stretches along the directions the fit found flat, which a Euclidean ball or box
+/// would not (on Hartmann-6 the local basin's sample points reach 0.7 from its centre).
+pub(crate) struct Basin {
+    pub(crate) centre: Vec<f64>,
+    pub(crate) theta: Vec<f64>,
+    pub(crate) h2_max: f64,
+}
+
+impl Basin {
+    pub(crate) fn contains(&self, p: &[f64]) -> bool {
+        let h2: f64 = p
+            .iter()
+            .zip(&self.centre)
+            .zip(&self.theta)
+            .map(|((a, c), t)| t * (a - c) * (a - c))
+            .sum();
+        h2 < self.h2_max
+    }
 }
 
 /// Best of several random Latin hypercubes by the maximin criterion, counting distances to the

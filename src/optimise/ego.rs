@@ -341,7 +341,7 @@ impl Ego {
         }
         let y_max = ys.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let transform = if log {
-            log_transform_of(&ys)
+            YTransform::log_of(&ys)
         } else {
             YTransform::Identity
         };
@@ -756,43 +756,6 @@ impl Ego {
     }
 }
 
-/// The incumbent's basin of attraction as the surrogate sees it: the points whose scaled
-/// distance `Σ θ_k (x_k − c_k)²` to the incumbent is below `h2_max`. In the fit's own metric the
-/// basin stretches along the directions the fit found flat, which a Euclidean ball or box
-/// would not (on Hartmann-6 the local basin's sample points reach 0.7 from its centre).
-struct Basin {
-    centre: Vec<f64>,
-    theta: Vec<f64>,
-    h2_max: f64,
-}
-
-impl Basin {
-    fn contains(&self, p: &[f64]) -> bool {
-        let h2: f64 = p
-            .iter()
-            .zip(&self.centre)
-            .zip(&self.theta)
-            .map(|((a, c), t)| t * (a - c) * (a - c))
-            .sum();
-        h2 < self.h2_max
-    }
-}
-
-/// `ln(y − y_min + δ)` for the observed costs `ys`. δ is the median gap to the best among the
-/// best quarter of the costs: it follows the scale of the costs near the incumbent (a fraction of
-/// the whole range would flatten the basin's last digits once the range spans decades).
-fn log_transform_of(ys: &[f64]) -> YTransform {
-    let y_min = ys.iter().copied().fold(f64::INFINITY, f64::min);
-    let floor = 1e-12 * y_min.abs().max(1.0);
-    let mut gaps: Vec<f64> = ys.iter().map(|y| y - y_min).collect();
-    gaps.sort_by(f64::total_cmp);
-    let q = gaps.len().div_ceil(4).max(2).min(gaps.len());
-    let delta = gaps[q / 2].max(floor);
-    YTransform::Log {
-        offset: y_min - delta,
-    }
-}
-
 fn nan_low(v: f64) -> f64 {
     if v.is_nan() { f64::NEG_INFINITY } else { v }
 }
@@ -817,28 +780,4 @@ fn unit_of(bounds: &[(f64, f64)], x: &[f64]) -> Result<Vec<f64>, EgoError> {
             Ok(u.clamp(0.0, 1.0))
         })
         .collect()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn erfc_matches_reference_values() {
-        // Reference values from the C library's erfc.
-        let cases = [
-            (0.5, 0.4795001221869535),
-            (1.5, 0.033894853524689274),
-            (2.5, 0.0004069520174449589),
-            (5.0, 1.5374597944280351e-12),
-            (-1.0, 1.842700792949715),
-        ];
-        for (x, r) in cases {
-            assert!(
-                (erfc(x) / r - 1.0).abs() < 1e-13,
-                "erfc({x}) = {} vs {r}",
-                erfc(x)
-            );
-        }
-    }
 }

@@ -17,6 +17,21 @@ pub(crate) enum YTransform {
 }
 
 impl YTransform {
+    /// `ln(y − y_min + δ)` for the observed costs `ys`. δ is the median gap to the best among the
+    /// best quarter of the costs: it follows the scale of the costs near the incumbent (a fraction of
+    /// the whole range would flatten the basin's last digits once the range spans decades).
+    pub(crate) fn log_of(ys: &[f64]) -> YTransform {
+        let y_min = ys.iter().copied().fold(f64::INFINITY, f64::min);
+        let floor = 1e-12 * y_min.abs().max(1.0);
+        let mut gaps: Vec<f64> = ys.iter().map(|y| y - y_min).collect();
+        gaps.sort_by(f64::total_cmp);
+        let q = gaps.len().div_ceil(4).max(2).min(gaps.len());
+        let delta = gaps[q / 2].max(floor);
+        YTransform::Log {
+            offset: y_min - delta,
+        }
+    }
+
     pub(crate) fn forward(self, y: f64) -> f64 {
         match self {
             YTransform::Identity => y,
