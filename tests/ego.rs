@@ -386,7 +386,7 @@ fn stalled_global_steps_leave_the_incumbents_basin() {
     c.initial_design = InitialDesign::StartPlusLhs { start: None, n: 5 };
     c.local_every = 0; // every infill is a global step
     let (window, extent) = (c.stall_window, c.basin_extent_per_dim * 2.0);
-    const STALL_FRACTION: f64 = 1e-3;
+    const STALL_FRACTION: f64 = 1e-3; // the library's private stall threshold (ego.rs)
     let mut ego = Ego::new(c).unwrap();
     let mut theta: Vec<f64> = Vec::new();
     let mut checked = 0;

@@ -536,13 +536,13 @@ impl Ego {
             && self.infills % every == every - 1;
         self.infills += 1;
         // Stall: the last `stall_window` evaluations improved the best by less than
-        // STALL_FRACTION of the observed range. EI then piles points into the incumbent's basin (a local optimum
-        // looks like the only hope once its neighbourhood is dense, and the fit, dominated by
-        // that basin, calls the directions it is flat in irrelevant), so the basin is set
-        // aside for the steps that should look elsewhere.
+        // STALL_FRACTION of the observed range. EI then piles points into the incumbent's basin
+        // (a local optimum looks like the only hope once its neighbourhood is dense, and the
+        // fit, dominated by that basin, calls the directions it is flat in irrelevant), so the
+        // global steps set the basin aside.
         let stalled = self.config.escape_stall && self.stalled(self.config.stall_window);
         let basin = match (&best_unit, &self.gp) {
-            (Some(b), Some(gp)) if stalled && self.config.basin_extent_per_dim > 0.0 => {
+            (Some(b), Some(gp)) if !local && stalled && self.config.basin_extent_per_dim > 0.0 => {
                 Some(Basin {
                     centre: b.clone(),
                     theta: gp.theta().to_vec(),
@@ -556,19 +556,14 @@ impl Ego {
                 .iter()
                 .filter_map(|o| o.y.map(|y| (y, &o.unit)))
                 .filter(|(_, u)| !bs.contains(u))
-                .fold(None, |a: Option<(f64, &Vec<f64>)>, b| match a {
-                    Some(a) if a.0 <= b.0 => Some(a),
-                    _ => Some(b),
-                })
+                .min_by(|a, b| a.0.total_cmp(&b.0))
                 .map(|b| b.1.clone())
         });
-        // Whether this step ignores the incumbent's basin.
-        let tabu = basin.is_some() && outside_best.is_some() && !local;
-        let anchor = if tabu {
-            outside_best.clone()
-        } else {
-            best_unit.clone()
-        };
+        // A tabu step ignores the incumbent's basin; it needs a point outside to aim from.
+        let basin = basin.filter(|_| outside_best.is_some());
+        let tabu = basin.is_some();
+        // Tabu steps search from the best point outside the basin, all others from the incumbent.
+        let anchor = outside_best.or_else(|| best_unit.clone());
         let (blo, bhi): (Vec<f64>, Vec<f64>) = match (&anchor, local) {
             (Some(b), true) => {
                 let r = self.config.local_radius;
@@ -579,7 +574,7 @@ impl Ego {
             }
             _ => (vec![0.0; d], vec![1.0; d]),
         };
-        let in_basin = |p: &[f64]| tabu && basin.as_ref().is_some_and(|b| b.contains(p));
+        let in_basin = |p: &[f64]| basin.as_ref().is_some_and(|b| b.contains(p));
         // Space-filling candidates: a Halton sequence under a random shift (Cranley–Patterson),
         // three quarters of them; the rest Gaussian around the anchor at log-uniform scales,
         // which is what closes the last digits of the optimum.
