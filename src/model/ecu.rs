@@ -1,6 +1,28 @@
 //! The EPAS ECU at 1 kHz (MODEL.md §4.5): basic steering torque (power law or table, in speed),
-//! the stability compensator, active return, active damping, and the servo motor with its
-//! limits and lag. All torques here are pinion-equivalent N·m unless named `motor_`.
+//! the stability compensator, active return, active damping, friction and inertia
+//! compensation, and the servo motor with its limits and lag. All torques here are
+//! pinion-equivalent N·m unless named `motor_`.
+//!
+//! # Why the compensation functions act on the steering-wheel estimate
+//!
+//! Friction and inertia compensation are driven by the rate and acceleration of the ECU's
+//! steering-wheel-angle estimate θ_s = θ_p + T_s/k_tb (pinion angle plus torsion-bar twist),
+//! not by the rack's own rate. Under angle control θ_s is the imposed input-shaft angle (up to
+//! the torsion-bar damping and the 0.5 ms sensor filter, which leave < 5 % of a rack oscillation
+//! at 12 Hz in it), so both compensations are a feedforward of the driver's steering:
+//!
+//! * they add no feedback path around the rack, so they cannot create a limit cycle, at any
+//!   rack friction including none: held still (ω_sw = 0) they are exactly zero, and the closed
+//!   loop is the one without them;
+//! * a rate-driven law on the rack velocity instead, `T_fc0·tanh(ω_p/ω_0)`, is a negative
+//!   damping of slope T_fc0/ω_0 near standstill; it stays passive only with a damping
+//!   c ≥ T_fc0/ω_0 (≈ 50 N·m·s/rad for 1 N·m over 0.02 rad/s), which would cost more torque
+//!   than the friction it removes.
+//!
+//! Both scale with the BST factor `bst.gain`: they belong to the assist path, so "BST × 0" is
+//! the unassisted car (the seed's Figure 11/12 sweep), and twice the BST compensates twice the
+//! friction, up to the compensation's output limit (≈ 0.9 of the rack friction's pinion
+//! equivalent), so the rack is never pushed harder than it resists.
 
 use super::util::{DEG_PER_RAD, bracket, interp_clamped};
 use crate::setup::{BstCurve, BstForm, EcuParams};
@@ -8,8 +30,11 @@ use crate::setup::{BstCurve, BstForm, EcuParams};
 /// One BST curve, ready to evaluate.
 #[derive(Debug, Clone)]
 enum Curve {
-    /// Seed eq. 5: the driver torque for a total rack force is A·F^B; the assist supplies the rest.
+    /// Seed eq. 5, Figure-6 reading: the rack assist force for torque T is (T/A)^(1/B).
     PowerLaw { a: f64, inv_b: f64 },
+    /// Seed eq. 5, total-force reading: the driver torque for a total rack force is A·F^B; the
+    /// assist supplies the rest.
+    PowerLawTotal { a: f64, inv_b: f64 },
     /// Assist vs torsion-bar torque; extrapolated with the last slope.
     Table {
         swt_nm: Vec<f64>,
@@ -23,6 +48,10 @@ impl Curve {
     fn new(c: &BstCurve, form: BstForm) -> Self {
         match form {
             BstForm::PowerLaw => Curve::PowerLaw {
+                a: c.a,
+                inv_b: 1.0 / c.b,
+            },
+            BstForm::PowerLawTotal => Curve::PowerLawTotal {
                 a: c.a,
                 inv_b: 1.0 / c.b,
             },
@@ -42,6 +71,14 @@ impl Curve {
     fn assist(&self, t_abs: f64, pinion_radius_m: f64) -> (f64, f64) {
         match self {
             Curve::PowerLaw { a, inv_b } => {
+                if t_abs <= 0.0 {
+                    return (0.0, 0.0);
+                }
+                // F_assist = (T/A)^(1/B); d/dT of r_p·F is (1/B)·r_p·F/T.
+                let assist = pinion_radius_m * (t_abs / a).powf(*inv_b);
+                (assist, inv_b * assist / t_abs)
+            }
+            Curve::PowerLawTotal { a, inv_b } => {
                 if t_abs <= 0.0 {
                     return (0.0, 0.0);
                 }
@@ -159,6 +196,8 @@ pub struct EcuOutput {
     pub compensator_nm: f64,
     pub damping_nm: f64,
     pub return_nm: f64,
+    pub friction_comp_nm: f64,
+    pub inertia_comp_nm: f64,
     /// Total requested assist, pinion-equivalent.
     pub command_nm: f64,
 }
@@ -171,6 +210,7 @@ pub struct Ecu {
     sample_s: f64,
     compensator_on: bool,
     lead_time_s: f64,
+    torque_rate_gain_s: f64,
     derivative_decay: f64,
     return_gain: f64,
     return_speeds_mps: Vec<f64>,
@@ -182,9 +222,40 @@ pub struct Ecu {
     damping_speeds_mps: Vec<f64>,
     damping_nms_per_rad: Vec<f64>,
     damping_fade_nm: f64,
+    /// BST factor × friction-compensation gain.
+    friction_comp_gain: f64,
+    friction_comp_speeds_mps: Vec<f64>,
+    friction_comp_nm: Vec<f64>,
+    friction_comp_rate_scale_rad_s: f64,
+    friction_comp_fade_nm: f64,
+    friction_comp_max_nm: f64,
+    sw_rate_decay: f64,
+    /// BST factor × inertia-compensation gain.
+    inertia_comp_gain: f64,
+    inertia_comp_speeds_mps: Vec<f64>,
+    inertia_comp_kgm2: Vec<f64>,
+    sw_acceleration_decay: f64,
     // state
     previous_torque_nm: Option<f64>,
     torque_rate_nm_s: f64,
+    /// Previous steering-wheel-angle estimate θ_s [rad] and its filtered rate.
+    previous_sw_angle_rad: Option<f64>,
+    sw_rate_rad_s: f64,
+    previous_sw_rate_rad_s: f64,
+    sw_acceleration_rad_s2: f64,
+}
+
+/// Decay factor of a first-order low-pass with time constant `tau_s` sampled every `step_s`.
+fn lowpass_decay(tau_s: f64, step_s: f64) -> f64 {
+    if tau_s > 0.0 {
+        (-step_s / tau_s).exp()
+    } else {
+        0.0
+    }
+}
+
+fn kph_to_mps(speeds_kph: &[f64]) -> Vec<f64> {
+    speeds_kph.iter().map(|v| v / 3.6).collect()
 }
 
 impl Ecu {
@@ -195,35 +266,43 @@ impl Ecu {
         torsion_bar_stiffness_nm_per_rad: f64,
         sample_s: f64,
     ) -> Self {
-        let filter_s = p.compensator.derivative_filter_s.max(0.0);
+        let fc = &p.friction_compensation;
+        let ic = &p.inertia_compensation;
         Self {
             bst: Bst::new(&p.bst, pinion_radius_m),
             torsion_bar_stiffness_nm_per_rad,
             sample_s,
             compensator_on: p.compensator.enabled,
             lead_time_s: p.compensator.lead_time_s,
-            derivative_decay: if filter_s > 0.0 {
-                (-sample_s / filter_s).exp()
-            } else {
-                0.0
-            },
+            torque_rate_gain_s: p.compensator.torque_rate_gain_s,
+            derivative_decay: lowpass_decay(p.compensator.derivative_filter_s, sample_s),
             return_gain: p.active_return.gain,
-            return_speeds_mps: p.active_return.speeds_kph.iter().map(|v| v / 3.6).collect(),
+            return_speeds_mps: kph_to_mps(&p.active_return.speeds_kph),
             return_stiffness_nm_per_deg: p.active_return.stiffness_nm_per_deg.clone(),
             return_rate_damping: p.active_return.rate_damping_nms_per_rad,
             return_fade_nm: p.active_return.fade_torque_nm,
             return_max_nm: p.active_return.max_torque_nm,
             damping_gain: p.active_damping.gain,
-            damping_speeds_mps: p
-                .active_damping
-                .speeds_kph
-                .iter()
-                .map(|v| v / 3.6)
-                .collect(),
+            damping_speeds_mps: kph_to_mps(&p.active_damping.speeds_kph),
             damping_nms_per_rad: p.active_damping.damping_nms_per_rad.clone(),
             damping_fade_nm: p.active_damping.fade_torque_nm,
+            friction_comp_gain: p.bst.gain * fc.gain,
+            friction_comp_speeds_mps: kph_to_mps(&fc.speeds_kph),
+            friction_comp_nm: fc.torque_nm.clone(),
+            friction_comp_rate_scale_rad_s: fc.rate_scale_rad_s,
+            friction_comp_fade_nm: fc.fade_torque_nm,
+            friction_comp_max_nm: fc.max_torque_nm,
+            sw_rate_decay: lowpass_decay(fc.rate_filter_s, sample_s),
+            inertia_comp_gain: p.bst.gain * ic.gain,
+            inertia_comp_speeds_mps: kph_to_mps(&ic.speeds_kph),
+            inertia_comp_kgm2: ic.inertia_kgm2.clone(),
+            sw_acceleration_decay: lowpass_decay(ic.acceleration_filter_s, sample_s),
             previous_torque_nm: None,
             torque_rate_nm_s: 0.0,
+            previous_sw_angle_rad: None,
+            sw_rate_rad_s: 0.0,
+            previous_sw_rate_rad_s: 0.0,
+            sw_acceleration_rad_s2: 0.0,
         }
     }
 
@@ -246,7 +325,7 @@ impl Ecu {
         self.torque_rate_nm_s =
             raw_rate + (self.torque_rate_nm_s - raw_rate) * self.derivative_decay;
         let compensator_nm = if self.compensator_on {
-            gradient * self.lead_time_s * self.torque_rate_nm_s
+            (gradient * self.lead_time_s + self.torque_rate_gain_s) * self.torque_rate_nm_s
         } else {
             0.0
         };
@@ -261,8 +340,9 @@ impl Ecu {
         let damping_nm = -damping * input.pinion_rate_rad_s * damping_fade;
 
         // SWA estimate: pinion angle plus torsion-bar twist.
-        let swa_estimate_deg =
-            (input.pinion_angle_rad + t_s / self.torsion_bar_stiffness_nm_per_rad) * DEG_PER_RAD;
+        let sw_angle_rad = input.pinion_angle_rad + t_s / self.torsion_bar_stiffness_nm_per_rad;
+        let swa_estimate_deg = sw_angle_rad * DEG_PER_RAD;
+        let (friction_comp_nm, inertia_comp_nm) = self.compensation(sw_angle_rad, input);
         let return_stiffness = self.return_gain
             * interp_clamped(
                 &self.return_speeds_mps,
@@ -279,8 +359,56 @@ impl Ecu {
             compensator_nm,
             damping_nm,
             return_nm,
-            command_nm: bst_nm + compensator_nm + damping_nm + return_nm,
+            friction_comp_nm,
+            inertia_comp_nm,
+            command_nm: bst_nm
+                + compensator_nm
+                + damping_nm
+                + return_nm
+                + friction_comp_nm
+                + inertia_comp_nm,
         }
+    }
+
+    /// Friction and inertia compensation from the steering-wheel estimate (see the module
+    /// docs for why not from the rack): filtered first and second differences of θ_s.
+    fn compensation(&mut self, sw_angle_rad: f64, input: &EcuInputs) -> (f64, f64) {
+        let raw_rate = match self.previous_sw_angle_rad {
+            Some(prev) => (sw_angle_rad - prev) / self.sample_s,
+            None => 0.0,
+        };
+        self.previous_sw_angle_rad = Some(sw_angle_rad);
+        self.sw_rate_rad_s = raw_rate + (self.sw_rate_rad_s - raw_rate) * self.sw_rate_decay;
+        let raw_acceleration = (self.sw_rate_rad_s - self.previous_sw_rate_rad_s) / self.sample_s;
+        self.previous_sw_rate_rad_s = self.sw_rate_rad_s;
+        self.sw_acceleration_rad_s2 = raw_acceleration
+            + (self.sw_acceleration_rad_s2 - raw_acceleration) * self.sw_acceleration_decay;
+
+        let friction_comp_nm = if self.friction_comp_gain > 0.0 {
+            let t0 = (self.friction_comp_gain
+                * interp_clamped(
+                    &self.friction_comp_speeds_mps,
+                    &self.friction_comp_nm,
+                    input.speed_mps,
+                ))
+            .min(self.friction_comp_max_nm);
+            let fade = 1.0 / (1.0 + (input.torque_nm / self.friction_comp_fade_nm).powi(2));
+            t0 * (self.sw_rate_rad_s / self.friction_comp_rate_scale_rad_s).tanh() * fade
+        } else {
+            0.0
+        };
+        let inertia_comp_nm = if self.inertia_comp_gain > 0.0 {
+            self.inertia_comp_gain
+                * interp_clamped(
+                    &self.inertia_comp_speeds_mps,
+                    &self.inertia_comp_kgm2,
+                    input.speed_mps,
+                )
+                * self.sw_acceleration_rad_s2
+        } else {
+            0.0
+        };
+        (friction_comp_nm, inertia_comp_nm)
     }
 }
 

@@ -217,6 +217,12 @@ pub struct EcuParams {
     pub compensator: CompensatorParams,
     pub active_return: ActiveReturnParams,
     pub active_damping: ActiveDampingParams,
+    /// Friction compensation (MODEL.md §4.5 item 5). Absent in older presets: the default (on).
+    #[serde(default)]
+    pub friction_compensation: FrictionCompensationParams,
+    /// Inertia compensation (MODEL.md §4.5 item 5). Absent in older presets: the default (on).
+    #[serde(default)]
+    pub inertia_compensation: InertiaCompensationParams,
     pub motor: MotorParams,
 }
 
@@ -224,8 +230,13 @@ pub struct EcuParams {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum BstForm {
-    /// Seed eq. 5 per curve: driver torque = A·F_rack^B (F in N, torque in N·m).
+    /// Seed eq. 5 in its Figure-6 reading (MODEL.md §4.5): the torsion-bar torque that calls for
+    /// a rack assist force F is A·F^B, so F_assist = (|T|/A)^(1/B) (F in N, T in N·m).
     PowerLaw,
+    /// The earlier reading of eq. 5: A·F^B is the driver torque for a *total* rack force F, and
+    /// the assist supplies the rest, r_p·F − |T|. It gives no assist below ≈ 1.8 N·m at the
+    /// paper's start point; kept so presets written for it still load.
+    PowerLawTotal,
     /// Assist torque vs torsion-bar torque, a table per curve.
     Table,
     /// MODEL.md §4.5 boost law: assist = A·max(|T| − T0, 0)^B (A in N·m^(1−B)).
@@ -271,8 +282,14 @@ pub struct BstCurve {
 #[serde(deny_unknown_fields)]
 pub struct CompensatorParams {
     pub enabled: bool,
+    /// τ_d of the gradient-scaled lead, T_comp = G·τ_d·dT_s/dt (G = ∂T_bst/∂T_s).
     pub lead_time_s: f64,
     pub derivative_filter_s: f64,
+    /// τ_0 of the fixed part of the lead, τ_0·dT_s/dt: with dT_s/dt = k_tb·(ω_in − ω_p) it is a
+    /// damper of k_tb·τ_0 between the steering wheel and the pinion, which damps the rack's
+    /// torsion-bar mode without dragging on the steering. Absent in older presets: 0.
+    #[serde(default)]
+    pub torque_rate_gain_s: f64,
 }
 
 /// Active return: a spring around the centre, faded out by hands-on torque.
@@ -298,6 +315,70 @@ pub struct ActiveDampingParams {
     pub speeds_kph: Vec<f64>,
     pub damping_nms_per_rad: Vec<f64>,
     pub fade_torque_nm: f64,
+}
+
+/// Friction compensation: the motor pushes the rack in the direction the driver steers, by a
+/// fraction of the hardware friction, so the rack friction is not felt in full on centre.
+///
+/// `T_fc = min(bst.gain · gain · T_fc0(v), T_max) · tanh(ω_sw / ω_0) / (1 + (T_s/T_fade)²)`, ω_sw the
+/// rate of the ECU's steering-wheel-angle estimate θ_s = θ_p + T_s/k_tb (see `model::ecu`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionCompensationParams {
+    /// Overall multiplier on the table (the slider and the optimiser's parameter).
+    pub gain: f64,
+    pub speeds_kph: Vec<f64>,
+    /// T_fc0 per speed: compensated friction, pinion-equivalent [N·m].
+    pub torque_nm: Vec<f64>,
+    /// ω_0: steering-wheel rate at which the compensation reaches 76 % (tanh 1) [rad/s].
+    pub rate_scale_rad_s: f64,
+    /// Low-pass of the steering-wheel rate estimate [s].
+    pub rate_filter_s: f64,
+    /// Hands-on torque at which the compensation has faded to half [N·m].
+    pub fade_torque_nm: f64,
+    /// Output limit after the BST factor and the gain [N·m]: a compensation never pushes
+    /// harder than the friction it exists for (≈ 0.9 × F_c·r_p).
+    pub max_torque_nm: f64,
+}
+
+impl Default for FrictionCompensationParams {
+    fn default() -> Self {
+        Self {
+            gain: 1.0,
+            speeds_kph: vec![0.0, 50.0, 100.0, 150.0],
+            torque_nm: vec![0.7, 0.9, 0.9, 0.9],
+            rate_scale_rad_s: 0.02,
+            rate_filter_s: 0.005,
+            fade_torque_nm: 4.0,
+            max_torque_nm: 1.9,
+        }
+    }
+}
+
+/// Inertia compensation: the motor supplies the torque that accelerating the reflected motor
+/// inertia would otherwise cost the driver, `T_ic = bst.gain · gain · J_c(v) · α_sw`, with α_sw
+/// the filtered acceleration of the steering-wheel-angle estimate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InertiaCompensationParams {
+    /// Overall multiplier on the table (the slider and the optimiser's parameter).
+    pub gain: f64,
+    pub speeds_kph: Vec<f64>,
+    /// J_c per speed, pinion-equivalent [kg·m²] (the reflected motor inertia is ≈ 0.11 kg·m²).
+    pub inertia_kgm2: Vec<f64>,
+    /// Low-pass of the steering-wheel acceleration estimate [s].
+    pub acceleration_filter_s: f64,
+}
+
+impl Default for InertiaCompensationParams {
+    fn default() -> Self {
+        Self {
+            gain: 1.0,
+            speeds_kph: vec![0.0, 150.0],
+            inertia_kgm2: vec![0.06, 0.06],
+            acceleration_filter_s: 0.01,
+        }
+    }
 }
 
 /// Servo motor: torque limit with speed derating, first-order torque lag.

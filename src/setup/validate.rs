@@ -343,6 +343,10 @@ fn check_ecu(c: &mut Checker, e: &EcuParams) {
         &at(p, "derivative_filter_s"),
         e.compensator.derivative_filter_s,
     );
+    c.non_negative(
+        &at(p, "torque_rate_gain_s"),
+        e.compensator.torque_rate_gain_s,
+    );
 
     let r = &e.active_return;
     let p = "ecu.active_return";
@@ -379,6 +383,21 @@ fn check_ecu(c: &mut Checker, e: &EcuParams) {
     }
     c.positive(&at(p, "fade_torque_nm"), d.fade_torque_nm);
 
+    let f = &e.friction_compensation;
+    let p = "ecu.friction_compensation";
+    c.non_negative(&at(p, "gain"), f.gain);
+    speed_table(c, p, &f.speeds_kph, "torque_nm", &f.torque_nm);
+    c.positive(&at(p, "rate_scale_rad_s"), f.rate_scale_rad_s);
+    c.non_negative(&at(p, "rate_filter_s"), f.rate_filter_s);
+    c.positive(&at(p, "fade_torque_nm"), f.fade_torque_nm);
+    c.non_negative(&at(p, "max_torque_nm"), f.max_torque_nm);
+
+    let j = &e.inertia_compensation;
+    let p = "ecu.inertia_compensation";
+    c.non_negative(&at(p, "gain"), j.gain);
+    speed_table(c, p, &j.speeds_kph, "inertia_kgm2", &j.inertia_kgm2);
+    c.non_negative(&at(p, "acceleration_filter_s"), j.acceleration_filter_s);
+
     let m = &e.motor;
     let p = "ecu.motor";
     c.positive(&at(p, "torque_limit_nm"), m.torque_limit_nm);
@@ -397,6 +416,15 @@ fn check_ecu(c: &mut Checker, e: &EcuParams) {
         &at(p, "torque_constant_nm_per_a"),
         m.torque_constant_nm_per_a,
     );
+}
+
+/// A per-speed table: a speed axis and non-negative values of the same length.
+fn speed_table(c: &mut Checker, p: &str, speeds_kph: &[f64], name: &str, values: &[f64]) {
+    c.axis(&at(p, "speeds_kph"), speeds_kph);
+    c.same_len(&at(p, name), values.len(), "speeds_kph", speeds_kph.len());
+    for (i, &k) in values.iter().enumerate() {
+        c.non_negative(&format!("{p}.{name}[{i}]"), k);
+    }
 }
 
 /// The form in use is checked strictly; the other form's numbers only need to be finite, so
@@ -428,7 +456,7 @@ fn check_bst(c: &mut Checker, bst: &BstParams) {
             );
         }
         match bst.form {
-            BstForm::PowerLaw => {
+            BstForm::PowerLaw | BstForm::PowerLawTotal => {
                 c.positive(&at(&cp, "a"), curve.a);
                 c.require(
                     curve.b > 0.0 && curve.b < 1.0,

@@ -51,7 +51,7 @@ fn curve_points(curve: &BstCurve, form: BstForm, r_p: f64) -> Vec<[f64; 2]> {
             .zip(&curve.assist_nm)
             .map(|(x, y)| [*x, *y])
             .collect(),
-        BstForm::PowerLaw | BstForm::Boost => (0..=120)
+        BstForm::PowerLaw | BstForm::PowerLawTotal | BstForm::Boost => (0..=120)
             .map(|i| {
                 let swt = BST_PLOT_MAX_SWT_NM * i as f64 / 120.0;
                 [swt, curve_assist_nm(curve, form, swt, r_p)]
@@ -136,11 +136,17 @@ pub fn bst_editor_ui(
         egui::ComboBox::from_id_salt("bst-form")
             .selected_text(match bst.form {
                 BstForm::PowerLaw => "Power law A·F^B",
+                BstForm::PowerLawTotal => "Power law, total force",
                 BstForm::Table => "Table",
                 BstForm::Boost => "Boost A·(T−T0)^B",
             })
             .show_ui(ui, |ui| {
                 ui.selectable_value(&mut bst.form, BstForm::PowerLaw, "Power law A·F^B");
+                ui.selectable_value(
+                    &mut bst.form,
+                    BstForm::PowerLawTotal,
+                    "Power law, total force",
+                );
                 ui.selectable_value(&mut bst.form, BstForm::Table, "Table");
                 ui.selectable_value(&mut bst.form, BstForm::Boost, "Boost A·(T−T0)^B");
             })
@@ -224,7 +230,7 @@ pub fn bst_editor_ui(
         drag_row_ui(ui, "Curve speed [km/h]", &mut curve.speed_kph, lo..=hi);
     });
     match form {
-        BstForm::PowerLaw => {
+        BstForm::PowerLaw | BstForm::PowerLawTotal => {
             let (a_lo, a_hi) = TunableParam::BstA { curve: index }.allowed_range();
             let (b_lo, b_hi) = TunableParam::BstB { curve: index }.allowed_range();
             slider_row_ui(ui, &mut curve.a, a_lo..=a_hi, "A [N·m/N^B]");
