@@ -15,6 +15,8 @@ use epas_tuner::manoeuvre::plan::{expand, run_plan};
 use epas_tuner::metrics::catalogue::{
     SwdRun, ramp_metrics, reference_angle_metric, swd_metrics, sweep_metrics, weave_metrics,
 };
+use epas_tuner::metrics::smoothness::{Smoothness, SmoothnessSpec, Status, check_case};
+use epas_tuner::metrics::swd_profile::{SWD_FREQ_HZ, SteerDirection};
 use epas_tuner::setup::Setup;
 use epas_tuner::setup::load::{default_setup, load_setup};
 use epas_tuner::sim::engine::{Model, RunSpec, SteerInput, simulate};
@@ -91,6 +93,10 @@ enum Command {
         /// Weave frequency.
         #[arg(long, allow_negative_numbers = true, default_value_t = 0.2)]
         freq_hz: f64,
+        /// Highest frequency of a measured sweep (sets the loop-smoothness low-pass at 5×);
+        /// the plan's sweeps end at 4 Hz.
+        #[arg(long, allow_negative_numbers = true, default_value_t = 4.0)]
+        sweep_end_hz: f64,
         /// Torque deadband threshold (ramp); default: the embedded preset's.
         #[arg(long)]
         deadband_torque_nm: Option<f64>,
@@ -213,6 +219,7 @@ pub fn run() -> i32 {
             manoeuvre,
             speed_kph,
             freq_hz,
+            sweep_end_hz,
             deadband_torque_nm,
             json,
         }) => measure_cmd(
@@ -220,6 +227,7 @@ pub fn run() -> i32 {
             manoeuvre,
             speed_kph,
             freq_hz,
+            sweep_end_hz,
             deadband_torque_nm,
             json,
         ),
@@ -380,6 +388,19 @@ fn print_cases(eval: &Evaluation) {
             c.error.as_deref().unwrap_or("?")
         );
     }
+    let rippling: Vec<_> = eval
+        .cases
+        .iter()
+        .filter_map(|c| Some((c, c.smoothness.as_ref()?.failure()?)))
+        .collect();
+    println!(
+        "loop smoothness: {} of {} runs with a trace fail (MODEL.md §6.3b)",
+        rippling.len(),
+        eval.cases.iter().filter(|c| c.smoothness.is_some()).count()
+    );
+    for (c, why) in rippling {
+        println!("  case {}: {why}", c.id);
+    }
 }
 
 fn cases_cmd(preset: Option<&Path>) -> CliResult {
@@ -506,6 +527,7 @@ fn measure_cmd(
     manoeuvre: MeasureManoeuvre,
     speed_kph: Option<f64>,
     freq_hz: f64,
+    sweep_end_hz: f64,
     deadband_torque_nm: Option<f64>,
     json: bool,
 ) -> CliResult {
@@ -522,6 +544,36 @@ fn measure_cmd(
             trace.len()
         )));
     }
+    let swd_sign = || {
+        trace
+            .get(ch::SWA_DEG)
+            .and_then(|s| s.iter().find(|v| v.abs() > 5.0))
+            .map_or(1.0, |v| v.signum())
+    };
+    // The loop-smoothness check of the measured run: reported, never a refusal, because a
+    // measured car's ripple is a finding about that car, not a fault of the tool.
+    let smoothness_spec = match manoeuvre {
+        MeasureManoeuvre::Weave => {
+            check_positive("--freq-hz", freq_hz)?;
+            SmoothnessSpec::Weave { freq_hz }
+        }
+        MeasureManoeuvre::Ramp => SmoothnessSpec::Ramp,
+        MeasureManoeuvre::Sweep => {
+            check_positive("--sweep-end-hz", sweep_end_hz)?;
+            SmoothnessSpec::Sweep {
+                end_hz: sweep_end_hz,
+            }
+        }
+        MeasureManoeuvre::Swd => SmoothnessSpec::SineWithDwell {
+            freq_hz: SWD_FREQ_HZ,
+            direction: if swd_sign() >= 0.0 {
+                SteerDirection::Left
+            } else {
+                SteerDirection::Right
+            },
+        },
+    };
+    let smoothness = check_case(smoothness_spec, &trace);
     let extracted = match manoeuvre {
         MeasureManoeuvre::Weave => weave_metrics(&trace, freq_hz, speed_kph, None),
         MeasureManoeuvre::Ramp => {
@@ -532,17 +584,11 @@ fn measure_cmd(
             v
         }
         MeasureManoeuvre::Sweep => sweep_metrics(&trace),
-        MeasureManoeuvre::Swd => {
-            let sign = trace
-                .get(ch::SWA_DEG)
-                .and_then(|s| s.iter().find(|v| v.abs() > 5.0))
-                .map_or(1.0, |v| v.signum());
-            swd_metrics(&[SwdRun {
-                trace: &trace,
-                sign,
-                multiplier: None,
-            }])
-        }
+        MeasureManoeuvre::Swd => swd_metrics(&[SwdRun {
+            trace: &trace,
+            sign: swd_sign(),
+            multiplier: None,
+        }]),
     };
     let map = extracted.into_iter().collect();
     let rows: Vec<MetricResult> = report_metrics(&map, &Default::default())
@@ -552,15 +598,31 @@ fn measure_cmd(
     if json {
         println!(
             "{}",
-            serde_json::to_string_pretty(
-                &serde_json::json!({ "csv": csv.display().to_string(), "metrics": rows })
-            )
+            serde_json::to_string_pretty(&serde_json::json!({
+                "csv": csv.display().to_string(),
+                "metrics": rows,
+                "smoothness": smoothness,
+            }))
             .map_err(runtime)?
         );
     } else {
         print_table(&rows);
+        println!("loop smoothness: {}", describe_smoothness(&smoothness));
     }
     Ok(())
+}
+
+/// One line for a smoothness verdict: the figures, then the reason or note if any.
+fn describe_smoothness(s: &Smoothness) -> String {
+    let figures: Vec<String> = s.checks.iter().map(|c| c.describe()).collect();
+    let mut out = match s.status {
+        Status::Passed => format!("passed ({})", figures.join(", ")),
+        Status::Failed | Status::NotChecked => s.reason.clone().unwrap_or_default(),
+    };
+    if let Some(note) = &s.note {
+        out.push_str(&format!(" [{note}]"));
+    }
+    out
 }
 
 /// Reads a JSON file into `T`, naming the file and the field path of any problem.

@@ -8,15 +8,18 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
 
+use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::manoeuvre::plan::{CaseRun, ManoeuvreKind, PreEvents, expand, run_plan};
+use crate::manoeuvre::plan::{CaseInfo, CaseRun, ManoeuvreKind, PreEvents, expand, run_plan};
 use crate::metrics::catalogue::{
     CATALOGUE, Extracted, SwdRun, gain_linearity, ramp_metrics, swd_metrics, sweep_metrics,
     weave_metrics,
 };
 use crate::metrics::refusal::Refusal;
-use crate::setup::{CaseGroup, Setup, Target};
+use crate::metrics::smoothness::{Smoothness, SmoothnessSpec, check_case};
+use crate::metrics::swd_profile::SteerDirection;
+use crate::setup::{CaseGroup, Setup, Target, TestPlan};
 use crate::sim::Trace;
 use crate::sim::engine::Model;
 
@@ -58,6 +61,10 @@ pub struct CaseOutcome {
     pub speed_kph: f64,
     pub ok: bool,
     pub error: Option<String>,
+    /// The loop-smoothness verdict on the run (MODEL.md §6.3b); `None` when there is no trace.
+    /// `ok` stays about the simulation: a run that ripples is still a run, but the metrics read
+    /// from it are refused with the verdict's reason.
+    pub smoothness: Option<Smoothness>,
     /// The recorded run (absent when the case failed). Shared, so the GUI can keep it cheaply.
     #[serde(skip)]
     pub trace: Option<Arc<Trace>>,
@@ -161,17 +168,20 @@ pub fn evaluate(
     if options.cancel.is_cancelled() {
         return Err(EvalError::Cancelled);
     }
-    let extracted = extract_nominal(setup, &runs, &pre);
+    let smoothness = check_smoothness(&setup.test_plan, &runs);
+    let extracted = extract_nominal(setup, &runs, &pre, &smoothness);
     let metrics = report_metrics(&extracted, &setup.targets);
     let cost = cost_j(&metrics, &setup.targets);
     let cases = runs
         .into_iter()
-        .map(|r| CaseOutcome {
+        .zip(smoothness)
+        .map(|(r, smoothness)| CaseOutcome {
             id: r.info.id.clone(),
             manoeuvre: r.info.kind.name().to_string(),
             speed_kph: r.info.speed_kph,
             ok: r.result.is_ok(),
             error: r.result.as_ref().err().cloned(),
+            smoothness,
             trace: r.result.ok(),
         })
         .collect();
@@ -184,6 +194,39 @@ pub fn evaluate(
             wall_ms: started.elapsed().as_secs_f64() * 1e3,
         },
     })
+}
+
+/// How the loop-smoothness check reads a case of `plan` (MODEL.md §6.3b); `None` when its
+/// group is not in the plan.
+pub fn smoothness_spec(plan: &TestPlan, info: &CaseInfo) -> Option<SmoothnessSpec> {
+    let group = plan.groups.iter().find(|g| g.id() == info.group)?;
+    Some(match group {
+        CaseGroup::RampSteer(_) => SmoothnessSpec::Ramp,
+        CaseGroup::FrequencySweep(s) => SmoothnessSpec::Sweep {
+            end_hz: s.end_hz.max(s.start_hz),
+        },
+        CaseGroup::Weave(s) => SmoothnessSpec::Weave { freq_hz: s.freq_hz },
+        CaseGroup::SineWithDwell(s) => SmoothnessSpec::SineWithDwell {
+            freq_hz: s.freq_hz,
+            direction: if info.sign >= 0.0 {
+                SteerDirection::Left
+            } else {
+                SteerDirection::Right
+            },
+        },
+    })
+}
+
+/// The loop-smoothness verdict on every run that has a trace, in the order of `runs` (`None`
+/// for a run without a trace or outside the plan). The runs are independent, so they are
+/// checked in parallel.
+pub fn check_smoothness(plan: &TestPlan, runs: &[CaseRun]) -> Vec<Option<Smoothness>> {
+    runs.par_iter()
+        .map(|r| {
+            let trace = r.result.as_ref().ok()?;
+            Some(check_case(smoothness_spec(plan, &r.info)?, trace))
+        })
+        .collect()
 }
 
 /// True when `group` is a ramp some requested group takes its amplitude from.
@@ -210,19 +253,30 @@ const REFERENCE_RAMP: &str = "RS-080";
 const LINEARITY_HIGH: &str = "OC-100-ay4";
 const LINEARITY_LOW: &str = "OC-100-ay2";
 
-/// Extracts all 32 metrics from the plan's runs.
+/// Extracts all 32 metrics from the plan's runs. `smoothness` holds the loop-smoothness verdict
+/// of each run (same order as `runs`, see [`check_smoothness`]): a metric read from a run that
+/// failed it is refused with its reason, e.g. "case OC-100-ay3: ripple: 14.2 extrema per cycle
+/// (allowed 2.5)".
 pub fn extract_nominal(
     setup: &Setup,
     runs: &[CaseRun],
     pre: &PreEvents,
+    smoothness: &[Option<Smoothness>],
 ) -> BTreeMap<&'static str, Result<f64, Refusal>> {
+    let rippling = rippling_runs(runs, smoothness);
     let trace_of = |id: &str| -> Result<&Trace, Refusal> {
         match runs.iter().find(|r| r.info.id == id) {
             None => Err(Refusal::new(format!("case {id} was not run"))),
-            Some(r) => r
-                .result
-                .as_deref()
-                .map_err(|e| Refusal::new(format!("case {id} failed: {e}"))),
+            Some(r) => {
+                let trace = r
+                    .result
+                    .as_deref()
+                    .map_err(|e| Refusal::new(format!("case {id} failed: {e}")))?;
+                match rippling.iter().find(|(run, _)| run.info.id == id) {
+                    Some((_, why)) => Err(why.clone()),
+                    None => Ok(trace),
+                }
+            }
         }
     };
     let all_err = |ids: &[&'static str], e: Refusal| {
@@ -246,7 +300,7 @@ pub fn extract_nominal(
         || {
             rayon::join(
                 || sweep_part(&trace_of, &all_err),
-                || fmvss_part(runs, pre, &trace_of, &all_err, weave_spec),
+                || fmvss_part(runs, pre, &rippling, &trace_of, &all_err, weave_spec),
             )
         },
     );
@@ -255,6 +309,20 @@ pub fn extract_nominal(
         out.insert(id, r);
     }
     out
+}
+
+/// The runs that failed the loop-smoothness check, each with the refusal its metrics get.
+fn rippling_runs<'a>(
+    runs: &'a [CaseRun],
+    smoothness: &[Option<Smoothness>],
+) -> Vec<(&'a CaseRun, Refusal)> {
+    runs.iter()
+        .zip(smoothness)
+        .filter_map(|(r, s)| {
+            let why = s.as_ref()?.failure()?;
+            Some((r, Refusal::new(format!("case {}: {why}", r.info.id))))
+        })
+        .collect()
 }
 
 type TraceOf<'a> = dyn Fn(&str) -> Result<&'a Trace, Refusal> + Sync + 'a;
@@ -305,6 +373,7 @@ fn sweep_part<'a>(trace_of: &TraceOf<'a>, all_err: &AllErr<'a>) -> Vec<Extracted
 fn fmvss_part<'a>(
     runs: &'a [CaseRun],
     pre: &PreEvents,
+    rippling: &[(&CaseRun, Refusal)],
     trace_of: &TraceOf<'a>,
     all_err: &AllErr<'a>,
     weave_spec: Option<&crate::setup::WeaveSpec>,
@@ -319,17 +388,27 @@ fn fmvss_part<'a>(
             .and_then(|hi| trace_of(LINEARITY_LOW).and_then(|lo| gain_linearity(hi, lo, freq))),
     )]);
 
-    // FMVSS 126: "A" and the SWD series.
-    let e1 = pre
-        .fmvss_a_deg
-        .iter()
-        .find(|(g, _)| g == REFERENCE_RAMP)
-        .map(|(_, a)| a.clone().map_err(Refusal::new))
-        .unwrap_or_else(|| {
-            Err(Refusal::new(format!(
-                "the plan has no ramp {REFERENCE_RAMP}"
-            )))
-        });
+    // FMVSS 126: "A" and the SWD series. "A" is read from the reference ramps while the plan
+    // runs, so a rippling reference ramp refuses it here.
+    let rippling_in = |pick: &dyn Fn(&CaseRun) -> bool| {
+        rippling
+            .iter()
+            .find(|(r, _)| pick(r))
+            .map(|(_, why)| why.clone())
+    };
+    let e1 = match rippling_in(&|r| r.info.group == REFERENCE_RAMP) {
+        Some(why) => Err(why),
+        None => pre
+            .fmvss_a_deg
+            .iter()
+            .find(|(g, _)| g == REFERENCE_RAMP)
+            .map(|(_, a)| a.clone().map_err(Refusal::new))
+            .unwrap_or_else(|| {
+                Err(Refusal::new(format!(
+                    "the plan has no ramp {REFERENCE_RAMP}"
+                )))
+            }),
+    };
     put(vec![("E1", e1)]);
     let swd: Vec<&CaseRun> = runs
         .iter()
@@ -349,6 +428,10 @@ fn fmvss_part<'a>(
             &["E2", "E3", "E4"],
             Refusal::new(format!("case {} failed: {why}", failed.info.id)),
         ));
+    } else if let Some(why) = rippling_in(&|r| r.info.kind == ManoeuvreKind::SineWithDwell) {
+        // Only stable runs are checked (a spinning car is a result, not a limit cycle), so any
+        // failure here is ripple in a run the series reads.
+        put(all_err(&["E2", "E3", "E4"], why));
     } else {
         let series: Vec<SwdRun<'_>> = swd
             .iter()

@@ -2,6 +2,7 @@
 //! mode, the steering bench, assist-loop stability, symmetry, convergence and determinism.
 
 use epas_tuner::manoeuvre::inputs::{Hold, Weave};
+use epas_tuner::model::ecu::{EcuInputs, EcuOutput};
 use epas_tuner::setup::{BstForm, Setup, SteeringModel, TyreForceModel};
 use epas_tuner::sim::Trace;
 use epas_tuner::sim::engine::{Feedback, Model, RackLoad, RunSpec, SimError, SteerInput, simulate};
@@ -373,35 +374,202 @@ fn bench_boost_inversion_matches_model_md_table() {
     }
 }
 
-#[test]
-fn power_law_bst_realises_seed_eq5_driver_torque() {
-    // Seed eq. 5 read as driver torque for a total rack force: T = A·F^B.
+/// Holds the bench (spring-loaded rack, no friction, no return/damping) at the input angle
+/// that the BST equilibrium `r_p·k_r·x = T + r_p·F_assist(T)` puts at SWT `t_nm`, and returns
+/// the settled SWT.
+fn bench_equilibrium_swt(s: &Setup, t_nm: f64, assist_force_n: f64) -> f64 {
+    let model = Model::new(s, None).expect("model");
+    let r_p = model.steering.pinion_radius_m;
+    let k_r = 30_000.0;
+    let x = (t_nm / r_p + assist_force_n) / k_r;
+    let theta = x / r_p + t_nm / model.steering.torsion_bar_stiffness_nm_per_rad;
+    let mut hold = Hold::new(theta.to_degrees(), 6.0);
+    hold.transition_s = 2.0;
+    let trace = simulate(&model, &bench(k_r, true), &mut hold).expect("runs");
+    last(&trace, "swt_nm")
+}
+
+fn paper_bst(form: BstForm) -> Setup {
     let mut s = frictionless(sedan());
     s.ecu.active_return.gain = 0.0;
     s.ecu.active_damping.gain = 0.0;
-    let (a, b) = (0.2864, 0.3421);
+    s.ecu.bst.form = form;
     for c in &mut s.ecu.bst.curves {
-        c.a = a;
-        c.b = b;
+        c.a = 0.2864;
+        c.b = 0.3421;
     }
-    let model = Model::new(&s, None).expect("model");
-    let r_p = model.steering.pinion_radius_m;
-    let k_r = 30_000.0;
-    for force in [960.0, 4300.0] {
-        let x = force / k_r;
-        let t_expected = a * f64::powf(force, b);
-        let theta = x / r_p + t_expected / model.steering.torsion_bar_stiffness_nm_per_rad;
-        let mut hold = Hold::new(theta.to_degrees(), 6.0);
-        hold.transition_s = 2.0;
-        let trace = simulate(&model, &bench(k_r, true), &mut hold).expect("runs");
-        let f_now = k_r * last(&trace, "rack_pos_mm") * 1e-3;
-        let want = a * f_now.powf(b);
+    s
+}
+
+#[test]
+fn power_law_bst_is_the_seed_figure_6_assist_force_for_the_torque() {
+    // MODEL.md §4.5 (revised): F_assist = (|T|/A)^(1/B): 39 N at 1 N m, 290 N at 2 N m,
+    // 950 N at 3 N m, 4.3 kN at 5 N m at the paper's start point.
+    let s = paper_bst(BstForm::PowerLaw);
+    for (t_nm, approx_n) in [(1.0, 39.0), (2.0, 290.0), (3.0, 950.0), (5.0, 4300.0)] {
+        let force = (t_nm / 0.2864_f64).powf(1.0 / 0.3421);
         assert!(
-            (last(&trace, "swt_nm") - want).abs() < 0.005 * want,
-            "F {f_now:.1} N: SWT {} vs {want}",
-            last(&trace, "swt_nm")
+            (force - approx_n).abs() < 0.03 * approx_n,
+            "{force} N at {t_nm}"
+        );
+        let swt = bench_equilibrium_swt(&s, t_nm, force);
+        assert!(
+            (swt - t_nm).abs() < 0.005 * t_nm,
+            "T {t_nm} N m: settled SWT {swt}"
         );
     }
+}
+
+#[test]
+fn power_law_total_bst_realises_seed_eq5_driver_torque() {
+    // The earlier reading, kept as `power_law_total`: T = A·F_total^B, the assist supplies the
+    // rest, so there is none until r_p·F_total exceeds T.
+    let s = paper_bst(BstForm::PowerLawTotal);
+    let r_p = Model::new(&s, None)
+        .expect("model")
+        .steering
+        .pinion_radius_m;
+    for total_n in [960.0_f64, 4300.0] {
+        let t_nm = 0.2864 * total_n.powf(0.3421);
+        let assist_n = total_n - t_nm / r_p;
+        let swt = bench_equilibrium_swt(&s, t_nm, assist_n);
+        assert!(
+            (swt - t_nm).abs() < 0.005 * t_nm,
+            "F {total_n} N: SWT {swt} vs {t_nm}"
+        );
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Friction and inertia compensation (MODEL.md §4.5 item 5)
+
+/// Ticks a fresh ECU of `s` at 100 km/h for `n` ms with the steering-wheel estimate
+/// θ_s(t) = θ_p(t) (no twist change) and a constant torsion-bar torque; returns the last output.
+fn tick_ecu(s: &Setup, torque_nm: f64, n: usize, pinion_rad: impl Fn(f64) -> f64) -> EcuOutput {
+    let model = Model::new(s, None).expect("model");
+    let mut ecu = model.ecu();
+    let mut out = EcuOutput::default();
+    for k in 0..n {
+        let t = k as f64 * 1e-3;
+        out = ecu.tick(&EcuInputs {
+            torque_nm,
+            pinion_angle_rad: pinion_rad(t),
+            pinion_rate_rad_s: 0.0,
+            speed_mps: 100.0 / 3.6,
+        });
+    }
+    out
+}
+
+#[test]
+fn friction_compensation_has_the_sign_of_the_steering_rate_and_its_documented_magnitude() {
+    let s = sedan();
+    let fc = &s.ecu.friction_compensation;
+    let t0 = epas_tuner::model::util::interp_clamped(
+        &fc.speeds_kph.iter().map(|v| v / 3.6).collect::<Vec<_>>(),
+        &fc.torque_nm,
+        100.0 / 3.6,
+    );
+    assert!(t0 > 0.0, "the default car compensates friction at 100 km/h");
+    let rate = 0.25; // rad/s, a 14 deg/s ramp
+    let expect = t0 * (rate / fc.rate_scale_rad_s).tanh();
+    let left = tick_ecu(&s, 0.0, 500, |t| rate * t);
+    let right = tick_ecu(&s, 0.0, 500, |t| -rate * t);
+    assert!(
+        (left.friction_comp_nm - expect).abs() < 1e-6 * expect,
+        "{} vs {expect}",
+        left.friction_comp_nm
+    );
+    assert_eq!(right.friction_comp_nm, -left.friction_comp_nm);
+    // Held still it is exactly zero: nothing is pushed that the driver does not steer.
+    let held = tick_ecu(&s, 1.0, 500, |_| 0.1);
+    assert_eq!(held.friction_comp_nm, 0.0);
+}
+
+#[test]
+fn friction_compensation_fades_with_hands_on_torque_and_scales_with_the_bst_factor() {
+    let mut s = sedan();
+    let rate = 0.25;
+    let free = tick_ecu(&s, 0.0, 500, |t| rate * t).friction_comp_nm;
+    let fade = s.ecu.friction_compensation.fade_torque_nm;
+    let at_fade = tick_ecu(&s, fade, 500, |t| rate * t).friction_comp_nm;
+    assert!(
+        (at_fade - 0.5 * free).abs() < 1e-9,
+        "{at_fade} vs half of {free}"
+    );
+    // The compensation belongs to the assist path: BST x 0 turns it off, BST x 2 doubles it
+    // up to its output limit.
+    s.ecu.bst.gain = 0.0;
+    assert_eq!(tick_ecu(&s, 0.0, 500, |t| rate * t).friction_comp_nm, 0.0);
+    s.ecu.bst.gain = 2.0;
+    let doubled = tick_ecu(&s, 0.0, 500, |t| rate * t).friction_comp_nm;
+    let tanh = (rate / s.ecu.friction_compensation.rate_scale_rad_s).tanh();
+    let limit = s.ecu.friction_compensation.max_torque_nm;
+    let expect = (2.0 * free / tanh).min(limit) * tanh;
+    assert!((doubled - expect).abs() < 1e-9, "{doubled} vs {expect}");
+    s.ecu.friction_compensation.gain = 10.0;
+    let capped = tick_ecu(&s, 0.0, 500, |t| rate * t).friction_comp_nm;
+    assert!(
+        (capped - limit * tanh).abs() < 1e-9,
+        "{capped} vs limit {limit}"
+    );
+}
+
+#[test]
+fn inertia_compensation_is_the_inertia_times_the_steering_acceleration() {
+    let s = sedan();
+    let ic = &s.ecu.inertia_compensation;
+    let j = epas_tuner::model::util::interp_clamped(
+        &ic.speeds_kph.iter().map(|v| v / 3.6).collect::<Vec<_>>(),
+        &ic.inertia_kgm2,
+        100.0 / 3.6,
+    );
+    let alpha = 3.0; // rad/s²
+    let out = tick_ecu(&s, 0.0, 1500, |t| 0.5 * alpha * t * t);
+    assert!(
+        (out.inertia_comp_nm - j * alpha).abs() < 1e-3 * j * alpha,
+        "{} vs {}",
+        out.inertia_comp_nm,
+        j * alpha
+    );
+    let reversed = tick_ecu(&s, 0.0, 1500, |t| -0.5 * alpha * t * t);
+    assert!((reversed.inertia_comp_nm + out.inertia_comp_nm).abs() < 1e-12);
+}
+
+#[test]
+fn compensation_cannot_limit_cycle_at_zero_rack_friction() {
+    // With no friction to compensate, twice the default compensation on a held and on a
+    // weaving wheel must settle: the compensations follow the driver's steering, not the rack.
+    let mut s = frictionless(sedan());
+    s.ecu.friction_compensation.gain = 2.0;
+    s.ecu.inertia_compensation.gain = 2.0;
+    let model = Model::new(&s, None).expect("model");
+    let trace =
+        simulate(&model, &RunSpec::at_speed(100.0), &mut Hold::new(20.0, 6.0)).expect("stable");
+    let swt = col(&trace, "swt_nm");
+    let tail = &swt[swt.len() - 1000..];
+    let (lo, hi) = tail
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(*v), b.max(*v)));
+    assert!(
+        hi - lo < 0.01,
+        "held: SWT spread {:.4} N m in the last second",
+        hi - lo
+    );
+
+    let trace = simulate(&model, &RunSpec::at_speed(100.0), &mut weave(10.0)).expect("runs");
+    let t = col(&trace, "t_s");
+    let swt = col(&trace, "swt_nm");
+    let start = t.iter().position(|&x| x >= 6.0).expect("long enough");
+    let end = t.iter().position(|&x| x >= 21.0).unwrap_or(t.len());
+    let per_cycle =
+        epas_tuner::metrics::smoothness::extrema_per_cycle(&t[start..end], &swt[start..end], 0.2)
+            .expect("checkable")
+            .per_cycle;
+    assert!(
+        per_cycle <= 2.5,
+        "weave at zero friction: {per_cycle} extrema per cycle"
+    );
 }
 
 #[test]

@@ -47,6 +47,30 @@ pub struct CaseInfo {
     group_index: usize,
 }
 
+impl CaseInfo {
+    /// A case built by hand rather than expanded from a plan, e.g. to run the metric extraction
+    /// on traces recorded elsewhere. It belongs to no plan group, so [`run_plan`] (which only
+    /// runs the cases it expands itself) never sees it.
+    pub fn new(
+        id: &str,
+        group: &str,
+        kind: ManoeuvreKind,
+        speed_kph: f64,
+        sign: f64,
+        multiplier: Option<f64>,
+    ) -> Self {
+        Self {
+            id: id.to_string(),
+            group: group.to_string(),
+            kind,
+            speed_kph,
+            sign,
+            multiplier,
+            group_index: usize::MAX,
+        }
+    }
+}
+
 /// What running one case produced.
 #[derive(Debug, Clone)]
 pub struct CaseRun {

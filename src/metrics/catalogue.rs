@@ -230,7 +230,8 @@ pub type Extracted = (&'static str, BlockResult<f64>);
 /// On-centre validity ceiling (A8).
 pub const OC_MAX_AY_G: f64 = 0.35;
 
-fn channel<'a>(trace: &'a Trace, name: &str) -> BlockResult<&'a [f64]> {
+/// A channel of `trace`, or a refusal naming it.
+pub(crate) fn channel<'a>(trace: &'a Trace, name: &str) -> BlockResult<&'a [f64]> {
     trace
         .get(name)
         .ok_or_else(|| Refusal::new(format!("the trace has no `{name}` channel")))
@@ -248,6 +249,25 @@ pub struct WeaveWindow {
     pub freq_hz: f64,
 }
 
+/// Cycles dropped after the first accepted SWA crossing of a weave: the fade-in ends there, so
+/// the next cycle still carries its transient.
+pub const WEAVE_DISCARD_CYCLES: usize = 1;
+/// Fewest whole weave cycles the on-centre metrics accept (A8).
+pub const WEAVE_MIN_CYCLES: usize = 4;
+
+/// A1 on a weave: the integer-cycle window of the SWA, the steady cycles after the first. The
+/// on-centre metrics and the loop-smoothness check both read this window, so they judge the
+/// same cycles.
+pub fn weave_cycle_window(trace: &Trace, freq_hz: f64) -> BlockResult<super::Window> {
+    cycle_window(
+        channel(trace, ch::T_S)?,
+        channel(trace, ch::SWA_DEG)?,
+        freq_hz,
+        WEAVE_DISCARD_CYCLES,
+        WEAVE_MIN_CYCLES,
+    )
+}
+
 /// A1 + A8 on a weave: window, speed band, ay ceiling and (if given) the target ay band.
 pub fn weave_window(
     trace: &Trace,
@@ -255,9 +275,7 @@ pub fn weave_window(
     speed_kph: Option<f64>,
     target_ay_g: Option<f64>,
 ) -> BlockResult<WeaveWindow> {
-    let t = channel(trace, ch::T_S)?;
-    let swa = channel(trace, ch::SWA_DEG)?;
-    let w = cycle_window(t, swa, freq_hz, 1, 4)?;
+    let w = weave_cycle_window(trace, freq_hz)?;
     let cut =
         |name: &str| -> BlockResult<Vec<f64>> { Ok(w.slice(channel(trace, name)?)?.to_vec()) };
     let speed = cut(ch::SPEED_KPH)?;

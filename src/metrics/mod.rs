@@ -14,7 +14,9 @@
 //! | Butterworth, `filtfilt`, moving average | [`filter`] |
 //! | FMVSS 126 S7.11 post-processing | [`fmvss`] |
 //! | SWD steering profile generator | [`swd_profile`] |
+//! | loop-smoothness checks (MODEL.md §6.3b) | [`smoothness`] |
 //! | A8 refusals and input checks | [`refusal`] |
+//! | realism ranges of §5.4 and the count inside them | [`realism`] |
 
 pub mod catalogue;
 pub mod filter;
@@ -23,7 +25,9 @@ pub mod freq;
 pub mod harmonic;
 pub mod loops;
 pub mod ramp;
+pub mod realism;
 pub mod refusal;
+pub mod smoothness;
 pub mod swd_profile;
 
 pub use filter::{Biquad, Butterworth, central_diff, moving_average_centered};
@@ -42,4 +46,9 @@ pub use ramp::{
     value_at_time,
 };
 pub use refusal::{BlockResult, Refusal, sample_interval_s};
+pub use smoothness::{
+    Check, CheckFigure, ExtremaCount, Residual, Smoothness, SmoothnessSpec, Status, check_case,
+    extrema_per_cycle, extrema_per_cycle_in, harmonic_residual, lowpass_residual,
+    lowpass_residual_in, peak_prominences, prominent_extrema,
+};
 pub use swd_profile::{SteerDirection, SwdTiming, swd_profile, swd_time_to_level_s, swd_timing};
