@@ -12,6 +12,7 @@ use epas_tuner::evaluation::{
 };
 use epas_tuner::manoeuvre::inputs::{Hold, Ramp, Weave};
 use epas_tuner::manoeuvre::plan::{expand, run_plan};
+use epas_tuner::metrics::realism::RealismReport;
 use epas_tuner::metrics::catalogue::{
     SwdRun, ramp_metrics, reference_angle_metric, swd_metrics, sweep_metrics, weave_metrics,
 };
@@ -321,6 +322,7 @@ fn evaluate_cmd(preset: Option<&Path>, json: bool, out: Option<&Path>) -> CliRes
         println!("{text}");
     } else {
         print_table(&eval.metrics);
+        println!("{}", realism_line(&eval.realism));
         print_cases(&eval);
         match eval.cost {
             Some(j) => println!("cost J = {j:.5} (seed eq. 4 over the weighted targets)"),
@@ -341,6 +343,50 @@ fn fmt_value(v: f64) -> String {
     }
 }
 
+/// A target as text: `a .. b`, or `≤ b` / `≥ a` for a one-sided one (never ±inf).
+fn fmt_target(min: f64, max: f64) -> String {
+    match (min.is_finite(), max.is_finite()) {
+        (true, true) => format!("{} .. {}", fmt_value(min), fmt_value(max)),
+        (false, true) => format!("≤ {}", fmt_value(max)),
+        (true, false) => format!("≥ {}", fmt_value(min)),
+        (false, false) => "any".to_string(),
+    }
+}
+
+/// `realism: 28/30 inside (outside: T6 0.4820 N·m/deg [0.10, 0.35], …; refused: E1)`.
+fn realism_line(r: &RealismReport) -> String {
+    let mut notes = Vec::new();
+    if !r.outside.is_empty() {
+        let list: Vec<String> = r
+            .outside
+            .iter()
+            .map(|o| {
+                format!(
+                    "{} {} {} [{}, {}]",
+                    o.id,
+                    fmt_value(o.value),
+                    o.unit,
+                    o.min,
+                    o.max
+                )
+            })
+            .collect();
+        notes.push(format!("outside: {}", list.join(", ")));
+    }
+    if !r.refused.is_empty() {
+        notes.push(format!("refused: {}", r.refused.join(", ")));
+    }
+    let notes = if notes.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", notes.join("; "))
+    };
+    format!(
+        "realism: {}/{} inside{notes} (METRICS.md §5.4 ranges, not the targets)",
+        r.inside, r.counted
+    )
+}
+
 fn print_table(metrics: &[MetricResult]) {
     println!(
         "{:<4} {:<52} {:>10} {:<12} {:>21} {:<6}",
@@ -348,9 +394,9 @@ fn print_table(metrics: &[MetricResult]) {
     );
     for m in metrics {
         let value = m.value.map_or_else(|| "refused".to_string(), fmt_value);
-        let target = m.target.map_or_else(String::new, |t| {
-            format!("{} .. {}", fmt_value(t.min), fmt_value(t.max))
-        });
+        let target = m
+            .target
+            .map_or_else(String::new, |t| fmt_target(t.min, t.max));
         let within = match m.within {
             Some(true) => "yes",
             Some(false) => "NO",
@@ -673,8 +719,17 @@ fn optimise_cmd(preset: Option<&Path>, study: Option<&Path>, out: &Path, json: b
                 let best = record
                     .best_cost
                     .map_or_else(|| "-".to_string(), |c| format!("{c:.5}"));
+                let guard = if record.guard_lost.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        "  guard lost: {} (+{:.5})",
+                        record.guard_lost.join(", "),
+                        record.guard_penalty
+                    )
+                };
                 format!(
-                    "step {:<10} iter {:>3}  x [{}]  cost {cost}  best {best}",
+                    "step {:<10} iter {:>3}  x [{}]  cost {cost}  best {best}{guard}",
                     record.step,
                     record.iteration,
                     x.join(", ")
@@ -727,7 +782,9 @@ fn optimise_cmd(preset: Option<&Path>, study: Option<&Path>, out: &Path, json: b
             let v = m.value.map_or("refused".into(), |v| format!("{v:.4}"));
             let range = match (m.target_min, m.target_max) {
                 (Some(a), Some(b)) => format!("[{a}, {b}]"),
-                _ => "-".into(),
+                (None, Some(b)) => format!("≤ {b}"),
+                (Some(a), None) => format!("≥ {a}"),
+                (None, None) => "-".into(),
             };
             let within = match m.within {
                 Some(true) => "within",
@@ -739,6 +796,24 @@ fn optimise_cmd(preset: Option<&Path>, study: Option<&Path>, out: &Path, json: b
                 .map_or(String::new(), |d| format!("{d:+.2} % from the middle"));
             println!("    {:<4} {v:>10} {range:<14} {within:<8} {dev}", m.id);
         }
+    }
+    let g = &result.guard;
+    if g.enabled {
+        let ids: Vec<&str> = g.metrics.iter().map(|m| m.id.as_str()).collect();
+        println!(
+            "guard: {} metrics kept within their targets ({}); not guarded (outside or refused at the start): {}; {} candidates rejected, {} guard evaluations",
+            ids.len(),
+            ids.join(", "),
+            if g.outside_at_start.is_empty() {
+                "none".to_string()
+            } else {
+                g.outside_at_start.join(", ")
+            },
+            g.rejected,
+            g.evaluations
+        );
+    } else {
+        println!("guard: off");
     }
     if !result.weights.is_empty() {
         let w: Vec<String> = result

@@ -15,6 +15,7 @@ use crate::metrics::catalogue::{
     CATALOGUE, Extracted, SwdRun, gain_linearity, ramp_metrics, swd_metrics, sweep_metrics,
     weave_metrics,
 };
+use crate::metrics::realism::{RealismReport, realism_report};
 use crate::metrics::refusal::Refusal;
 use crate::setup::{CaseGroup, Setup, Target};
 use crate::sim::Trace;
@@ -34,11 +35,23 @@ pub struct MetricResult {
     pub within: Option<bool>,
 }
 
-/// A target range as reported.
+/// A target range as reported. An open side is ±∞ here (so `min <= v && v <= max` is the
+/// range test) and `null` in JSON, e.g. `{"min": null, "max": 35.0}` for E2 ≤ 35 %.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct TargetRange {
+    #[serde(serialize_with = "open_as_null")]
     pub min: f64,
+    #[serde(serialize_with = "open_as_null")]
     pub max: f64,
+}
+
+/// Writes an open (infinite) bound as `null`: JSON has no infinities.
+fn open_as_null<S: serde::Serializer>(bound: &f64, s: S) -> Result<S::Ok, S::Error> {
+    if bound.is_finite() {
+        s.serialize_some(bound)
+    } else {
+        s.serialize_none()
+    }
 }
 
 impl From<&Target> for TargetRange {
@@ -71,6 +84,8 @@ pub struct Evaluation {
     pub cost: Option<f64>,
     pub metrics: Vec<MetricResult>,
     pub cases: Vec<CaseOutcome>,
+    /// The metrics against the fixed realism ranges of METRICS.md §5.4 (not the targets).
+    pub realism: RealismReport,
     pub timing: Timing,
 }
 
@@ -178,6 +193,7 @@ pub fn evaluate(
     Ok(Evaluation {
         preset: setup.name.clone(),
         cost,
+        realism: realism_report(&metrics),
         metrics,
         cases,
         timing: Timing {
@@ -397,7 +413,7 @@ pub fn report_metrics(
                 refused,
                 target: target.map(TargetRange::from),
                 within: match (value, target) {
-                    (Some(v), Some(t)) => Some(v >= t.min && v <= t.max),
+                    (Some(v), Some(t)) => Some(t.contains(v)),
                     _ => None,
                 },
             }
@@ -407,7 +423,8 @@ pub fn report_metrics(
 
 /// Seed eq. 4: J = √((1/n) Σ ω_i ((M_a − M_d)/M_a)²) over the metrics with a target and a
 /// positive weight, M_d the middle of the target range. `None` when a weighted metric has no
-/// value (a refused metric is infeasible, never zero).
+/// value (a refused metric is infeasible, never zero) or a one-sided target (no middle;
+/// validation rejects a weighted one, so this only meets unvalidated setups).
 pub fn cost_j(metrics: &[MetricResult], targets: &BTreeMap<String, Target>) -> Option<f64> {
     let mut sum = 0.0;
     let mut n = 0usize;
@@ -422,7 +439,7 @@ pub fn cost_j(metrics: &[MetricResult], targets: &BTreeMap<String, Target>) -> O
         if actual.abs() < 1e-12 {
             return None;
         }
-        let desired = 0.5 * (t.min + t.max);
+        let desired = t.middle()?;
         sum += t.weight * ((actual - desired) / actual).powi(2);
         n += 1;
     }

@@ -15,6 +15,7 @@
 //! | FMVSS 126 S7.11 post-processing | [`fmvss`] |
 //! | SWD steering profile generator | [`swd_profile`] |
 //! | A8 refusals and input checks | [`refusal`] |
+//! | realism ranges of §5.4 and the count inside them | [`realism`] |
 
 pub mod catalogue;
 pub mod filter;
@@ -23,6 +24,7 @@ pub mod freq;
 pub mod harmonic;
 pub mod loops;
 pub mod ramp;
+pub mod realism;
 pub mod refusal;
 pub mod swd_profile;
 

@@ -2,6 +2,11 @@
 //! and the seed's three-step process (single metric → weights by eq. 7 → multiple metrics by
 //! eq. 8 → global, the next parameter). A study is data (JSON); its result is the tuned setup
 //! plus the full iteration history.
+//!
+//! Every study guards by default ("tuning that does no harm"): each metric with a target that
+//! is within it at the start, other than the study's own metrics, must still be within it at
+//! the study's best point. See [`GuardSpec`] for how this is checked without running the
+//! whole plan at every evaluation.
 
 use serde::{Deserialize, Serialize};
 
@@ -10,7 +15,8 @@ use super::space::{
     PAPER_BST_CURVE, ParamSpec, active_damping_space, apply, paper_bst_space, start_point,
 };
 use crate::evaluation::{
-    Cancel, EvalError, EvalOptions, Evaluation, Progress, evaluate, groups_for_metrics,
+    Cancel, EvalError, EvalOptions, Evaluation, Progress, evaluate, groups_for_metric,
+    groups_for_metrics,
 };
 
 /// The evaluation a study or sensitivity run calls: [`crate::evaluation::evaluate`] by default,
@@ -19,8 +25,8 @@ pub type Evaluator<'a> = &'a (
         dyn Fn(&Setup, &EvalOptions, &(dyn Fn(Progress) + Sync)) -> Result<Evaluation, EvalError>
             + Sync
     );
-use crate::setup::Setup;
 use crate::setup::load::SetupError;
+use crate::setup::{Setup, Target};
 
 /// One metric of a cost function with its weight ω.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -35,6 +41,40 @@ fn one() -> f64 {
     1.0
 }
 
+/// Guard metrics: the study may not push a metric out of its target that was within it at the
+/// start. In JSON `"guard": {"enabled": true}`; absent = enabled, so older study files get it.
+///
+/// The guard set is fixed once per study: the start setup is evaluated on the whole plan, and
+/// every metric with a target (the preset's `targets`) that is within it there is guarded,
+/// except the study's own metrics. The study's evaluations run only the case groups of its own
+/// metrics, so guards read from those groups are checked on every candidate for free. The
+/// others are checked lazily: only a candidate whose cost would become the step's new best is
+/// re-evaluated on the missing groups. A candidate that loses a guard (outside its target, or
+/// refused) is told to EGO as J + Σ e over the lost guards (e the normalised excursion of
+/// METRICS.md §7, [`Target::excursion`]; 1.0 for a refused one) and never becomes the best, so
+/// a step's best is always guard-feasible. These checks are extra evaluations outside the
+/// budget; the eq. 7 finite differences are not guarded.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GuardSpec {
+    #[serde(default = "enabled")]
+    pub enabled: bool,
+}
+
+impl Default for GuardSpec {
+    fn default() -> Self {
+        Self { enabled: true }
+    }
+}
+
+fn enabled() -> bool {
+    true
+}
+
+/// The penalty of a guard metric that was refused: a refusal is infeasible, never zero
+/// (METRICS.md §7), and 1.0 is an excursion of a whole range width.
+pub const REFUSED_GUARD_PENALTY: f64 = 1.0;
+
 /// One EGO optimisation: parameters, weighted metrics, evaluation budget.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -43,10 +83,13 @@ pub struct OptimisationSpec {
     pub name: String,
     pub params: Vec<ParamSpec>,
     pub metrics: Vec<MetricWeight>,
-    /// Evaluations in all, initial design included.
+    /// Evaluations in all, initial design included (guard checks come on top).
     pub budget: usize,
     #[serde(default)]
     pub seed: u64,
+    /// Guard metrics (default: on).
+    #[serde(default)]
+    pub guard: GuardSpec,
 }
 
 /// The seed's three-step process.
@@ -68,6 +111,9 @@ pub struct ThreeStepSpec {
     pub budget_global: usize,
     #[serde(default)]
     pub seed: u64,
+    /// Guard metrics over all steps (default: on); the guard set excludes all of `metrics`.
+    #[serde(default)]
+    pub guard: GuardSpec,
 }
 
 impl ThreeStepSpec {
@@ -83,6 +129,7 @@ impl ThreeStepSpec {
             budget_multi: 30,
             budget_global: 12,
             seed: 1,
+            guard: GuardSpec::default(),
         }
     }
 }
@@ -104,6 +151,8 @@ pub enum StudyError {
     Param(#[from] SetupError),
     #[error("optimiser: {0}")]
     Ego(#[from] EgoError),
+    #[error("guard metrics: {0}")]
+    Guard(String),
     #[error("study cancelled")]
     Cancelled,
 }
@@ -114,9 +163,19 @@ pub struct IterationRecord {
     pub step: String,
     pub iteration: usize,
     pub x: Vec<f64>,
-    /// `None` when the evaluation failed or a metric was refused (told as a failure).
+    /// The cost told to EGO: J, plus `guard_penalty` when a guard was lost. `None` when the
+    /// evaluation failed or a metric was refused (told as a failure).
     pub cost: Option<f64>,
+    /// The best guard-feasible J of the step so far.
     pub best_cost: Option<f64>,
+    /// Guard metrics this point lost (outside their target or refused); such a point is
+    /// never the best.
+    pub guard_lost: Vec<String>,
+    /// Σ e over `guard_lost` (1.0 per refused guard), included in `cost`; 0 when none was lost.
+    pub guard_penalty: f64,
+    /// True when the point was re-evaluated on the guard metrics' other case groups (it would
+    /// have become the best).
+    pub guard_checked: bool,
     /// The study metrics at this point (`None` = refused).
     pub metrics: Vec<(String, Option<f64>)>,
     /// Surrogate correlation parameters after this point.
@@ -163,6 +222,8 @@ pub struct StepResult {
     pub best_cost: Option<f64>,
     /// Metric values at the best point, with their deviation from the target middle [%].
     pub best_metrics: Vec<MetricOutcome>,
+    /// Candidates of this step that lost a guard.
+    pub guard_rejected: usize,
 }
 
 /// A metric at a step's optimum, against its target.
@@ -173,8 +234,32 @@ pub struct MetricOutcome {
     pub target_min: Option<f64>,
     pub target_max: Option<f64>,
     pub within: Option<bool>,
-    /// (value − middle) / middle · 100.
+    /// (value − middle) / middle · 100; `None` for a one-sided target (it has no middle).
     pub deviation_pct: Option<f64>,
+}
+
+/// A guarded metric: within its target at the start of the study.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GuardMetric {
+    pub id: String,
+    pub start_value: f64,
+    /// `None` = that side is open.
+    pub target_min: Option<f64>,
+    pub target_max: Option<f64>,
+}
+
+/// The guard metrics of a study and what guarding them cost.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GuardReport {
+    pub enabled: bool,
+    /// Within their target at the start and not a study metric, in catalogue order.
+    pub metrics: Vec<GuardMetric>,
+    /// Metrics with a target that were outside it or refused at the start: not guarded.
+    pub outside_at_start: Vec<String>,
+    /// Extra evaluations: the start setup on the whole plan and the re-checks of candidates.
+    pub evaluations: usize,
+    /// Candidates (all steps) told with a penalty because they lost a guard.
+    pub rejected: usize,
 }
 
 /// The whole result: the tuned setup, every step, the eq. 7 weights and the history.
@@ -186,7 +271,9 @@ pub struct StudyResult {
     pub history: Vec<IterationRecord>,
     /// True when the study was stopped before its budget was spent.
     pub stopped: bool,
+    /// All evaluations: the budgets, the eq. 7 differences and the guard evaluations.
     pub evaluations: usize,
+    pub guard: GuardReport,
 }
 
 /// Shared run state of a study.
@@ -198,10 +285,13 @@ struct Runner<'a> {
     history: Vec<IterationRecord>,
     evaluations: usize,
     stopped: bool,
+    /// Guarded metrics with their targets (empty when the guard is off).
+    guards: Vec<(String, Target)>,
+    guard: GuardReport,
 }
 
-/// Seed eq. 4 over `metrics`, M_d the middle of each target range; `None` when a metric is
-/// refused, has no target, or is zero.
+/// Seed eq. 4 over `metrics`, M_d the middle of each target range; an error when a metric is
+/// refused, has no two-sided target, or is zero.
 pub fn weighted_cost(
     eval: &Evaluation,
     setup: &Setup,
@@ -224,17 +314,24 @@ pub fn weighted_cost(
                 m.refused.clone().unwrap_or_default()
             ));
         };
-        let t = setup
-            .targets
-            .get(&mw.id)
-            .ok_or_else(|| format!("{} has no target in the preset", mw.id))?;
+        let desired = target_middle(setup, &mw.id)?;
         if actual.abs() < 1e-12 {
             return Err(format!("{} is zero; eq. 4 divides by it", mw.id));
         }
-        let desired = 0.5 * (t.min + t.max);
         sum += mw.weight * ((actual - desired) / actual).powi(2);
     }
     Ok((sum / metrics.len() as f64).sqrt())
+}
+
+/// M_d of eq. 4 for metric `id`: the middle of its target, which must have both bounds.
+fn target_middle(setup: &Setup, id: &str) -> Result<f64, String> {
+    let t = setup
+        .targets
+        .get(id)
+        .ok_or_else(|| format!("{id} has no target in the preset"))?;
+    t.middle().ok_or_else(|| {
+        format!("{id}'s target is one-sided; eq. 4 needs the middle of a two-sided range")
+    })
 }
 
 fn outcome(eval: Option<&Evaluation>, setup: &Setup, id: &str) -> MetricOutcome {
@@ -242,15 +339,42 @@ fn outcome(eval: Option<&Evaluation>, setup: &Setup, id: &str) -> MetricOutcome 
         .and_then(|e| e.metrics.iter().find(|m| m.id == id))
         .and_then(|m| m.value);
     let t = setup.targets.get(id);
-    let mid = t.map(|t| 0.5 * (t.min + t.max));
+    let mid = t.and_then(Target::middle);
     MetricOutcome {
         id: id.to_string(),
         value,
-        target_min: t.map(|t| t.min),
-        target_max: t.map(|t| t.max),
-        within: value.zip(t).map(|(v, t)| v >= t.min && v <= t.max),
+        target_min: t.and_then(Target::lower),
+        target_max: t.and_then(Target::upper),
+        within: value.zip(t).map(|(v, t)| t.contains(v)),
         deviation_pct: value.zip(mid).map(|(v, m)| (v - m) / m * 100.0),
     }
+}
+
+/// The guards `eval` shows lost, with their penalty: Σ e for those outside their target,
+/// [`REFUSED_GUARD_PENALTY`] for each refused (or absent) one.
+fn lost_guards<'g>(
+    guards: impl IntoIterator<Item = &'g (String, Target)>,
+    eval: Option<&Evaluation>,
+) -> (Vec<String>, f64) {
+    let mut lost = Vec::new();
+    let mut penalty = 0.0;
+    for (id, target) in guards {
+        let value = eval
+            .and_then(|e| e.metrics.iter().find(|m| &m.id == id))
+            .and_then(|m| m.value);
+        match value {
+            Some(v) if target.contains(v) => {}
+            Some(v) => {
+                lost.push(id.clone());
+                penalty += target.excursion(v);
+            }
+            None => {
+                lost.push(id.clone());
+                penalty += REFUSED_GUARD_PENALTY;
+            }
+        }
+    }
+    (lost, penalty)
 }
 
 impl Runner<'_> {
@@ -266,6 +390,62 @@ impl Runner<'_> {
     fn evaluate(&mut self, setup: &Setup, metric_ids: &[String]) -> Result<Evaluation, String> {
         self.evaluations += 1;
         (self.evaluator)(setup, &self.options_for(metric_ids), &|_| {}).map_err(|e| e.to_string())
+    }
+
+    /// A guard evaluation of `setup`: on `groups`, or the whole plan for `None`.
+    fn evaluate_for_guards(
+        &mut self,
+        setup: &Setup,
+        groups: Option<Vec<String>>,
+    ) -> Result<Evaluation, EvalError> {
+        self.evaluations += 1;
+        self.guard.evaluations += 1;
+        let options = EvalOptions {
+            only_groups: groups,
+            cancel: self.cancel.clone(),
+            ..self.base_options.clone()
+        };
+        (self.evaluator)(setup, &options, &|_| {})
+    }
+
+    /// Fixes the guard set: the start setup on the whole plan; every metric with a target that
+    /// is within it there, other than `study_metrics`.
+    fn init_guards(&mut self, setup: &Setup, study_metrics: &[String]) -> Result<(), StudyError> {
+        self.guard.enabled = true;
+        let start = match self.evaluate_for_guards(setup, None) {
+            Ok(e) => e,
+            Err(EvalError::Cancelled) => {
+                // The steps see the flag and return at once.
+                self.stopped = true;
+                return Ok(());
+            }
+            Err(e) => {
+                return Err(StudyError::Guard(format!(
+                    "the start setup could not be evaluated: {e}"
+                )));
+            }
+        };
+        for m in &start.metrics {
+            let Some(target) = setup.targets.get(&m.id) else {
+                continue;
+            };
+            if study_metrics.contains(&m.id) {
+                continue;
+            }
+            match m.value {
+                Some(v) if target.contains(v) => {
+                    self.guards.push((m.id.clone(), target.clone()));
+                    self.guard.metrics.push(GuardMetric {
+                        id: m.id.clone(),
+                        start_value: v,
+                        target_min: target.lower(),
+                        target_max: target.upper(),
+                    });
+                }
+                _ => self.guard.outside_at_start.push(m.id.clone()),
+            }
+        }
+        Ok(())
     }
 
     /// One EGO optimisation from `setup`; returns the step result and the setup at its best.
@@ -288,11 +468,36 @@ impl Runner<'_> {
                 "{step}: the budget is 0 evaluations"
             )));
         }
+        for m in metrics {
+            target_middle(setup, &m.id).map_err(|why| StudyError::Invalid(format!("{step}: {why}")))?;
+        }
         let ids: Vec<String> = metrics.iter().map(|m| m.id.clone()).collect();
         let start = start_point(setup, params)?;
+        // Guards read from the groups this step runs anyway are checked on every candidate;
+        // the rest only on a would-be best, on the groups they need beyond the step's own.
+        let step_groups = groups_for_metrics(&ids);
+        let (free_guards, checked_guards): (Vec<(String, Target)>, Vec<_>) =
+            self.guards.iter().cloned().partition(|(id, _)| {
+                groups_for_metric(id)
+                    .iter()
+                    .all(|g| step_groups.contains(g))
+            });
+        let guard_groups: Vec<String> = groups_for_metrics(
+            &checked_guards
+                .iter()
+                .map(|(id, _)| id.as_str())
+                .collect::<Vec<_>>(),
+        )
+        .into_iter()
+        .filter(|g| !step_groups.contains(g))
+        .collect();
+        // The step's start point is guard-feasible by construction when it is the step's start
+        // setup itself (the study start, or a previous step's feasible best): no re-check.
+        let start_is_setup = apply(setup, params, &start).is_ok_and(|s| s == *setup);
+        let mut guard_rejected = 0usize;
         let mut config = EgoConfig::new(params.iter().map(|p| (p.min, p.max)).collect(), seed);
         config.initial_design = InitialDesign::StartPlusLhs {
-            start: Some(start),
+            start: Some(start.clone()),
             n: 2 * params.len() + 1,
         };
         config.max_evaluations = Some(budget);
@@ -321,21 +526,46 @@ impl Runner<'_> {
             };
             let x = suggestion.x;
             let candidate = apply(setup, params, &x);
-            let evaluated = match candidate {
+            let evaluated = match &candidate {
                 Ok(s) => self
-                    .evaluate(&s, &ids)
+                    .evaluate(s, &ids)
                     .and_then(|e| weighted_cost(&e, setup, metrics).map(|c| (c, e))),
                 Err(e) => Err(e.to_string()),
             };
+            // Guards: free ones always, the others only where the point would be the new best.
+            let mut guard_lost = Vec::new();
+            let mut guard_penalty = 0.0;
+            let mut guard_checked = false;
+            if let (Ok((c, e)), Ok(s)) = (&evaluated, &candidate) {
+                (guard_lost, guard_penalty) = lost_guards(&free_guards, Some(e));
+                let would_be_best = best.as_ref().is_none_or(|(_, b, _)| c < b);
+                let known_feasible = start_is_setup && x == start;
+                if guard_lost.is_empty()
+                    && would_be_best
+                    && !checked_guards.is_empty()
+                    && !known_feasible
+                {
+                    guard_checked = true;
+                    // A failed re-check leaves every checked guard refused.
+                    let recheck = self.evaluate_for_guards(s, Some(guard_groups.clone())).ok();
+                    (guard_lost, guard_penalty) = lost_guards(&checked_guards, recheck.as_ref());
+                }
+            }
             if self.cancel.is_cancelled() {
                 self.stopped = true;
                 break;
             }
             let (report, cost, failure, eval) = match evaluated {
-                Ok((c, e)) => (ego.tell(&x, c)?, Some(c), None, Some(e)),
+                Ok((c, e)) => {
+                    let told = c + guard_penalty;
+                    (ego.tell(&x, told)?, Some(told), None, Some(e))
+                }
                 Err(why) => (ego.tell_failed(&x)?, None, Some(why), None),
             };
-            if let (Some(c), Some(e)) = (cost, &eval)
+            if !guard_lost.is_empty() {
+                guard_rejected += 1;
+                self.guard.rejected += 1;
+            } else if let (Some(c), Some(e)) = (cost, &eval)
                 && best.as_ref().is_none_or(|(_, b, _)| c < *b)
             {
                 best = Some((x.clone(), c, e.clone()));
@@ -346,6 +576,9 @@ impl Runner<'_> {
                 x: x.clone(),
                 cost,
                 best_cost: best.as_ref().map(|(_, c, _)| *c),
+                guard_lost,
+                guard_penalty,
+                guard_checked,
                 metrics: ids
                     .iter()
                     .map(|id| {
@@ -384,6 +617,7 @@ impl Runner<'_> {
                 .collect(),
             best_x,
             best_cost,
+            guard_rejected,
         };
         Ok((result, tuned))
     }
@@ -439,7 +673,22 @@ pub fn run_study_with(
         history: Vec::new(),
         evaluations: 0,
         stopped: false,
+        guards: Vec::new(),
+        guard: GuardReport {
+            enabled: false,
+            metrics: Vec::new(),
+            outside_at_start: Vec::new(),
+            evaluations: 0,
+            rejected: 0,
+        },
     };
+    let (guard, study_metrics): (&GuardSpec, Vec<String>) = match spec {
+        StudySpec::Optimisation(o) => (&o.guard, o.metrics.iter().map(|m| m.id.clone()).collect()),
+        StudySpec::ThreeStep(t) => (&t.guard, t.metrics.clone()),
+    };
+    if guard.enabled {
+        runner.init_guards(setup, &study_metrics)?;
+    }
     match spec {
         StudySpec::Optimisation(o) => {
             let (step, tuned) = runner.optimise(
@@ -461,6 +710,7 @@ pub fn run_study_with(
                 history: runner.history,
                 stopped: runner.stopped,
                 evaluations: runner.evaluations,
+                guard: runner.guard,
             })
         }
         StudySpec::ThreeStep(t) => three_step(&mut runner, setup, t),
@@ -567,5 +817,6 @@ fn finish(
         history: std::mem::take(&mut runner.history),
         stopped: runner.stopped,
         evaluations: runner.evaluations,
+        guard: runner.guard.clone(),
     })
 }

@@ -60,14 +60,115 @@ impl Default for MetricOptions {
 }
 
 /// A desired range for one metric; the cost (seed eq. 4) uses its middle as M_d.
+///
+/// Either bound may be open: the FMVSS 126 limits are one-sided (E2 ≤ 35 %, E4 ≥ 1.83 m). In
+/// JSON an open bound is omitted or `null`; in memory it is −∞ / +∞, so `min <= v && v <= max`
+/// still is the range test, and it is written back as absent (JSON has no infinities).
+/// Validation requires at least one bound, and both for a weighted target (eq. 4 needs the
+/// middle of the range).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Target {
+    /// Lower bound; `f64::NEG_INFINITY` = unbounded below.
+    #[serde(
+        default = "unbounded_below",
+        deserialize_with = "lower_bound",
+        skip_serializing_if = "is_open"
+    )]
     pub min: f64,
+    /// Upper bound; `f64::INFINITY` = unbounded above.
+    #[serde(
+        default = "unbounded_above",
+        deserialize_with = "upper_bound",
+        skip_serializing_if = "is_open"
+    )]
     pub max: f64,
     /// Weight ω_i in the cost; 0 keeps the metric out of J but still reports within/outside.
     #[serde(default = "one")]
     pub weight: f64,
+}
+
+impl Target {
+    /// A two-sided range.
+    pub fn between(min: f64, max: f64, weight: f64) -> Self {
+        Self { min, max, weight }
+    }
+
+    /// A one-sided range `v ≤ max` (e.g. the FMVSS yaw-rate ratios).
+    pub fn at_most(max: f64, weight: f64) -> Self {
+        Self {
+            min: f64::NEG_INFINITY,
+            max,
+            weight,
+        }
+    }
+
+    /// A one-sided range `v ≥ min` (e.g. the FMVSS lateral displacement).
+    pub fn at_least(min: f64, weight: f64) -> Self {
+        Self {
+            min,
+            max: f64::INFINITY,
+            weight,
+        }
+    }
+
+    /// The lower bound, `None` when open.
+    pub fn lower(&self) -> Option<f64> {
+        self.min.is_finite().then_some(self.min)
+    }
+
+    /// The upper bound, `None` when open.
+    pub fn upper(&self) -> Option<f64> {
+        self.max.is_finite().then_some(self.max)
+    }
+
+    /// M_d of eq. 4, the middle of the range; `None` when a side is open.
+    pub fn middle(&self) -> Option<f64> {
+        Some(0.5 * (self.lower()? + self.upper()?))
+    }
+
+    /// True when `value` is inside the range (bounds included).
+    pub fn contains(&self, value: f64) -> bool {
+        value >= self.min && value <= self.max
+    }
+
+    /// The normalised excursion of METRICS.md §7, e = max(0, lo − m, m − hi)/(hi − lo); 0 inside.
+    /// A one-sided range has no width, so its excursion is taken relative to the bound's
+    /// magnitude (1 when the bound is 0): E4 = 1.65 m against ≥ 1.83 m gives 0.098.
+    pub fn excursion(&self, value: f64) -> f64 {
+        let beyond = (self.min - value).max(value - self.max).max(0.0);
+        if beyond == 0.0 {
+            return 0.0;
+        }
+        let scale = match (self.lower(), self.upper()) {
+            (Some(lo), Some(hi)) => hi - lo,
+            (Some(bound), None) | (None, Some(bound)) => bound.abs(),
+            (None, None) => 1.0,
+        };
+        beyond / if scale > 0.0 { scale } else { 1.0 }
+    }
+}
+
+fn unbounded_below() -> f64 {
+    f64::NEG_INFINITY
+}
+
+fn unbounded_above() -> f64 {
+    f64::INFINITY
+}
+
+fn is_open(bound: &f64) -> bool {
+    bound.is_infinite()
+}
+
+/// `min`: a number, or `null` for "unbounded below".
+fn lower_bound<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NEG_INFINITY))
+}
+
+/// `max`: a number, or `null` for "unbounded above".
+fn upper_bound<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
 }
 
 fn one() -> f64 {

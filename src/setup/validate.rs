@@ -43,17 +43,48 @@ pub fn validation_problems(setup: &Setup) -> Vec<Problem> {
         if id.trim().is_empty() {
             c.push(&p, "a non-empty metric id", format!("{id:?}"));
         }
-        if c.finite(&format!("{p}.min"), t.min) && c.finite(&format!("{p}.max"), t.max) {
-            c.require(
-                t.min < t.max,
-                &format!("{p}.max"),
-                format!("greater than min ({})", t.min),
-                t.max,
-            );
-        }
-        c.non_negative(&format!("{p}.weight"), t.weight);
+        check_target(&mut c, &p, t);
     }
     c.problems
+}
+
+/// A target: at least one bound (an open one is −∞/+∞), min < max, and both bounds when it is
+/// weighted, because eq. 4 measures the distance from the middle of the range.
+fn check_target(c: &mut Checker, p: &str, t: &Target) {
+    let (min_path, max_path) = (format!("{p}.min"), format!("{p}.max"));
+    // JSON cannot write ±∞, so an infinity here is an open side; only the wrong one is an error.
+    let min_ok = c.require(
+        !t.min.is_nan() && t.min != f64::INFINITY,
+        &min_path,
+        "a finite number, or absent/null for no lower bound",
+        t.min,
+    );
+    let max_ok = c.require(
+        !t.max.is_nan() && t.max != f64::NEG_INFINITY,
+        &max_path,
+        "a finite number, or absent/null for no upper bound",
+        t.max,
+    );
+    if min_ok && max_ok {
+        match (t.lower(), t.upper()) {
+            (None, None) => c.push(p, "at least one of min and max", "neither"),
+            (Some(lo), Some(hi)) => {
+                c.require(lo < hi, &max_path, format!("greater than min ({lo})"), hi);
+            }
+            (None, Some(_)) if t.weight > 0.0 => c.push(
+                &min_path,
+                "a lower bound: a target with weight > 0 needs both (eq. 4 uses the middle)",
+                "none",
+            ),
+            (Some(_), None) if t.weight > 0.0 => c.push(
+                &max_path,
+                "an upper bound: a target with weight > 0 needs both (eq. 4 uses the middle)",
+                "none",
+            ),
+            _ => {}
+        }
+    }
+    c.non_negative(&format!("{p}.weight"), t.weight);
 }
 
 /// Collects problems; each check returns whether the value passed.
