@@ -12,10 +12,10 @@ use epas_tuner::evaluation::{
 };
 use epas_tuner::manoeuvre::inputs::{Hold, Ramp, Weave};
 use epas_tuner::manoeuvre::plan::{expand, run_plan};
-use epas_tuner::metrics::realism::RealismReport;
 use epas_tuner::metrics::catalogue::{
     SwdRun, ramp_metrics, reference_angle_metric, swd_metrics, sweep_metrics, weave_metrics,
 };
+use epas_tuner::metrics::realism::RealismReport;
 use epas_tuner::setup::Setup;
 use epas_tuner::setup::load::{default_setup, load_setup};
 use epas_tuner::sim::engine::{Model, RunSpec, SteerInput, simulate};

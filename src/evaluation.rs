@@ -473,3 +473,59 @@ pub fn groups_for_metrics<S: AsRef<str>>(ids: &[S]) -> Vec<String> {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn targets() -> BTreeMap<String, Target> {
+        BTreeMap::from([
+            ("T1".to_string(), Target::between(0.8, 1.0, 1.0)),
+            ("E2".to_string(), Target::at_most(35.0, 0.0)),
+            ("E4".to_string(), Target::at_least(1.83, 0.0)),
+        ])
+    }
+
+    fn extracted(t1: f64, e2: f64, e4: f64) -> BTreeMap<&'static str, Result<f64, Refusal>> {
+        BTreeMap::from([("T1", Ok(t1)), ("E2", Ok(e2)), ("E4", Ok(e4))])
+    }
+
+    #[test]
+    fn one_sided_targets_report_within_and_stay_out_of_j() {
+        let t = targets();
+        let metrics = report_metrics(&extracted(1.2, 700.0, 3.2), &t);
+        let within = |id: &str| metrics.iter().find(|m| m.id == id).and_then(|m| m.within);
+        assert_eq!(within("E2"), Some(false));
+        assert_eq!(within("E4"), Some(true));
+        // J over the weighted T1 alone: √(((1.2 − 0.9)/1.2)²) = 0.25.
+        let j = cost_j(&metrics, &t).expect("J");
+        assert!((j - 0.25).abs() < 1e-12, "{j}");
+        // A weighted one-sided target (rejected by validation) gives no J rather than a NaN.
+        let mut weighted = t.clone();
+        weighted.insert("E4".into(), Target::at_least(1.83, 1.0));
+        assert_eq!(cost_j(&metrics, &weighted), None);
+    }
+
+    #[test]
+    fn an_open_side_is_null_in_the_json() {
+        let metrics = report_metrics(&extracted(0.9, 12.0, 2.5), &targets());
+        let json = serde_json::to_value(&metrics).expect("serialises");
+        let target = |id: &str| {
+            json.as_array()
+                .and_then(|a| a.iter().find(|m| m["id"] == id))
+                .map(|m| m["target"].clone())
+        };
+        assert_eq!(
+            target("E2"),
+            Some(serde_json::json!({"min": null, "max": 35.0}))
+        );
+        assert_eq!(
+            target("E4"),
+            Some(serde_json::json!({"min": 1.83, "max": null}))
+        );
+        assert_eq!(
+            target("T1"),
+            Some(serde_json::json!({"min": 0.8, "max": 1.0}))
+        );
+    }
+}

@@ -50,7 +50,12 @@ pub const REALISM_RANGES: [RealismRange; 32] = [
         "§5.4: Norman 0.9, Higuchi & Sakai 1.6 N·m (51 cars); the card says 0.3–1.2",
     ),
     card("T2", 8.0, 25.0),
-    published("T3", 5.0, 15.0, "§5.4: unchanged; published 7.9 / 10.2 N·m/g"),
+    published(
+        "T3",
+        5.0,
+        15.0,
+        "§5.4: unchanged; published 7.9 / 10.2 N·m/g",
+    ),
     card("T4", 1.5, 3.0),
     card("T5", 0.01, 0.05),
     card("T6", 0.10, 0.35),
@@ -228,7 +233,11 @@ mod tests {
         let out: Vec<(&str, f64)> = r.outside.iter().map(|o| (o.id.as_str(), o.value)).collect();
         assert_eq!(out, vec![("T6", 0.48), ("R2", 1.7)]);
         assert_eq!(
-            (r.outside[0].min, r.outside[0].max, r.outside[0].unit.as_str()),
+            (
+                r.outside[0].min,
+                r.outside[0].max,
+                r.outside[0].unit.as_str()
+            ),
             (0.10, 0.35, "N·m/deg")
         );
         // The 25 counted metrics not in the list and the refused E4 are neither in nor out.

@@ -779,3 +779,116 @@ fn check_amplitude(c: &mut Checker, p: &str, a: &AmplitudeSpec) {
         a.tolerance,
     );
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::setup::load::{DEFAULT_PRESET_JSON, parse_setup};
+
+    /// The default preset with `targets.<id>` replaced by `target` (JSON).
+    fn with_target(id: &str, target: serde_json::Value) -> Result<Setup, SetupError> {
+        let mut tree: serde_json::Value =
+            serde_json::from_str(DEFAULT_PRESET_JSON).expect("the default preset is JSON");
+        tree["targets"][id] = target;
+        parse_setup(&tree.to_string(), "test")
+    }
+
+    fn problems(id: &str, target: serde_json::Value) -> Vec<(String, String)> {
+        match with_target(id, target) {
+            Ok(_) => Vec::new(),
+            Err(e) => e
+                .problems()
+                .iter()
+                .map(|p| (p.path.clone(), p.expected.clone()))
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn a_target_may_leave_one_side_open_by_omission_or_null() {
+        let s = with_target("E2", serde_json::json!({"max": 35, "weight": 0})).expect("valid");
+        let e2 = &s.targets["E2"];
+        assert_eq!((e2.min, e2.max), (f64::NEG_INFINITY, 35.0));
+        assert_eq!(
+            (e2.lower(), e2.upper(), e2.middle()),
+            (None, Some(35.0), None)
+        );
+        assert!(e2.contains(-1e9) && e2.contains(35.0) && !e2.contains(35.1));
+        let s = with_target(
+            "E4",
+            serde_json::json!({"min": 1.83, "max": null, "weight": 0}),
+        )
+        .expect("valid");
+        assert_eq!(s.targets["E4"].max, f64::INFINITY);
+        // The open side is written back as absent, and reads back the same.
+        let text = serde_json::to_string(&s.targets["E4"]).expect("serialises");
+        assert_eq!(text, r#"{"min":1.83,"weight":0.0}"#);
+        let back: Target = serde_json::from_str(&text).expect("parses");
+        assert_eq!(back, s.targets["E4"]);
+    }
+
+    #[test]
+    fn an_open_target_needs_one_bound_and_no_weight() {
+        assert_eq!(
+            problems("E4", serde_json::json!({"weight": 0})),
+            [(
+                "targets.E4".to_string(),
+                "at least one of min and max".to_string()
+            )]
+        );
+        let weighted = problems("E4", serde_json::json!({"min": 1.83}));
+        assert_eq!(weighted.len(), 1);
+        assert_eq!(weighted[0].0, "targets.E4.max");
+        assert!(
+            weighted[0].1.contains("weight > 0 needs both"),
+            "{weighted:?}"
+        );
+        let weighted = problems("E2", serde_json::json!({"max": 35, "weight": 2}));
+        assert_eq!(weighted[0].0, "targets.E2.min");
+        assert_eq!(
+            problems("T1", serde_json::json!({"min": 2.0, "max": 1.0})),
+            [(
+                "targets.T1.max".to_string(),
+                "greater than min (2)".to_string()
+            )]
+        );
+    }
+
+    #[test]
+    fn the_wrong_infinity_is_rejected() {
+        let mut s =
+            with_target("E4", serde_json::json!({"min": 1.83, "weight": 0})).expect("valid");
+        s.targets.insert(
+            "E4".into(),
+            Target::between(f64::INFINITY, f64::INFINITY, 0.0),
+        );
+        let paths: Vec<String> = validation_problems(&s)
+            .into_iter()
+            .map(|p| p.path)
+            .collect();
+        assert_eq!(paths, ["targets.E4.min"]);
+        s.targets.insert(
+            "E4".into(),
+            Target::between(f64::NAN, f64::NEG_INFINITY, 0.0),
+        );
+        let paths: Vec<String> = validation_problems(&s)
+            .into_iter()
+            .map(|p| p.path)
+            .collect();
+        assert_eq!(paths, ["targets.E4.min", "targets.E4.max"]);
+    }
+
+    #[test]
+    fn the_excursion_is_normalised_by_the_range_or_the_open_bound() {
+        let two_sided = Target::between(0.5, 2.0, 0.0);
+        assert_eq!(two_sided.excursion(1.0), 0.0);
+        assert!((two_sided.excursion(2.3) - 0.2).abs() < 1e-12);
+        assert!((two_sided.excursion(0.2) - 0.2).abs() < 1e-12);
+        let at_least = Target::at_least(1.83, 0.0);
+        assert!((at_least.excursion(1.65) - 0.18 / 1.83).abs() < 1e-12);
+        assert_eq!(at_least.excursion(9.0), 0.0);
+        let at_most = Target::at_most(35.0, 0.0);
+        assert!((at_most.excursion(70.0) - 1.0).abs() < 1e-12);
+        assert!((Target::at_most(0.0, 0.0).excursion(0.25) - 0.25).abs() < 1e-12);
+    }
+}
