@@ -7,7 +7,8 @@ use epas_tuner::evaluation::{EvalOptions, QUICK_GROUPS};
 use epas_tuner::optimise::sensitivity::{SensitivitySpec, run_sensitivity};
 use epas_tuner::optimise::space::{ParamSpec, paper_bst_space};
 use epas_tuner::optimise::study::{
-    MetricWeight, OptimisationSpec, StudyEvent, StudyResult, StudySpec, ThreeStepSpec, run_study,
+    GuardSpec, MetricWeight, OptimisationSpec, StudyEvent, StudyResult, StudySpec, ThreeStepSpec,
+    run_study,
 };
 use epas_tuner::setup::load::default_setup;
 
@@ -116,6 +117,7 @@ fn small_study() -> StudySpec {
         }],
         budget: 8,
         seed: 7,
+        guard: GuardSpec::default(),
     })
 }
 

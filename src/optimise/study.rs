@@ -168,8 +168,9 @@ pub struct IterationRecord {
     pub cost: Option<f64>,
     /// The best guard-feasible J of the step so far.
     pub best_cost: Option<f64>,
-    /// Guard metrics this point lost (outside their target or refused); such a point is
-    /// never the best.
+    /// Guard metrics this point was found to lose (outside their target or refused): those
+    /// read from the step's own case groups on every point, the others only when it was
+    /// re-checked. Such a point is never the best.
     pub guard_lost: Vec<String>,
     /// Σ e over `guard_lost` (1.0 per refused guard), included in `cost`; 0 when none was lost.
     pub guard_penalty: f64,
@@ -469,7 +470,8 @@ impl Runner<'_> {
             )));
         }
         for m in metrics {
-            target_middle(setup, &m.id).map_err(|why| StudyError::Invalid(format!("{step}: {why}")))?;
+            target_middle(setup, &m.id)
+                .map_err(|why| StudyError::Invalid(format!("{step}: {why}")))?;
         }
         let ids: Vec<String> = metrics.iter().map(|m| m.id.clone()).collect();
         let start = start_point(setup, params)?;
@@ -820,3 +822,6 @@ fn finish(
         guard: runner.guard.clone(),
     })
 }
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,365 @@
+//! Guard metrics on a 2-D toy with a known answer. The toy evaluator reads the active-damping
+//! gain d and the active-return gain r and reports, per case group it was asked to run:
+//!
+//! | metric | group | value | target | at the start (d = r = 0.2) |
+//! |---|---|---|---|---|
+//! | T1 (study) | OC-100-ay3 | 1 + d | 2…3 | outside |
+//! | T2 (study) | OC-100-ay3 | 1 + r | 1…2 | within, but a study metric |
+//! | T3 (guard, free) | OC-100-ay3 | 10 − 4r | 5…15 | within |
+//! | T9 (guard, re-checked) | RS-100 | 1 + d | 0.5…2 | within |
+//! | T10 | RS-100 | 0.5 + r | 2…3 | outside: never a guard |
+//! | R8 | FS-100-ay3 | refused | 0.03…0.1 | refused: never a guard |
+//! | E4 (one-sided guard) | SWD-L/R | 3 | ≥ 1.83 | within |
+//!
+//! J over T1, T2 (middles 2.5 and 1.5) is 0 at (d, r) = (1.5, 0.5), where T9 = 2.5 is out of
+//! its target. T9 ≤ 2 means d ≤ 1, so the guarded optimum is (1, 0.5) with
+//! J = √(½·((2 − 2.5)/2)²) = 0.1767767.
+
+use std::collections::BTreeMap;
+use std::sync::Mutex;
+
+use super::*;
+use crate::evaluation::{Timing, cost_j, report_metrics};
+use crate::metrics::realism::realism_report;
+use crate::metrics::refusal::Refusal;
+use crate::setup::load::default_setup;
+
+const GUARDED_OPTIMUM_J: f64 = 0.176_776_695_296_636_9;
+
+fn toy_setup() -> Setup {
+    let mut s = default_setup().expect("embedded preset");
+    s.ecu.active_damping.gain = 0.2;
+    s.ecu.active_return.gain = 0.2;
+    s.targets = BTreeMap::from([
+        ("T1".to_string(), Target::between(2.0, 3.0, 1.0)),
+        ("T2".to_string(), Target::between(1.0, 2.0, 1.0)),
+        ("T3".to_string(), Target::between(5.0, 15.0, 0.0)),
+        ("T9".to_string(), Target::between(0.5, 2.0, 0.0)),
+        ("T10".to_string(), Target::between(2.0, 3.0, 0.0)),
+        ("R8".to_string(), Target::between(0.03, 0.1, 0.0)),
+        ("E4".to_string(), Target::at_least(1.83, 0.0)),
+    ]);
+    s
+}
+
+fn toy_params() -> Vec<ParamSpec> {
+    vec![
+        ParamSpec::new("ecu.active_damping.gain", "d", 0.0, 2.0, None),
+        ParamSpec::new("ecu.active_return.gain", "r", 0.0, 2.0, None),
+    ]
+}
+
+/// The toy evaluator; `calls` records the groups of every call (`None` = whole plan).
+fn toy_evaluate(
+    calls: &Mutex<Vec<Option<Vec<String>>>>,
+    setup: &Setup,
+    options: &EvalOptions,
+) -> Result<Evaluation, EvalError> {
+    if let Ok(mut c) = calls.lock() {
+        c.push(options.only_groups.clone());
+    }
+    let d = setup.ecu.active_damping.gain;
+    let r = setup.ecu.active_return.gain;
+    let ran = |group: &str| {
+        options
+            .only_groups
+            .as_ref()
+            .is_none_or(|g| g.iter().any(|x| x == group))
+    };
+    let mut values: BTreeMap<&'static str, Result<f64, Refusal>> = BTreeMap::new();
+    if ran("OC-100-ay3") {
+        values.insert("T1", Ok(1.0 + d));
+        values.insert("T2", Ok(1.0 + r));
+        values.insert("T3", Ok(10.0 - 4.0 * r));
+    }
+    if ran("RS-100") {
+        values.insert("T9", Ok(1.0 + d));
+        values.insert("T10", Ok(0.5 + r));
+    }
+    if ran("FS-100-ay3") {
+        values.insert("R8", Err(Refusal::new("toy: no coherence")));
+    }
+    if ran("SWD-L") && ran("SWD-R") {
+        values.insert("E4", Ok(3.0));
+    }
+    let metrics = report_metrics(&values, &setup.targets);
+    Ok(Evaluation {
+        preset: "toy".into(),
+        cost: cost_j(&metrics, &setup.targets),
+        realism: realism_report(&metrics),
+        metrics,
+        cases: Vec::new(),
+        timing: Timing { wall_ms: 0.0 },
+    })
+}
+
+fn run_toy(guard: bool, budget: usize) -> (StudyResult, Vec<Option<Vec<String>>>) {
+    let calls = Mutex::new(Vec::new());
+    let evaluator =
+        |s: &Setup, o: &EvalOptions, _: &(dyn Fn(Progress) + Sync)| toy_evaluate(&calls, s, o);
+    let spec = StudySpec::Optimisation(OptimisationSpec {
+        name: "toy".into(),
+        params: toy_params(),
+        metrics: vec![
+            MetricWeight {
+                id: "T1".into(),
+                weight: 1.0,
+            },
+            MetricWeight {
+                id: "T2".into(),
+                weight: 1.0,
+            },
+        ],
+        budget,
+        seed: 3,
+        guard: GuardSpec { enabled: guard },
+    });
+    let result = run_study_with(
+        &evaluator,
+        &toy_setup(),
+        &spec,
+        &EvalOptions::default(),
+        &|_| {},
+    )
+    .expect("the toy study runs");
+    (result, calls.into_inner().unwrap_or_default())
+}
+
+/// T9 of a tuned setup, on the whole toy plan.
+fn tuned_t9(result: &StudyResult) -> f64 {
+    let calls = Mutex::new(Vec::new());
+    let e = toy_evaluate(&calls, &result.tuned, &EvalOptions::default()).expect("evaluates");
+    e.metrics
+        .iter()
+        .find(|m| m.id == "T9")
+        .and_then(|m| m.value)
+        .expect("T9")
+}
+
+fn guard_feasible(x: &[f64]) -> bool {
+    let (d, r) = (x[0], x[1]);
+    1.0 + d <= 2.0 && 10.0 - 4.0 * r >= 5.0
+}
+
+#[test]
+fn the_guard_set_is_what_was_within_at_the_start_minus_the_study_metrics() {
+    let (result, calls) = run_toy(true, 8);
+    let g = &result.guard;
+    assert!(g.enabled);
+    let ids: Vec<&str> = g.metrics.iter().map(|m| m.id.as_str()).collect();
+    assert_eq!(ids, ["T3", "T9", "E4"]);
+    // T10 was outside and R8 refused at the start; T1, T2 are the study's own metrics.
+    assert_eq!(g.outside_at_start, ["T10", "R8"]);
+    let e4 = &g.metrics[2];
+    assert_eq!(
+        (e4.start_value, e4.target_min, e4.target_max),
+        (3.0, Some(1.83), None)
+    );
+    let t3 = &g.metrics[0];
+    assert!((t3.start_value - 9.2).abs() < 1e-12);
+    // The guard set comes from one evaluation of the whole plan, the first call.
+    assert_eq!(calls[0], None);
+    assert_eq!(calls.iter().filter(|c| c.is_none()).count(), 1);
+    let json = serde_json::to_value(&result).expect("serialises");
+    assert_eq!(
+        json["guard"]["metrics"][2]["target_max"],
+        serde_json::Value::Null
+    );
+    assert!(json["history"][0]["guard_lost"].is_array());
+}
+
+#[test]
+fn the_guard_keeps_the_guard_metric_in_range_and_the_best_is_the_best_feasible() {
+    let (result, calls) = run_toy(true, 30);
+    let step = &result.steps[0];
+    let best = step.best_cost.expect("a feasible best");
+    // The tuned point keeps T9 within 0.5…2, so it cannot beat the guarded optimum …
+    let t9 = tuned_t9(&result);
+    assert!(t9 <= 2.0, "T9 = {t9}");
+    assert!(best >= GUARDED_OPTIMUM_J - 1e-12, "J = {best}");
+    // … but gets close to it in 30 evaluations: d near the guard's edge d = 1, r near 0.5.
+    assert!(best < 0.21, "J = {best}, x = {:?}", step.best_x);
+    assert!(
+        step.best_x[0] > 0.9 && step.best_x[0] <= 1.0,
+        "{:?}",
+        step.best_x
+    );
+    // The best is the lowest J of every guard-feasible point evaluated (the feasible ones are
+    // told J itself), and no point that lost a guard is ever the best.
+    let best_feasible = result
+        .history
+        .iter()
+        .filter(|h| guard_feasible(&h.x))
+        .filter_map(|h| h.cost)
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(best, best_feasible);
+    let rejected: Vec<&IterationRecord> = result
+        .history
+        .iter()
+        .filter(|h| !h.guard_lost.is_empty())
+        .collect();
+    assert!(!rejected.is_empty(), "the optimum pulls EGO past the guard");
+    assert_eq!(step.guard_rejected, rejected.len());
+    assert_eq!(result.guard.rejected, rejected.len());
+    for h in &rejected {
+        assert!(!guard_feasible(&h.x), "{h:?}");
+        // Told cost = J + Σ e over the guards seen lost: e = (5 − (10 − 4r))/(15 − 5) for the
+        // free T3; only when T3 holds is T9 re-checked, e = (1 + d − 2)/(2 − 0.5).
+        let (d, r) = (h.x[0], h.x[1]);
+        let e9 = ((1.0 + d - 2.0) / 1.5).max(0.0);
+        let e3 = ((5.0 - (10.0 - 4.0 * r)) / 10.0).max(0.0);
+        let (expected_lost, expected_penalty) = if h.guard_checked {
+            (vec!["T9".to_string()], e9)
+        } else {
+            (vec!["T3".to_string()], e3)
+        };
+        assert_eq!(h.guard_lost, expected_lost, "{h:?}");
+        assert!((h.guard_penalty - expected_penalty).abs() < 1e-12, "{h:?}");
+        let j = (0.5 * (((d - 1.5) / (1.0 + d)).powi(2) + ((r - 0.5) / (1.0 + r)).powi(2))).sqrt();
+        let cost = h.cost.expect("told a cost");
+        assert!((cost - (j + h.guard_penalty)).abs() < 1e-12, "{h:?}");
+        assert!(cost != best);
+    }
+    // Extra evaluations: the start on the whole plan, then one re-check per would-be best, on
+    // the groups of T9 and E4 that the study's own OC-100-ay3 does not cover.
+    let checked = result.history.iter().filter(|h| h.guard_checked).count();
+    assert!(checked >= 1);
+    assert_eq!(result.guard.evaluations, 1 + checked);
+    assert_eq!(result.evaluations, 30 + 1 + checked);
+    assert_eq!(calls.len(), result.evaluations);
+    let rechecks: Vec<&Option<Vec<String>>> = calls
+        .iter()
+        .filter(|c| {
+            c.as_ref()
+                .is_some_and(|g| g.contains(&"RS-100".to_string()))
+        })
+        .collect();
+    assert_eq!(rechecks.len(), checked);
+    for c in rechecks {
+        assert_eq!(
+            c.as_deref(),
+            Some(&["RS-100".to_string(), "SWD-L".into(), "SWD-R".into()][..])
+        );
+    }
+    // The start point (the setup itself) is feasible by construction: never re-checked.
+    assert!(!result.history[0].guard_checked);
+}
+
+#[test]
+fn without_the_guard_the_optimum_pushes_the_guard_metric_out() {
+    let (result, calls) = run_toy(false, 30);
+    assert!(!result.guard.enabled);
+    assert!(result.guard.metrics.is_empty() && result.guard.evaluations == 0);
+    assert!(
+        calls.iter().all(|c| c.is_some()),
+        "no whole-plan evaluation"
+    );
+    assert_eq!(result.evaluations, 30);
+    let t9 = tuned_t9(&result);
+    assert!(t9 > 2.0, "T9 = {t9}: the unguarded optimum is at d = 1.5");
+    let best = result.steps[0].best_cost.expect("a best");
+    assert!(best < GUARDED_OPTIMUM_J, "J = {best}");
+    assert!(result.history.iter().all(|h| h.guard_lost.is_empty()));
+}
+
+#[test]
+fn the_guard_holds_in_every_step_of_the_three_step_process() {
+    let calls = Mutex::new(Vec::new());
+    let evaluator =
+        |s: &Setup, o: &EvalOptions, _: &(dyn Fn(Progress) + Sync)| toy_evaluate(&calls, s, o);
+    let params = toy_params();
+    let spec = StudySpec::ThreeStep(ThreeStepSpec {
+        metrics: vec!["T1".into(), "T2".into()],
+        bst: params.clone(),
+        weight_param: 0,
+        weight_step: 0.02,
+        // The toy ignores this parameter: the global step only re-tells the multi optimum.
+        next: vec![ParamSpec::new(
+            "ecu.active_return.fade_torque_nm",
+            "fade",
+            0.5,
+            4.0,
+            None,
+        )],
+        budget_single: 14,
+        budget_multi: 14,
+        budget_global: 4,
+        seed: 5,
+        guard: GuardSpec::default(),
+    });
+    let result = run_study_with(
+        &evaluator,
+        &toy_setup(),
+        &spec,
+        &EvalOptions::default(),
+        &|_| {},
+    )
+    .expect("runs");
+    let ids: Vec<&str> = result.guard.metrics.iter().map(|m| m.id.as_str()).collect();
+    assert_eq!(ids, ["T3", "T9", "E4"]);
+    // T1 alone wants d = 1.5: its single step stops at the guard's edge. (The global step
+    // moves only the fade torque.)
+    for step in &result.steps[..3] {
+        assert!(
+            guard_feasible(&step.best_x),
+            "{}: {:?}",
+            step.step,
+            step.best_x
+        );
+    }
+    assert!(tuned_t9(&result) <= 2.0);
+    assert!(
+        result
+            .history
+            .iter()
+            .any(|h| h.step == "single T1" && h.guard_lost == ["T9"]),
+        "the single T1 step runs into the guard"
+    );
+    // Eq. 7 differences are not guarded: 3 plain evaluations per metric, none re-checked.
+    let checked = result.history.iter().filter(|h| h.guard_checked).count();
+    let budgets = 2 * 14 + 14 + 4;
+    assert_eq!(result.evaluations, budgets + 2 * 3 + 1 + checked);
+}
+
+#[test]
+fn study_files_without_a_guard_key_are_guarded() {
+    let text = r#"{"kind": "optimisation", "params": [], "metrics": [], "budget": 10}"#;
+    let spec: StudySpec = serde_json::from_str(text).expect("parses");
+    let StudySpec::Optimisation(o) = spec else {
+        panic!("an optimisation");
+    };
+    assert!(o.guard.enabled);
+    let off = r#"{"kind": "optimisation", "params": [], "metrics": [], "budget": 10,
+        "guard": {"enabled": false}}"#;
+    let spec: StudySpec = serde_json::from_str(off).expect("parses");
+    assert!(matches!(spec, StudySpec::Optimisation(o) if !o.guard.enabled));
+    let typo = r#"{"kind": "optimisation", "params": [], "metrics": [], "budget": 10,
+        "guard": {"enable": false}}"#;
+    assert!(serde_json::from_str::<StudySpec>(typo).is_err());
+    assert!(ThreeStepSpec::paper().guard.enabled);
+}
+
+#[test]
+fn a_one_sided_target_cannot_be_a_study_metric() {
+    let mut setup = toy_setup();
+    setup.targets.insert("T1".into(), Target::at_most(3.0, 0.0));
+    let calls = Mutex::new(Vec::new());
+    let evaluator =
+        |s: &Setup, o: &EvalOptions, _: &(dyn Fn(Progress) + Sync)| toy_evaluate(&calls, s, o);
+    let spec = StudySpec::Optimisation(OptimisationSpec {
+        name: String::new(),
+        params: toy_params(),
+        metrics: vec![MetricWeight {
+            id: "T1".into(),
+            weight: 1.0,
+        }],
+        budget: 5,
+        seed: 1,
+        guard: GuardSpec { enabled: false },
+    });
+    let err = run_study_with(&evaluator, &setup, &spec, &EvalOptions::default(), &|_| {})
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default();
+    assert!(err.contains("T1's target is one-sided"), "{err}");
+}
