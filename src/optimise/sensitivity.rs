@@ -22,7 +22,9 @@ pub struct SensitivitySpec {
 }
 
 impl SensitivitySpec {
-    /// The seed's three functions: BST (×0…2, Figure 11), active return and active damping.
+    /// The seed's three functions: BST (×0…2, Figure 11), active return and active damping;
+    /// then the ECU's friction and inertia compensation (not in the seed's figure, but levers
+    /// of T1, T7 and T12 the tuner needs to see next to them).
     pub fn paper() -> Self {
         let p = |path: &str, label: &str, min: f64, max: f64| {
             ParamSpec::new(path, label, min, max, None)
@@ -55,6 +57,18 @@ impl SensitivitySpec {
                     "3.2 damping fade torque",
                     0.5,
                     4.0,
+                ),
+                p(
+                    "ecu.friction_compensation.gain",
+                    "4.1 friction compensation gain",
+                    0.0,
+                    2.0,
+                ),
+                p(
+                    "ecu.inertia_compensation.gain",
+                    "4.2 inertia compensation gain",
+                    0.0,
+                    2.0,
                 ),
             ],
             steps: 5,
@@ -217,4 +231,42 @@ pub fn run_sensitivity_with(
         rows,
         evaluations: total,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::setup::load::{default_setup, get_param};
+
+    #[test]
+    fn the_paper_spec_sweeps_nine_ecu_parameters_all_on_the_default_preset() {
+        let spec = SensitivitySpec::paper();
+        let labels: Vec<&str> = spec.params.iter().map(|p| p.display_name()).collect();
+        assert_eq!(labels.len(), 9);
+        assert_eq!(
+            labels[7..],
+            [
+                "4.1 friction compensation gain",
+                "4.2 inertia compensation gain"
+            ]
+        );
+        let comp = &spec.params[7..];
+        assert_eq!(
+            (comp[0].path.as_str(), comp[0].min, comp[0].max),
+            ("ecu.friction_compensation.gain", 0.0, 2.0)
+        );
+        assert_eq!(
+            (comp[1].path.as_str(), comp[1].min, comp[1].max),
+            ("ecu.inertia_compensation.gain", 0.0, 2.0)
+        );
+        // Every path resolves and takes both ends of its range.
+        let setup = default_setup().expect("embedded preset");
+        for p in &spec.params {
+            assert!(get_param(&setup, &p.path).is_ok(), "{}", p.path);
+            for v in [p.min, p.max] {
+                let s = apply(&setup, std::slice::from_ref(p), &[v]).expect("applies");
+                assert_eq!(get_param(&s, &p.path).ok(), Some(v), "{}", p.path);
+            }
+        }
+    }
 }
