@@ -11,6 +11,7 @@ use epas_tuner::evaluation::{
     CaseOutcome, EvalError, EvalOptions, Evaluation, MetricResult, Progress, TargetRange, Timing,
 };
 use epas_tuner::gui::backend::EvaluateFn;
+use epas_tuner::metrics::realism::realism_report;
 use epas_tuner::setup::Setup;
 use epas_tuner::sim::{Trace, ch};
 
@@ -147,6 +148,10 @@ fn evaluate(
         .filter_map(|m| {
             let t = m.target?;
             let v = m.value?;
+            // A one-sided target (an infinite bound) has no middle to measure from.
+            if !(t.min.is_finite() && t.max.is_finite()) {
+                return None;
+            }
             let half = (0.5 * (t.max - t.min)).max(1e-12);
             Some(((v - 0.5 * (t.min + t.max)) / half).powi(2))
         })
@@ -154,6 +159,7 @@ fn evaluate(
     Ok(Evaluation {
         preset: setup.name.clone(),
         cost: Some(cost),
+        realism: realism_report(&metrics),
         metrics,
         cases,
         timing: Timing { wall_ms: 1.0 },

@@ -21,7 +21,7 @@ use crate::evaluation::{Cancel, EvalError, EvalOptions, Evaluation, Progress};
 use crate::optimise::sensitivity::run_sensitivity_with;
 use crate::optimise::space::ParamSpec;
 use crate::optimise::study::{
-    MetricWeight, OptimisationSpec, StudyEvent, run_study_with, weighted_cost,
+    GuardSpec, MetricWeight, OptimisationSpec, StudyEvent, run_study_with, weighted_cost,
 };
 use crate::setup::Setup;
 
@@ -348,6 +348,7 @@ impl StudyRunner for EgoStudy {
             metrics,
             budget: spec.budget,
             seed: 1,
+            guard: GuardSpec::default(),
         });
         let options = EvalOptions {
             cancel: cancel.clone(),

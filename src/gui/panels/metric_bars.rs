@@ -144,7 +144,8 @@ fn metric_row_ui(
         ui.label(name);
     }
 
-    // The bar: scale to cover the band and both markers, with margin.
+    // The bar: scale to cover the band and both markers, with margin. An open side of a
+    // one-sided target (±∞) does not count for the scale; its band runs to the bar's edge.
     let (rect, response) =
         ui.allocate_exact_size(egui::vec2(bar_width, 16.0), egui::Sense::hover());
     let mut lo = f64::INFINITY;
@@ -157,6 +158,7 @@ fn metric_row_ui(
     ]
     .into_iter()
     .flatten()
+    .filter(|v| v.is_finite())
     {
         lo = lo.min(v);
         hi = hi.max(v);
@@ -173,7 +175,17 @@ fn metric_row_ui(
         let (lo, hi) = (lo - 0.2 * span, hi + 0.2 * span);
         let x_of = |v: f64| rect.left() + ((v - lo) / (hi - lo)) as f32 * rect.width();
         if let Some((t_lo, t_hi)) = target {
-            let band = egui::Rect::from_x_y_ranges(x_of(t_lo)..=x_of(t_hi), rect.y_range());
+            let left = if t_lo.is_finite() {
+                x_of(t_lo)
+            } else {
+                rect.left()
+            };
+            let right = if t_hi.is_finite() {
+                x_of(t_hi)
+            } else {
+                rect.right()
+            };
+            let band = egui::Rect::from_x_y_ranges(left..=right, rect.y_range());
             painter.rect_filled(
                 band.shrink2(egui::vec2(0.0, 2.0)),
                 1.0,
@@ -204,10 +216,15 @@ fn metric_row_ui(
             painter.circle_filled(egui::pos2(x_of(v), rect.center().y), 5.0, colour);
         }
     }
-    let target_text = target.map_or_else(
-        || "no target".to_string(),
-        |(a, b)| format!("target {} … {}", format_value(a), format_value(b)),
-    );
+    let target_text = match target {
+        None => "no target".to_string(),
+        Some((a, b)) if a.is_finite() && b.is_finite() => {
+            format!("target {} … {}", format_value(a), format_value(b))
+        }
+        Some((a, _)) if a.is_finite() => format!("target ≥ {}", format_value(a)),
+        Some((_, b)) if b.is_finite() => format!("target ≤ {}", format_value(b)),
+        Some(_) => "target: any value".to_string(),
+    };
     let baseline_text = baseline_value.map_or_else(
         || "baseline –".to_string(),
         |b| format!("baseline {}", format_value(b)),
