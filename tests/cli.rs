@@ -243,7 +243,7 @@ fn evaluate_json_follows_the_contract() {
     let v: Value = serde_json::from_str(stdout).expect("stdout is exactly one JSON value");
     assert_eq!(
         keys(&v),
-        set(&["preset", "cost", "metrics", "cases", "timing"])
+        set(&["preset", "cost", "metrics", "cases", "realism", "timing"])
     );
     assert_eq!(v["preset"], "MidSedan-1800");
     let cost = v["cost"]
@@ -273,18 +273,38 @@ fn evaluate_json_follows_the_contract() {
             assert!(m["within"].is_null(), "{id}");
         } else {
             assert_eq!(keys(&m["target"]), set(&["min", "max"]), "{id}");
-            let (lo, hi) = (m["target"]["min"].as_f64(), m["target"]["max"].as_f64());
-            assert!(
-                lo.is_some() && hi.is_some() && lo <= hi,
-                "{id}: {}",
-                m["target"]
-            );
+            // A one-sided target has null on its open side, never both.
+            let (lo, hi) = (&m["target"]["min"], &m["target"]["max"]);
+            assert!(lo.is_number() || lo.is_null(), "{id}: {}", m["target"]);
+            assert!(hi.is_number() || hi.is_null(), "{id}: {}", m["target"]);
+            assert!(!(lo.is_null() && hi.is_null()), "{id}: {}", m["target"]);
+            if let (Some(lo), Some(hi)) = (lo.as_f64(), hi.as_f64()) {
+                assert!(lo < hi, "{id}: {}", m["target"]);
+            }
         }
     }
     for id in ["T1", "T9", "T10"] {
         let m = &metrics[METRIC_IDS.iter().position(|x| *x == id).unwrap()];
         assert!(m["value"].is_number(), "{id}: {m}");
     }
+
+    // The realism count over the 30 counted metrics (E2, E3 are informational).
+    let r = &v["realism"];
+    assert_eq!(keys(r), set(&["inside", "counted", "outside", "refused"]));
+    assert_eq!(r["counted"], 30);
+    let outside = r["outside"].as_array().expect("outside is an array");
+    for o in outside {
+        assert_eq!(keys(o), set(&["id", "value", "unit", "min", "max"]), "{o}");
+        let (v, lo, hi) = (o["value"].as_f64(), o["min"].as_f64(), o["max"].as_f64());
+        assert!(v < lo || v > hi, "{o}");
+    }
+    let refused = r["refused"].as_array().expect("refused is an array");
+    assert_eq!(
+        r["inside"]
+            .as_u64()
+            .map(|n| n as usize + outside.len() + refused.len()),
+        Some(30)
+    );
 
     let cases = v["cases"].as_array().expect("cases is an array");
     assert_eq!(cases.len(), 46);
@@ -330,6 +350,12 @@ fn evaluate_prints_a_table_by_default() {
     }
     assert!(stdout.contains("46 cases, 46 ok"), "{stdout}");
     assert!(stdout.contains("cost J = "), "{stdout}");
+    assert!(
+        stdout
+            .lines()
+            .any(|l| l.starts_with("realism: ") && l.contains("/30 inside")),
+        "{stdout}"
+    );
 }
 
 #[test]
