@@ -25,7 +25,7 @@ pub type Evaluator<'a> = &'a (
         dyn Fn(&Setup, &EvalOptions, &(dyn Fn(Progress) + Sync)) -> Result<Evaluation, EvalError>
             + Sync
     );
-use crate::setup::load::SetupError;
+use crate::setup::load::{SetupError, get_param};
 use crate::setup::{Setup, Target};
 
 /// One metric of a cost function with its weight ω.
@@ -219,7 +219,9 @@ pub struct StepResult {
     pub step: String,
     pub params: Vec<ParamSpec>,
     pub metrics: Vec<MetricWeight>,
+    /// The best point; the setup's own values when no (guard-feasible) point was found.
     pub best_x: Vec<f64>,
+    /// `None` when no point was found: the step then leaves the setup unchanged.
     pub best_cost: Option<f64>,
     /// Metric values at the best point, with their deviation from the target middle [%].
     pub best_metrics: Vec<MetricOutcome>,
@@ -599,11 +601,21 @@ impl Runner<'_> {
             self.history.push(record.clone());
             (self.on_event)(StudyEvent::Iteration { record, surrogate });
         }
-        let (best_x, best_cost, best_eval) = match best {
-            Some((x, c, e)) => (x, Some(c), Some(e)),
-            None => (start_point(setup, params)?, None, None),
+        // Without a (guard-feasible) best the step changes nothing: the setup is kept as it
+        // was, not moved to the unproven start point of the box.
+        let (best_x, best_cost, best_eval, tuned) = match best {
+            Some((x, c, e)) => {
+                let tuned = apply(setup, params, &x)?;
+                (x, Some(c), Some(e), tuned)
+            }
+            None => {
+                let current = params
+                    .iter()
+                    .map(|p| get_param(setup, &p.path))
+                    .collect::<Result<Vec<f64>, _>>()?;
+                (current, None, None, setup.clone())
+            }
         };
-        let tuned = apply(setup, params, &best_x)?;
         (self.on_event)(StudyEvent::StepFinished {
             step: step.to_string(),
             best_x: best_x.clone(),

@@ -363,3 +363,37 @@ fn a_one_sided_target_cannot_be_a_study_metric() {
         .unwrap_or_default();
     assert!(err.contains("T1's target is one-sided"), "{err}");
 }
+
+#[test]
+fn a_step_without_a_feasible_point_keeps_the_setup() {
+    // The box d ∈ [1.2, 2] lies wholly beyond the T9 guard (d ≤ 1); the setup's d = 0.2 is
+    // outside the box, so even the start point (clamped to 1.2) loses the guard.
+    let calls = Mutex::new(Vec::new());
+    let evaluator =
+        |s: &Setup, o: &EvalOptions, _: &(dyn Fn(Progress) + Sync)| toy_evaluate(&calls, s, o);
+    let spec = StudySpec::Optimisation(OptimisationSpec {
+        name: "infeasible box".into(),
+        params: vec![ParamSpec::new(
+            "ecu.active_damping.gain",
+            "d",
+            1.2,
+            2.0,
+            None,
+        )],
+        metrics: vec![MetricWeight {
+            id: "T1".into(),
+            weight: 1.0,
+        }],
+        budget: 6,
+        seed: 2,
+        guard: GuardSpec::default(),
+    });
+    let setup = toy_setup();
+    let result =
+        run_study_with(&evaluator, &setup, &spec, &EvalOptions::default(), &|_| {}).expect("runs");
+    assert!(result.history.iter().all(|h| h.guard_lost == ["T9"]));
+    assert_eq!(result.steps[0].guard_rejected, 6);
+    assert_eq!(result.steps[0].best_cost, None);
+    assert_eq!(result.steps[0].best_x, vec![0.2]);
+    assert_eq!(result.tuned, setup);
+}
