@@ -353,7 +353,7 @@ fn fmt_target(min: f64, max: f64) -> String {
     }
 }
 
-/// `realism: 28/30 inside (outside: T6 0.4820 N·m/deg [0.10, 0.35], …; refused: E1)`.
+/// `realism: 28/30 inside (outside: T6 0.4820 N·m/deg [0.1, 0.35], …; refused: E1) (…)`.
 fn realism_line(r: &RealismReport) -> String {
     let mut notes = Vec::new();
     if !r.outside.is_empty() {
