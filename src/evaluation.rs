@@ -16,6 +16,7 @@ use crate::metrics::catalogue::{
     CATALOGUE, Extracted, SwdRun, gain_linearity, ramp_metrics, swd_metrics, sweep_metrics,
     weave_metrics,
 };
+use crate::metrics::realism::{RealismReport, realism_report};
 use crate::metrics::refusal::Refusal;
 use crate::metrics::smoothness::{Smoothness, SmoothnessSpec, check_case};
 use crate::metrics::swd_profile::SteerDirection;
@@ -37,11 +38,23 @@ pub struct MetricResult {
     pub within: Option<bool>,
 }
 
-/// A target range as reported.
+/// A target range as reported. An open side is ±∞ here (so `min <= v && v <= max` is the
+/// range test) and `null` in JSON, e.g. `{"min": null, "max": 35.0}` for E2 ≤ 35 %.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct TargetRange {
+    #[serde(serialize_with = "open_as_null")]
     pub min: f64,
+    #[serde(serialize_with = "open_as_null")]
     pub max: f64,
+}
+
+/// Writes an open (infinite) bound as `null`: JSON has no infinities.
+fn open_as_null<S: serde::Serializer>(bound: &f64, s: S) -> Result<S::Ok, S::Error> {
+    if bound.is_finite() {
+        s.serialize_some(bound)
+    } else {
+        s.serialize_none()
+    }
 }
 
 impl From<&Target> for TargetRange {
@@ -78,6 +91,8 @@ pub struct Evaluation {
     pub cost: Option<f64>,
     pub metrics: Vec<MetricResult>,
     pub cases: Vec<CaseOutcome>,
+    /// The metrics against the fixed realism ranges of METRICS.md §5.4 (not the targets).
+    pub realism: RealismReport,
     pub timing: Timing,
 }
 
@@ -188,6 +203,7 @@ pub fn evaluate(
     Ok(Evaluation {
         preset: setup.name.clone(),
         cost,
+        realism: realism_report(&metrics),
         metrics,
         cases,
         timing: Timing {
@@ -480,7 +496,7 @@ pub fn report_metrics(
                 refused,
                 target: target.map(TargetRange::from),
                 within: match (value, target) {
-                    (Some(v), Some(t)) => Some(v >= t.min && v <= t.max),
+                    (Some(v), Some(t)) => Some(t.contains(v)),
                     _ => None,
                 },
             }
@@ -490,7 +506,8 @@ pub fn report_metrics(
 
 /// Seed eq. 4: J = √((1/n) Σ ω_i ((M_a − M_d)/M_a)²) over the metrics with a target and a
 /// positive weight, M_d the middle of the target range. `None` when a weighted metric has no
-/// value (a refused metric is infeasible, never zero).
+/// value (a refused metric is infeasible, never zero) or a one-sided target (no middle;
+/// validation rejects a weighted one, so this only meets unvalidated setups).
 pub fn cost_j(metrics: &[MetricResult], targets: &BTreeMap<String, Target>) -> Option<f64> {
     let mut sum = 0.0;
     let mut n = 0usize;
@@ -505,7 +522,7 @@ pub fn cost_j(metrics: &[MetricResult], targets: &BTreeMap<String, Target>) -> O
         if actual.abs() < 1e-12 {
             return None;
         }
-        let desired = 0.5 * (t.min + t.max);
+        let desired = t.middle()?;
         sum += t.weight * ((actual - desired) / actual).powi(2);
         n += 1;
     }
@@ -538,4 +555,60 @@ pub fn groups_for_metrics<S: AsRef<str>>(ids: &[S]) -> Vec<String> {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn targets() -> BTreeMap<String, Target> {
+        BTreeMap::from([
+            ("T1".to_string(), Target::between(0.8, 1.0, 1.0)),
+            ("E2".to_string(), Target::at_most(35.0, 0.0)),
+            ("E4".to_string(), Target::at_least(1.83, 0.0)),
+        ])
+    }
+
+    fn extracted(t1: f64, e2: f64, e4: f64) -> BTreeMap<&'static str, Result<f64, Refusal>> {
+        BTreeMap::from([("T1", Ok(t1)), ("E2", Ok(e2)), ("E4", Ok(e4))])
+    }
+
+    #[test]
+    fn one_sided_targets_report_within_and_stay_out_of_j() {
+        let t = targets();
+        let metrics = report_metrics(&extracted(1.2, 700.0, 3.2), &t);
+        let within = |id: &str| metrics.iter().find(|m| m.id == id).and_then(|m| m.within);
+        assert_eq!(within("E2"), Some(false));
+        assert_eq!(within("E4"), Some(true));
+        // J over the weighted T1 alone: √(((1.2 − 0.9)/1.2)²) = 0.25.
+        let j = cost_j(&metrics, &t).expect("J");
+        assert!((j - 0.25).abs() < 1e-12, "{j}");
+        // A weighted one-sided target (rejected by validation) gives no J rather than a NaN.
+        let mut weighted = t.clone();
+        weighted.insert("E4".into(), Target::at_least(1.83, 1.0));
+        assert_eq!(cost_j(&metrics, &weighted), None);
+    }
+
+    #[test]
+    fn an_open_side_is_null_in_the_json() {
+        let metrics = report_metrics(&extracted(0.9, 12.0, 2.5), &targets());
+        let json = serde_json::to_value(&metrics).expect("serialises");
+        let target = |id: &str| {
+            json.as_array()
+                .and_then(|a| a.iter().find(|m| m["id"] == id))
+                .map(|m| m["target"].clone())
+        };
+        assert_eq!(
+            target("E2"),
+            Some(serde_json::json!({"min": null, "max": 35.0}))
+        );
+        assert_eq!(
+            target("E4"),
+            Some(serde_json::json!({"min": 1.83, "max": null}))
+        );
+        assert_eq!(
+            target("T1"),
+            Some(serde_json::json!({"min": 0.8, "max": 1.0}))
+        );
+    }
 }
