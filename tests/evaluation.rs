@@ -520,7 +520,8 @@ fn the_full_fmvss_series_continues_to_270_degrees() {
         .find(|(g, _)| g == "RS-080")
         .and_then(|(_, a)| a.clone().ok())
         .expect("A");
-    assert!((a - 27.2).abs() < 0.05, "A = {a}");
+    // The recalibrated default car (issue 9: Figure-6 BST, compensation, roll damping).
+    assert!((a - 27.0).abs() < 0.05, "A = {a}");
     let swd: Vec<_> = runs.iter().filter(|r| r.info.group == "SWD-L").collect();
     assert_eq!(
         swd.len(),

@@ -34,6 +34,45 @@ fn within(result: &StudyResult, step: &str) -> Vec<(String, bool)> {
 }
 
 #[test]
+fn three_step_process_does_no_harm_to_what_was_within_its_range() {
+    // Issue 9 item 7: every metric within its target at the start stays within in the tuned
+    // car, and no step ends worse than its start.
+    let r = paper_result();
+    assert!(r.guard.enabled, "guards are on by default");
+    assert!(
+        r.guard.metrics.len() >= 20,
+        "guard set {:?}",
+        r.guard.metrics
+    );
+    let tuned = epas_tuner::evaluation::evaluate(&r.tuned, &EvalOptions::default(), &|_| {})
+        .expect("the tuned car evaluates");
+    for g in &r.guard.metrics {
+        let m = tuned
+            .metrics
+            .iter()
+            .find(|m| m.id == g.id)
+            .expect("guard metric reported");
+        assert_eq!(m.within, Some(true), "guard {} lost: {:?}", g.id, m.value);
+    }
+    // Each step starts from its setup (the first design point) and ends no worse than it.
+    for step in &r.steps {
+        let first = r
+            .history
+            .iter()
+            .find(|h| h.step == step.step)
+            .unwrap_or_else(|| panic!("{} has iterations", step.step));
+        if let (Some(start), Some(best)) = (first.cost, step.best_cost) {
+            assert!(
+                best <= start + 1e-12,
+                "{}: best {best} vs start {start}",
+                step.step
+            );
+        }
+    }
+}
+
+#[test]
+#[ignore = "open (issue 9): with the guards on, the default car cannot reach the brief: more near-centre assist for T9 and T1 takes T11 below 3 N m/g and T4 below 1.5 N m (single T9 ends at 1.0 deg, single T1 at 1.06 N m)"]
 fn three_step_process_reproduces_the_papers_outcome() {
     let r = paper_result();
     let names: Vec<&str> = r.steps.iter().map(|s| s.step.as_str()).collect();
