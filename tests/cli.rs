@@ -311,7 +311,7 @@ fn evaluate_json_follows_the_contract() {
     for c in cases {
         assert_eq!(
             keys(c),
-            set(&["id", "manoeuvre", "speed_kph", "ok", "error"]),
+            set(&["id", "manoeuvre", "speed_kph", "ok", "error", "smoothness"]),
             "{c}"
         );
         assert!(c["id"].is_string() && c["manoeuvre"].is_string(), "{c}");
