@@ -101,8 +101,8 @@ fn default_plan_expands_to_46_cases() {
     assert_eq!(count(|g| matches!(g, CaseGroup::SineWithDwell(_))), 22);
 }
 
-/// The tables shipped with the power-law curves are the same boost curve, so switching
-/// `form` to `table` gives nearly the same car.
+/// The tables shipped with the power-law curves are the same curves in the Figure-6 reading
+/// (assist = r_p·(T/A)^(1/B)), so switching `form` to `table` gives nearly the same car.
 #[test]
 fn default_bst_tables_match_the_power_law() {
     let mut setup = default_setup().unwrap();
@@ -110,7 +110,7 @@ fn default_bst_tables_match_the_power_law() {
     for curve in &setup.ecu.bst.curves {
         assert_eq!(curve.swt_nm.len(), 12);
         for (&t, &assist) in curve.swt_nm.iter().zip(&curve.assist_nm) {
-            let exact = (r_p * (t / curve.a).powf(1.0 / curve.b) - t).max(0.0);
+            let exact = r_p * (t / curve.a).powf(1.0 / curve.b);
             assert!((assist - exact).abs() < 1e-4, "{t} {assist} {exact}");
         }
     }
@@ -250,7 +250,7 @@ fn non_monotone_bst_table_names_the_index() {
         &err,
         "ecu.bst.curves[3].assist_nm[6]",
         &[
-            "non-decreasing values (at least assist_nm[5] = 5.6126)",
+            "non-decreasing values (at least assist_nm[5] = 8.1126)",
             "found 1",
         ],
     );
@@ -440,7 +440,7 @@ fn other_physics_checks() {
             &["targets", "T1", "max"],
             0.2.into(),
             "targets.T1.max",
-            "greater than min (2.2)",
+            "greater than min (0.8)",
         ),
         (
             &["targets", "T9", "weight"],
@@ -494,7 +494,7 @@ fn get_and_set_param_by_path() {
         get_param(&setup, "tyres.front.coefficients.PKY1").unwrap(),
         -21.92
     );
-    assert_eq!(get_param(&setup, "targets.T10.max").unwrap(), 0.12);
+    assert_eq!(get_param(&setup, "targets.T10.max").unwrap(), 0.18);
 
     let edited = set_param(&setup, "ecu.bst.curves[5].a", 0.31).unwrap();
     assert_eq!(edited.ecu.bst.curves[5].a, 0.31);
