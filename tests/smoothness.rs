@@ -128,7 +128,7 @@ fn the_fit_is_a_true_least_squares_fit_on_a_window_of_partial_cycles() {
         .map(|t| harmonics(*t) + 0.1 * (2.0 * PI * 2.13 * t).sin() + 0.01 * t * t)
         .collect();
     let x = nalgebra::DMatrix::from_fn(t.len(), 19, |i, j| {
-        let th = W * t[i] * ((j + 1) / 2) as f64;
+        let th = W * t[i] * j.div_ceil(2) as f64;
         match j {
             0 => 1.0,
             _ if j % 2 == 1 => th.cos(),
@@ -181,7 +181,7 @@ fn a_5_hz_ripple_of_0_1_nm_gives_50_extrema_per_cycle_and_its_rms_share() {
 fn ripple_below_the_prominence_and_noise_above_30_hz_are_not_counted() {
     // 0.02 N·m at 5 Hz: its turns near the loop's peaks are at most 2·0.02 = 0.04 N·m deep.
     let (t, y) = sine_with_ripple(0.02, 5.0);
-    assert!(2.0 * 0.02 < PROMINENCE_NM);
+    const { assert!(2.0 * 0.02 < PROMINENCE_NM) };
     let count = extrema_per_cycle(&t, &y, F).unwrap();
     assert_eq!(count.extrema, 10, "{count:?}");
     // 0.04 N·m at 150 Hz would give 300 turns per second 0.08 N·m deep, but it is numerical

@@ -329,7 +329,7 @@ pub fn harmonic_residual(
         if j >= 0 { v } else { -v }
     };
     // Column 0 is the constant, 2k−1 is cos(kθ), 2k is sin(kθ): (harmonic, is_sin).
-    let col = |i: usize| ((i + 1) / 2, i > 0 && i % 2 == 0);
+    let col = |i: usize| (i.div_ceil(2), i > 0 && i.is_multiple_of(2));
     let gram = DMatrix::from_fn(p, p, |r, q| {
         let ((k, k_sin), (m, m_sin)) = (col(r), col(q));
         let (diff, sum) = (k.abs_diff(m), k + m);
