@@ -85,6 +85,7 @@ fn evaluate(
             speed_kph: *speed,
             ok: true,
             error: None,
+            smoothness: None,
             trace: Some(Arc::new(trace_for(id, friction))),
         });
         progress(Progress::CaseFinished {
