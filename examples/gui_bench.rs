@@ -90,6 +90,27 @@ fn main() -> anyhow::Result<()> {
         std::thread::sleep(period);
     }
 
+    // Phase 1b: idle frames (nothing in the background): the UI's own cost, with and without
+    // the parameter panel.
+    let mut idle = Vec::new();
+    let mut idle_no_panel = Vec::new();
+    for _ in 0..120 {
+        idle.push(d.frame(&mut app));
+        std::thread::sleep(period);
+    }
+    app.persisted_mut().show_parameter_panel = false;
+    for _ in 0..120 {
+        idle_no_panel.push(d.frame(&mut app));
+        std::thread::sleep(period);
+    }
+    app.persisted_mut().show_parameter_panel = true;
+    println!(
+        "idle frames: median {:.2} ms, p95 {:.2} ms; without the parameter panel: median {:.2} ms",
+        percentile(&mut idle.clone(), 0.5),
+        percentile(&mut idle, 0.95),
+        percentile(&mut idle_no_panel, 0.5)
+    );
+
     // Phase 2: slider edits → time to the first updated hysteresis (10 edits).
     let mut latency = Vec::new();
     for k in 0..10 {

@@ -1,8 +1,9 @@
 //! Test support for the GUI tests: a SYNTHETIC stand-in for `crate::evaluation::evaluate` with
 //! the same signature, so the GUI can be exercised end to end before the real core lands (and
 //! with controlled timing afterwards). Its numbers are made up: the friction feel rises with the
-//! active-damping gain, the torque deadband falls with the active-return gain. Never used by
-//! the product.
+//! active-damping gain, the torque deadband falls with the active-return gain and rises with B
+//! of the seed's curve V5, the torque build-up rises with its A (so the seed's three-step
+//! process over A and B has something to find). Never used by the product.
 
 use std::sync::Arc;
 use std::time::Duration;
@@ -96,7 +97,14 @@ fn evaluate(
         });
     }
     let ran = |group: &str| selected.iter().any(|(_, g, _, _)| *g == group);
-    let deadband = 2.0 / (1.0 + setup.ecu.active_return.gain);
+    let v5 = setup
+        .ecu
+        .bst
+        .curves
+        .get(epas_tuner::optimise::space::PAPER_BST_CURVE);
+    let (a5, b5) = v5.map_or((0.0, 0.0), |c| (c.a, c.b));
+    let deadband = 2.0 / (1.0 + setup.ecu.active_return.gain) + 4.0 * b5 + 2.0 * a5;
+    let build_up = 0.04 + 0.3 * a5;
     let metric = |id: &str, name: &str, unit: &str, value: Option<f64>| {
         let target = setup.targets.get(id).map(TargetRange::from);
         MetricResult {
@@ -130,6 +138,12 @@ fn evaluate(
             "Torque deadband (ramp)",
             "deg",
             ran("RS-100").then_some(deadband),
+        ),
+        metric(
+            "T10",
+            "Torque build-up (ramp)",
+            "N·m/deg",
+            ran("RS-100").then_some(build_up),
         ),
         metric(
             "R8",

@@ -11,15 +11,21 @@ use egui::accesskit::Role;
 use egui_kittest::Harness;
 use egui_kittest::kittest::{NodeT, Queryable};
 
-use epas_tuner::gui::backend::{Backend, default_setup, save_setup_atomic};
+use epas_tuner::gui::backend::{Backend, StopReason, StudyKind, default_setup, save_setup_atomic};
 use epas_tuner::gui::files::DialogPurpose;
+use epas_tuner::gui::optimise_view::{SINGLE_STUDY_LABEL, THREE_STEP_LABEL};
 use epas_tuner::gui::panels::metric_bars::METRIC_BARS_TITLE;
+use epas_tuner::gui::panels::params::BST_PLOT_TITLE;
 use epas_tuner::gui::panels::plots::HYSTERESIS_TITLE;
 use epas_tuner::gui::persist::{AppPaths, MainView};
 use epas_tuner::gui::{AppOptions, TunerApp, app::FRICTION_FEEL_LABEL};
 use epas_tuner_gui_tests::Synthetic;
 
 const DAMPING_SLIDER: &str = "Active damping gain [-]";
+const FRICTION_COMP_SLIDER: &str = "Friction compensation gain [-]";
+const INERTIA_COMP_SLIDER: &str = "Inertia compensation gain [-]";
+/// The core's step names of the seed's three-step process, in order.
+const THREE_STEPS: [&str; 5] = ["single T9", "single T10", "single T1", "multi", "global"];
 
 /// A fresh folder for one test's state and autosave files (never the real home).
 fn temp_dir(test: &str) -> PathBuf {
@@ -56,8 +62,12 @@ fn synthetic(case_delay_ms: u64) -> Backend {
 }
 
 fn harness(app: TunerApp) -> Harness<'static, TunerApp> {
+    harness_sized(app, 1400.0, 900.0)
+}
+
+fn harness_sized(app: TunerApp, width: f32, height: f32) -> Harness<'static, TunerApp> {
     Harness::builder()
-        .with_size(egui::vec2(1400.0, 900.0))
+        .with_size(egui::vec2(width, height))
         .build_ui_state(|ui, app: &mut TunerApp| app.ui(ui), app)
 }
 
@@ -134,6 +144,14 @@ fn main_window_synthetic_shows_bars_and_hysteresis_data() {
         "downsampled weave loop: {} points",
         hysteresis.points.len()
     );
+    // Only the steady cycles: the synthetic weave starts at t = 0 with no fade-in, A1 takes its
+    // crossing at 2.5 s, drops one full cycle and starts at 7.5 s.
+    let window = h.state().plot_data().hysteresis_window;
+    assert!(
+        window.is_some_and(|w| (w.start_s - 7.5).abs() < 0.02 && w.cycles == 4),
+        "{window:?}"
+    );
+    h.get_by_label_contains("steady cycles, t = 7.5");
     assert!(h.state().plot_data().ramp_swt_vs_ay.is_some());
     assert!(h.state().plot_data().yaw_response.is_some());
     assert_eq!(h.state().plot_data().swd_yaw_rate.len(), 2);
@@ -495,5 +513,201 @@ fn sensitivity_synthetic_table_runs_from_the_button() {
     assert!(
         value.is_some_and(|v| v > 0.0),
         "friction feel rises with damping: {value:?}"
+    );
+}
+
+#[test]
+fn bst_plot_synthetic_is_shown_with_force_axis() {
+    let dir = temp_dir("bst-plot");
+    let mut h = harness(app_with(synthetic(1), &dir));
+    h.run_steps(3);
+    h.get_by_label(BST_PLOT_TITLE);
+}
+
+#[test]
+fn compensation_sliders_synthetic_edit_the_setup_and_reevaluate() {
+    let dir = temp_dir("compensation-sliders");
+    // Tall, so the whole parameter panel is laid out without scrolling.
+    let mut h = harness_sized(app_with(synthetic(1), &dir), 1400.0, 2000.0);
+    h.run_steps(2);
+    let original = h.state().setup().clone();
+
+    let started = h.state().evaluations_started();
+    h.get_by_role_and_label(Role::Slider, FRICTION_COMP_SLIDER)
+        .set_value_accesskit(1.6);
+    h.run_steps(2);
+    assert!((h.state().setup().ecu.friction_compensation.gain - 1.6).abs() < 1e-9);
+    assert!(
+        h.state().evaluations_started() > started,
+        "the friction-compensation edit queued an evaluation"
+    );
+    assert!(h.state().has_unsaved_changes());
+
+    let started = h.state().evaluations_started();
+    h.get_by_role_and_label(Role::Slider, INERTIA_COMP_SLIDER)
+        .set_value_accesskit(0.4);
+    h.run_steps(2);
+    assert!((h.state().setup().ecu.inertia_compensation.gain - 0.4).abs() < 1e-9);
+    assert!(h.state().evaluations_started() > started);
+
+    // The per-speed table: open it and edit the 100 km/h entry.
+    h.get_by_label("Compensated friction per speed").click();
+    h.run_steps(2);
+    let started = h.state().evaluations_started();
+    h.get_by_role_and_label(Role::SpinButton, "100")
+        .set_value_accesskit(1.25);
+    h.run_steps(2);
+    let fc = &h.state().setup().ecu.friction_compensation;
+    let i100 = fc.speeds_kph.iter().position(|v| *v == 100.0);
+    assert_eq!(i100.map(|i| fc.torque_nm[i]), Some(1.25));
+    assert!(h.state().evaluations_started() > started);
+
+    // Close the friction table (its speeds include 150 km/h too), then open the inertia one.
+    h.get_by_label("Compensated friction per speed").click();
+    h.run_steps(30);
+    h.get_by_label("Compensated inertia per speed").click();
+    h.run_steps(2);
+    let started = h.state().evaluations_started();
+    h.get_by_role_and_label(Role::SpinButton, "150")
+        .set_value_accesskit(0.09);
+    h.run_steps(2);
+    assert_eq!(
+        h.state()
+            .setup()
+            .ecu
+            .inertia_compensation
+            .inertia_kgm2
+            .last(),
+        Some(&0.09)
+    );
+    assert!(h.state().evaluations_started() > started);
+
+    // Each edit is an undo step like the other sliders' (wait out the coalescing window).
+    for _ in 0..4 {
+        std::thread::sleep(Duration::from_millis(550));
+        h.run_steps(1);
+        h.get_by_label("Undo").click();
+        h.run_steps(2);
+    }
+    assert_eq!(
+        h.state().setup().ecu.friction_compensation,
+        original.ecu.friction_compensation
+    );
+    assert_eq!(
+        h.state().setup().ecu.inertia_compensation,
+        original.ecu.inertia_compensation
+    );
+}
+
+/// Starts the three-step process from the optimisation view.
+fn start_three_step(h: &mut Harness<'_, TunerApp>) {
+    open_optimisation_view(h);
+    h.get_by_role_and_label(Role::RadioButton, SINGLE_STUDY_LABEL);
+    h.get_by_role_and_label(Role::RadioButton, THREE_STEP_LABEL)
+        .click();
+    h.run_steps(2);
+    assert_eq!(h.state().optimise().kind, StudyKind::ThreeStep);
+    h.get_by_label_contains("The seed paper's three-step process");
+    h.get_by_label("Optimise").click();
+    h.run_steps(1);
+    assert!(h.state().optimise().is_running());
+}
+
+#[test]
+fn three_step_synthetic_shows_each_step_live_and_finishes() {
+    let dir = temp_dir("three-step");
+    let mut h = harness_sized(app_with(synthetic(1), &dir), 1400.0, 1400.0);
+    h.run_steps(2);
+    start_three_step(&mut h);
+    let mut shown: Vec<String> = Vec::new();
+    let deadline = Instant::now() + Duration::from_secs(600);
+    while h.state().optimise().is_running() {
+        assert!(Instant::now() < deadline, "timed out waiting for the study");
+        std::thread::sleep(Duration::from_millis(5));
+        h.step();
+        let current = h
+            .state()
+            .optimise()
+            .current_step()
+            .filter(|s| s.finished.is_none() && s.iterations > 0)
+            .map(|s| s.info.name.clone());
+        if let Some(name) = current
+            && shown.last() != Some(&name)
+        {
+            // The status line names the running step while it runs.
+            h.get_by_label_contains(&format!("Step {name} ("));
+            shown.push(name);
+        }
+    }
+    h.run_steps(2);
+    assert_eq!(shown, THREE_STEPS, "every step was shown live, in order");
+    let optimise = h.state().optimise();
+    let steps: Vec<&str> = optimise
+        .steps
+        .iter()
+        .map(|s| s.info.name.as_str())
+        .collect();
+    assert_eq!(steps, THREE_STEPS);
+    assert!(
+        optimise
+            .steps
+            .iter()
+            .all(|s| s.finished.as_ref().is_some_and(|(_, c)| c.is_some())),
+        "every step finished with a best cost"
+    );
+    assert_eq!(optimise.steps[4].info.params.len(), 1, "global is 1-D");
+    let outcome = optimise.outcome.clone();
+    assert!(
+        outcome
+            .as_ref()
+            .is_some_and(|o| o.reason == StopReason::BudgetReached && o.tuned.len() == 3)
+    );
+    // The table of finished steps, and the heat map stays on the last 2-D step.
+    for name in THREE_STEPS {
+        h.get_by_label(name);
+    }
+    h.get_by_label_contains("the map shows step multi");
+    // Apply best writes the tuned A, B and damping gain.
+    h.get_by_label("Apply best").click();
+    h.run_steps(2);
+    for (path, value) in outcome.map(|o| o.tuned).unwrap_or_default() {
+        let now = epas_tuner::setup::load::get_param(h.state().setup(), &path).ok();
+        assert_eq!(now, Some(value), "{path}");
+    }
+    assert!(h.state().has_unsaved_changes());
+}
+
+#[test]
+fn three_step_synthetic_stop_ends_it_within_a_step() {
+    let dir = temp_dir("three-step-stop");
+    let mut h = harness(app_with(synthetic(5), &dir));
+    h.run_steps(2);
+    start_three_step(&mut h);
+    run_until(&mut h, "the second step", Duration::from_secs(300), |h| {
+        h.state()
+            .optimise()
+            .current_step()
+            .is_some_and(|s| s.info.name == "single T10" && s.iterations >= 2)
+    });
+    h.get_by_label_contains("Optimising: step 2/5 single T10");
+    h.get_by_label("Stop").click();
+    run_until(&mut h, "the study to stop", Duration::from_secs(60), |h| {
+        !h.state().optimise().is_running()
+    });
+    let count = h.state().optimise().iterations.len();
+    std::thread::sleep(Duration::from_millis(100));
+    h.run_steps(3);
+    assert_eq!(
+        h.state().optimise().iterations.len(),
+        count,
+        "nothing after Stop"
+    );
+    let optimise = h.state().optimise();
+    assert_eq!(optimise.steps.len(), 2, "stopped in the second step");
+    assert!(
+        optimise
+            .outcome
+            .as_ref()
+            .is_some_and(|o| o.reason == StopReason::StoppedByUser)
     );
 }

@@ -16,7 +16,8 @@ use super::messages::{Messages, messages_panel_ui, toasts_ui};
 use super::optimise_view::{OptimiseState, optimise_view_ui};
 use super::panels::metric_bars::{ShownMetric, format_value, metric_bars_ui};
 use super::panels::params::{
-    active_damping_ui, active_return_ui, bst_editor_ui, steering_ui, vehicle_ui,
+    BstPlotCache, active_damping_ui, active_return_ui, bst_editor_ui, compensator_ui,
+    friction_compensation_ui, inertia_compensation_ui, steering_ui, vehicle_ui,
 };
 use super::panels::plots::{frequency_response_ui, hysteresis_plot_ui, ramp_plots_ui, swd_plot_ui};
 use super::panels::sensitivity::{SensitivityState, sensitivity_view_ui};
@@ -123,6 +124,8 @@ pub struct TunerApp {
     repaint_ctx: Option<egui::Context>,
     /// Set when undo/redo/open replaced the setup this frame: not a new edit step.
     setup_replaced: bool,
+    /// The BST plot's lines, rebuilt only when the curves change.
+    bst_plot: BstPlotCache,
 }
 
 impl TunerApp {
@@ -202,6 +205,7 @@ impl TunerApp {
             started: false,
             repaint_ctx: None,
             setup_replaced: false,
+            bst_plot: BstPlotCache::default(),
         }
     }
 
@@ -662,8 +666,10 @@ impl TunerApp {
                 }
                 self.metrics = merged;
                 let quick = &result.plots;
-                if quick.hysteresis.is_some() {
+                if quick.hysteresis.is_some() || quick.hysteresis_refusal.is_some() {
                     self.plots.hysteresis = quick.hysteresis.clone();
+                    self.plots.hysteresis_window = quick.hysteresis_window;
+                    self.plots.hysteresis_refusal = quick.hysteresis_refusal.clone();
                 }
                 if quick.ramp_swt_vs_ay.is_some() {
                     self.plots.ramp_swt_vs_ay = quick.ramp_swt_vs_ay.clone();

@@ -1,15 +1,14 @@
 //! The GUI's only seam to the core: evaluation, studies (optimisation), sensitivity and preset
-//! files. Everything the GUI needs from other modules goes through the types here, so wiring the
-//! real implementations is a change to this one file.
+//! files. Everything the GUI needs from other modules goes through the types here.
 //!
-//! Items marked `// WIRING:` are TEMPORARY stand-ins for code other engineers are writing:
-//! * `crate::setup::load::{parse_setup, load_setup, save_setup_atomic, default_setup}` →
-//!   [`parse_setup`], [`load_setup`], [`save_setup_atomic`], [`default_setup`];
-//! * `crate::optimise` (EGO ask/tell + studies) → [`CompassSearchStudy`];
-//! * `crate::optimise` sensitivity (seed eq. 3, Figure 12) → [`OneAtATimeSensitivity`].
+//! * preset files: `crate::setup::load` → [`parse_setup`], [`load_setup`],
+//!   [`save_setup_atomic`], [`default_setup`];
+//! * studies: `crate::optimise::study` (a single EGO study or the seed's three-step process) →
+//!   [`EgoStudy`], reporting steps and iterations as [`StudyProgress`];
+//! * sensitivity (seed eq. 3, Figure 12): `crate::optimise::sensitivity` → [`SweepSensitivity`].
 //!
-//! The evaluation itself already calls the real [`crate::evaluation::evaluate`]
-//! ([`Backend::core`]); tests inject a synthetic one through [`Backend::with_evaluate`].
+//! The evaluation is the real [`crate::evaluation::evaluate`] ([`Backend::core`]); tests inject
+//! a synthetic one through [`Backend::with_evaluate`].
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -21,9 +20,11 @@ use crate::evaluation::{Cancel, EvalError, EvalOptions, Evaluation, Progress};
 use crate::optimise::sensitivity::run_sensitivity_with;
 use crate::optimise::space::ParamSpec;
 use crate::optimise::study::{
-    GuardSpec, MetricWeight, OptimisationSpec, StudyEvent, run_study_with, weighted_cost,
+    GuardSpec, MetricWeight, OptimisationSpec, StudyEvent, StudySpec as CoreStudySpec,
+    ThreeStepSpec, run_study_with, weighted_cost,
 };
 use crate::setup::Setup;
+use crate::setup::load::get_param;
 
 // ---------------------------------------------------------------------------------------------
 // Evaluation
@@ -86,6 +87,10 @@ pub enum TunableParam {
     ActiveDampingGain,
     ActiveDampingFadeTorque,
     ActiveReturnFadeTorque,
+    /// Overall multiplier on the friction-compensation table [-].
+    FrictionCompensationGain,
+    /// Overall multiplier on the inertia-compensation table [-].
+    InertiaCompensationGain,
 }
 
 impl TunableParam {
@@ -104,6 +109,8 @@ impl TunableParam {
             TunableParam::ActiveDampingGain => "Active damping gain [-]".into(),
             TunableParam::ActiveDampingFadeTorque => "Active damping fade torque [N·m]".into(),
             TunableParam::ActiveReturnFadeTorque => "Active return fade torque [N·m]".into(),
+            TunableParam::FrictionCompensationGain => "Friction compensation gain [-]".into(),
+            TunableParam::InertiaCompensationGain => "Inertia compensation gain [-]".into(),
         }
     }
 
@@ -117,6 +124,8 @@ impl TunableParam {
             TunableParam::ActiveDampingGain => Some(ecu.active_damping.gain),
             TunableParam::ActiveDampingFadeTorque => Some(ecu.active_damping.fade_torque_nm),
             TunableParam::ActiveReturnFadeTorque => Some(ecu.active_return.fade_torque_nm),
+            TunableParam::FrictionCompensationGain => Some(ecu.friction_compensation.gain),
+            TunableParam::InertiaCompensationGain => Some(ecu.inertia_compensation.gain),
         }
     }
 
@@ -130,6 +139,8 @@ impl TunableParam {
             TunableParam::ActiveDampingGain => Some(&mut ecu.active_damping.gain),
             TunableParam::ActiveDampingFadeTorque => Some(&mut ecu.active_damping.fade_torque_nm),
             TunableParam::ActiveReturnFadeTorque => Some(&mut ecu.active_return.fade_torque_nm),
+            TunableParam::FrictionCompensationGain => Some(&mut ecu.friction_compensation.gain),
+            TunableParam::InertiaCompensationGain => Some(&mut ecu.inertia_compensation.gain),
         };
         match slot {
             Some(v) => {
@@ -146,6 +157,9 @@ impl TunableParam {
             TunableParam::BstA { .. } => (0.05, 1.0),
             TunableParam::BstB { .. } => (0.1, 0.9),
             TunableParam::ActiveReturnGain | TunableParam::ActiveDampingGain => (0.0, 3.0),
+            TunableParam::FrictionCompensationGain | TunableParam::InertiaCompensationGain => {
+                (0.0, 2.0)
+            }
             TunableParam::ActiveDampingFadeTorque | TunableParam::ActiveReturnFadeTorque => {
                 (0.2, 6.0)
             }
@@ -161,6 +175,31 @@ impl TunableParam {
             TunableParam::ActiveDampingGain => "ecu.active_damping.gain".into(),
             TunableParam::ActiveDampingFadeTorque => "ecu.active_damping.fade_torque_nm".into(),
             TunableParam::ActiveReturnFadeTorque => "ecu.active_return.fade_torque_nm".into(),
+            TunableParam::FrictionCompensationGain => "ecu.friction_compensation.gain".into(),
+            TunableParam::InertiaCompensationGain => "ecu.inertia_compensation.gain".into(),
+        }
+    }
+
+    /// The parameter at a stable setup path, if it is one of these.
+    pub fn from_path(path: &str) -> Option<Self> {
+        const SCALARS: [TunableParam; 6] = [
+            TunableParam::ActiveReturnGain,
+            TunableParam::ActiveDampingGain,
+            TunableParam::ActiveDampingFadeTorque,
+            TunableParam::ActiveReturnFadeTorque,
+            TunableParam::FrictionCompensationGain,
+            TunableParam::InertiaCompensationGain,
+        ];
+        if let Some(p) = SCALARS.into_iter().find(|p| p.path() == path) {
+            return Some(p);
+        }
+        let rest = path.strip_prefix("ecu.bst.curves[")?;
+        let (index, field) = rest.split_once("].")?;
+        let curve = index.parse().ok()?;
+        match field {
+            "a" => Some(TunableParam::BstA { curve }),
+            "b" => Some(TunableParam::BstB { curve }),
+            _ => None,
         }
     }
 
@@ -192,15 +231,36 @@ pub struct ParamBox {
     pub max: f64,
 }
 
+/// Which study "Optimise" runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum StudyKind {
+    /// One EGO optimisation of the ticked parameters on the ticked metrics.
+    #[default]
+    Single,
+    /// The seed's three-step process ([`ThreeStepSpec::paper`]): single metric T9, T10, T1 over
+    /// A and B of V5, the eq. 7 weights, the weighted multi-metric step, then the global step
+    /// on the active-damping gain.
+    ThreeStep,
+}
+
 /// What to optimise: parameters with boxes, the metrics in the cost, the evaluation budget.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StudySpec {
+    /// Single study or the seed's three-step process (which has its own parameters, metrics and
+    /// budgets; the fields below are then not used).
+    #[serde(default)]
+    pub kind: StudyKind,
     pub params: Vec<ParamBox>,
     /// Metric ids in the cost (seed eq. 4, with the setup's targets and weights). Empty: all
     /// metrics that have targets (the evaluation's own cost).
     pub metric_ids: Vec<String>,
     /// Number of evaluations, initial design included.
     pub budget: usize,
+}
+
+/// The three-step process the GUI runs: the seed's, as the core defines it.
+pub fn three_step_spec() -> ThreeStepSpec {
+    ThreeStepSpec::paper()
 }
 
 /// A surrogate prediction on a regular grid over a 2-D parameter box (row 0 is `y_range.0`).
@@ -217,18 +277,47 @@ pub struct Grid2d {
 /// One finished iteration of a study, as published to the GUI.
 #[derive(Debug, Clone, PartialEq)]
 pub struct IterationEvent {
-    /// Step of the seed's three-step process (0 when the study has one step).
+    /// Index of the step it belongs to (0 when the study has one step).
     pub step: usize,
-    /// 1-based iteration number.
+    /// 1-based iteration number within its step.
     pub iteration: usize,
-    /// Parameter values, in the order of `StudySpec::params`.
+    /// Parameter values, in the order of the step's parameters.
     pub x: Vec<f64>,
     /// The cost, or None when the evaluation failed or a metric in the cost was refused.
     pub cost: Option<f64>,
-    /// Best cost so far (infinite until a feasible point was found).
+    /// Best cost of the step so far (infinite until a feasible point was found).
     pub best: f64,
-    /// The surrogate mean over the box of the first two parameters, when the runner has one.
+    /// The surrogate mean over the box of a 2-D step, when the runner has one.
     pub surrogate: Option<Grid2d>,
+}
+
+/// A step of a study as it starts: a single study has one, the three-step process five.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepInfo {
+    /// 0-based position of the step in the study.
+    pub index: usize,
+    /// The core's step name ("single T9", "single T10", "single T1", "multi", "global"; the
+    /// study's name for a single study).
+    pub name: String,
+    /// Parameter labels with units, in the order of [`IterationEvent::x`].
+    pub params: Vec<String>,
+    /// The parameters' boxes (min, max), same order; empty when the runner does not know them.
+    pub bounds: Vec<(f64, f64)>,
+    /// Evaluations of the step, initial design included.
+    pub budget: usize,
+}
+
+/// What a study reports while it runs, in order: each step starts, iterates and finishes.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StudyProgress {
+    StepStarted(StepInfo),
+    Iteration(IterationEvent),
+    StepFinished {
+        step: usize,
+        best_x: Vec<f64>,
+        /// None when no point of the step had a cost.
+        best_cost: Option<f64>,
+    },
 }
 
 /// Why a study ended.
@@ -242,22 +331,25 @@ pub enum StopReason {
 /// The result of a study.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StudyOutcome {
-    /// Best point (None when no evaluation succeeded).
+    /// Best point of the last step (None when no evaluation of it succeeded).
     pub best_x: Option<Vec<f64>>,
     pub best_cost: Option<f64>,
+    /// Every parameter the study tuned, as (setup path, value) of the tuned setup: what
+    /// "Apply best" writes. Empty when no step found a point.
+    pub tuned: Vec<(String, f64)>,
     pub iterations: usize,
     pub reason: StopReason,
 }
 
-/// Runs a study. Implementations call `on_iteration` after every evaluation and check `cancel`
-/// between evaluations (and pass it to the evaluation).
+/// Runs a study. Implementations report every step and iteration through `on_progress` and
+/// check `cancel` between evaluations (and pass it to the evaluation).
 pub trait StudyRunner: Send + Sync {
     fn run(
         &self,
         setup: &Setup,
         spec: &StudySpec,
         cancel: &Cancel,
-        on_iteration: &dyn Fn(IterationEvent),
+        on_progress: &dyn Fn(StudyProgress),
     ) -> Result<StudyOutcome, String>;
 }
 
@@ -323,6 +415,78 @@ fn relay_on_this_thread<M: Send, R: Send>(
     })
 }
 
+/// The GUI's label of a core parameter: the [`TunableParam`] label with units when the path
+/// is one, else the parameter's own name.
+fn param_label(p: &ParamSpec, setup: &Setup) -> String {
+    TunableParam::from_path(&p.path)
+        .map_or_else(|| p.display_name().to_string(), |t| t.label(setup))
+}
+
+/// Name of the single study's step.
+pub const SINGLE_STUDY_STEP: &str = "study";
+
+/// Parameters and budget of a step, by the core's step name.
+type StepLookup = Box<dyn Fn(&str) -> (Vec<ParamSpec>, usize)>;
+
+/// Turns the core's study events into [`StudyProgress`], numbering the steps.
+struct ProgressMapper<'a> {
+    setup: &'a Setup,
+    /// Parameters and budget of a step, by the core's step name.
+    step_params: &'a dyn Fn(&str) -> (Vec<ParamSpec>, usize),
+    step: std::cell::Cell<Option<usize>>,
+}
+
+impl ProgressMapper<'_> {
+    fn map(&self, event: StudyEvent) -> StudyProgress {
+        match event {
+            StudyEvent::StepStarted { step, params } => {
+                let index = self.step.get().map_or(0, |i| i + 1);
+                self.step.set(Some(index));
+                let (specs, budget) = (self.step_params)(&step);
+                // The core's names are the fallback when the step is not one we know.
+                let (labels, bounds) = if specs.len() == params.len() {
+                    (
+                        specs.iter().map(|p| param_label(p, self.setup)).collect(),
+                        specs.iter().map(|p| (p.min, p.max)).collect(),
+                    )
+                } else {
+                    (params, Vec::new())
+                };
+                StudyProgress::StepStarted(StepInfo {
+                    index,
+                    name: step,
+                    params: labels,
+                    bounds,
+                    budget,
+                })
+            }
+            StudyEvent::Iteration { record, surrogate } => {
+                StudyProgress::Iteration(IterationEvent {
+                    step: self.step.get().unwrap_or(0),
+                    iteration: record.iteration + 1,
+                    x: record.x,
+                    cost: record.cost,
+                    best: record.best_cost.unwrap_or(f64::INFINITY),
+                    surrogate: surrogate.map(|g| Grid2d {
+                        x_range: g.x_range,
+                        y_range: g.y_range,
+                        cols: g.n,
+                        rows: g.n,
+                        values: g.mean,
+                    }),
+                })
+            }
+            StudyEvent::StepFinished {
+                best_x, best_cost, ..
+            } => StudyProgress::StepFinished {
+                step: self.step.get().unwrap_or(0),
+                best_x,
+                best_cost,
+            },
+        }
+    }
+}
+
 /// Studies on the EGO optimiser of [`crate::optimise::study`], over the backend's evaluation.
 pub struct EgoStudy {
     pub evaluate: EvaluateFn,
@@ -334,54 +498,75 @@ impl StudyRunner for EgoStudy {
         setup: &Setup,
         spec: &StudySpec,
         cancel: &Cancel,
-        on_iteration: &dyn Fn(IterationEvent),
+        on_progress: &dyn Fn(StudyProgress),
     ) -> Result<StudyOutcome, String> {
-        let params: Vec<ParamSpec> = spec
-            .params
-            .iter()
-            .map(|b| ParamSpec::new(&b.param.path(), &b.param.label(setup), b.min, b.max, None))
-            .collect();
-        let metrics = study_metrics(&spec.metric_ids, setup);
-        let optimisation = crate::optimise::study::StudySpec::Optimisation(OptimisationSpec {
-            name: "GUI study".into(),
-            params,
-            metrics,
-            budget: spec.budget,
-            seed: 1,
-            guard: GuardSpec::default(),
-        });
+        let (core_spec, step_params): (CoreStudySpec, StepLookup) = match spec.kind {
+            StudyKind::Single => {
+                let params: Vec<ParamSpec> = spec
+                    .params
+                    .iter()
+                    .map(|b| {
+                        ParamSpec::new(&b.param.path(), &b.param.label(setup), b.min, b.max, None)
+                    })
+                    .collect();
+                let budget = spec.budget;
+                let step_specs = params.clone();
+                (
+                    CoreStudySpec::Optimisation(OptimisationSpec {
+                        name: SINGLE_STUDY_STEP.into(),
+                        params,
+                        metrics: study_metrics(&spec.metric_ids, setup),
+                        budget,
+                        seed: 1,
+                        guard: GuardSpec::default(),
+                    }),
+                    Box::new(move |_: &str| (step_specs.clone(), budget)),
+                )
+            }
+            StudyKind::ThreeStep => {
+                let three = three_step_spec();
+                let lookup = three.clone();
+                (
+                    CoreStudySpec::ThreeStep(three),
+                    Box::new(move |name: &str| match name {
+                        "multi" => (lookup.bst.clone(), lookup.budget_multi),
+                        "global" => (lookup.next.clone(), lookup.budget_global),
+                        _ => (lookup.bst.clone(), lookup.budget_single),
+                    }),
+                )
+            }
+        };
         let options = EvalOptions {
             cancel: cancel.clone(),
             ..EvalOptions::default()
         };
+        let mapper = ProgressMapper {
+            setup,
+            step_params: &*step_params,
+            step: std::cell::Cell::new(None),
+        };
         let result = relay_on_this_thread(
-            |send| {
-                run_study_with(&*self.evaluate, setup, &optimisation, &options, &|event| {
-                    if let StudyEvent::Iteration { record, surrogate } = event {
-                        send(IterationEvent {
-                            step: 0,
-                            iteration: record.iteration + 1,
-                            x: record.x,
-                            cost: record.cost,
-                            best: record.best_cost.unwrap_or(f64::INFINITY),
-                            surrogate: surrogate.map(|g| Grid2d {
-                                x_range: g.x_range,
-                                y_range: g.y_range,
-                                cols: g.n,
-                                rows: g.n,
-                                values: g.mean,
-                            }),
-                        });
-                    }
-                })
-            },
-            on_iteration,
+            |send| run_study_with(&*self.evaluate, setup, &core_spec, &options, send),
+            |event| on_progress(mapper.map(event)),
         )?;
         let result = result.map_err(|e| e.to_string())?;
-        let step = result.steps.first();
+        let step = result.steps.last();
+        // Every tuned parameter, read back from the tuned setup (a step without a feasible
+        // point left its parameters at the start).
+        let mut tuned: Vec<(String, f64)> = Vec::new();
+        for s in result.steps.iter().filter(|s| s.best_cost.is_some()) {
+            for p in &s.params {
+                if !tuned.iter().any(|(path, _)| *path == p.path)
+                    && let Ok(v) = get_param(&result.tuned, &p.path)
+                {
+                    tuned.push((p.path.clone(), v));
+                }
+            }
+        }
         Ok(StudyOutcome {
             best_x: step.and_then(|s| s.best_cost.map(|_| s.best_x.clone())),
             best_cost: step.and_then(|s| s.best_cost),
+            tuned,
             iterations: result.history.len(),
             reason: if result.stopped {
                 StopReason::StoppedByUser

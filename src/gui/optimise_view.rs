@@ -1,7 +1,13 @@
-//! The optimisation view: choose a study (parameters with boxes, metrics in the cost, budget),
-//! run it in the background with "Optimise", end it with "Stop", watch the iterations live
-//! (parameter values, cost and best-so-far, the surrogate mean over the 2-D box with the sampled
-//! points) and copy the result into the editable setup with "Apply best".
+//! The optimisation view: choose the seed's three-step process or a single study (parameters
+//! with boxes, metrics in the cost, budget), run it in the background with "Optimise", end it
+//! with "Stop", watch it live (the current step, its iteration and best cost, the finished
+//! steps, parameter values, cost and best-so-far, the surrogate mean over a 2-D step's box with
+//! its sampled points) and copy the result into the editable setup with "Apply best".
+//!
+//! Everything drawn is kept up to date when the study thread's messages arrive ([`poll`]); a
+//! frame only draws it.
+//!
+//! [`poll`]: OptimiseState::poll
 
 use std::panic::AssertUnwindSafe;
 use std::sync::Arc;
@@ -11,16 +17,23 @@ use egui_plot::{Heatmap, Legend, Line, MarkerShape, Plot, PlotPoint, PlotPoints,
 
 use crate::evaluation::Cancel;
 use crate::setup::Setup;
+use crate::setup::load::set_param;
 
 use super::backend::{
-    IterationEvent, ParamBox, StopReason, StudyOutcome, StudyRunner, StudySpec, TunableParam,
+    Grid2d, IterationEvent, ParamBox, StepInfo, StopReason, StudyKind, StudyOutcome, StudyProgress,
+    StudyRunner, StudySpec, TunableParam, three_step_spec,
 };
 use super::messages::Messages;
 use super::panels::{CURRENT_COLOUR, OUTSIDE_COLOUR};
 use super::worker::panic_message;
 
+/// Label of the three-step choice (tests click it).
+pub const THREE_STEP_LABEL: &str = "Three-step process (seed)";
+/// Label of the single-study choice.
+pub const SINGLE_STUDY_LABEL: &str = "Single study";
+
 enum StudyMessage {
-    Iteration(IterationEvent),
+    Progress(StudyProgress),
     Done(Result<StudyOutcome, String>),
 }
 
@@ -36,16 +49,68 @@ pub struct ParamChoice {
     pub bounds: ParamBox,
 }
 
+/// A step of the running or last study, as far as it got.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepState {
+    pub info: StepInfo,
+    /// Iterations reported so far.
+    pub iterations: usize,
+    /// Best cost of the step so far (infinite until a feasible point).
+    pub best: f64,
+    /// Best point and cost once the step finished.
+    pub finished: Option<(Vec<f64>, Option<f64>)>,
+    /// The latest surrogate of a 2-D step.
+    pub surrogate: Option<Grid2d>,
+    /// The sampled points of a 2-D step (for the heat map).
+    sampled: Vec<PlotPoint>,
+}
+
+/// The values of one parameter over one step.
+#[derive(Debug, Clone)]
+struct ParamLine {
+    label: String,
+    /// Index into the palette (the same parameter has the same colour in every step).
+    colour: usize,
+    step: usize,
+    param: usize,
+    points: Vec<PlotPoint>,
+}
+
+/// The iteration plots' data, extended as iterations arrive (x = iteration over the study).
+#[derive(Debug, Clone, Default)]
+struct StudyPlots {
+    /// One line per step and parameter.
+    params: Vec<ParamLine>,
+    /// Distinct parameter labels (their colour is their index here).
+    param_labels: Vec<String>,
+    costs: Vec<PlotPoint>,
+    /// (step name, points) of the best-so-far line of each step.
+    best: Vec<(String, Vec<PlotPoint>)>,
+    /// (iteration the step starts at, step name), for the step markers.
+    step_starts: Vec<(f64, String)>,
+    failed: usize,
+}
+
 /// What the optimisation view keeps.
 pub struct OptimiseState {
+    /// Three-step process or single study.
+    pub kind: StudyKind,
     pub choices: Vec<ParamChoice>,
     /// Metric ids ticked for the cost (empty: all metrics with targets).
     pub metric_ids: Vec<String>,
     pub budget: usize,
-    /// The spec of the last started study (its parameter order matches the iterations).
+    /// The spec of the last started study.
     pub running_spec: Option<StudySpec>,
+    /// Every iteration of the last study, in arrival order (their surrogates are kept per step).
     pub iterations: Vec<IterationEvent>,
+    /// The steps of the last study, in order.
+    pub steps: Vec<StepState>,
     pub outcome: Option<StudyOutcome>,
+    /// How many steps the last study has in all.
+    planned_steps: usize,
+    plots: StudyPlots,
+    /// Set when messages arrived: one more frame lets the tables' column widths settle.
+    fresh: bool,
     run: Option<StudyRun>,
 }
 
@@ -59,6 +124,7 @@ impl Default for OptimiseState {
             }
         };
         Self {
+            kind: StudyKind::Single,
             choices: vec![
                 choice(
                     TunableParam::BstA {
@@ -74,14 +140,29 @@ impl Default for OptimiseState {
                 ),
                 choice(TunableParam::ActiveReturnGain, false),
                 choice(TunableParam::ActiveDampingGain, false),
+                choice(TunableParam::FrictionCompensationGain, false),
+                choice(TunableParam::InertiaCompensationGain, false),
             ],
             metric_ids: Vec::new(),
             budget: 30,
             running_spec: None,
             iterations: Vec::new(),
+            steps: Vec::new(),
             outcome: None,
+            planned_steps: 0,
+            plots: StudyPlots::default(),
+            fresh: false,
             run: None,
         }
+    }
+}
+
+/// Number of steps a study of `kind` has.
+fn steps_of(kind: StudyKind) -> usize {
+    match kind {
+        StudyKind::Single => 1,
+        // i) one per metric, iii) multi, iv) global.
+        StudyKind::ThreeStep => three_step_spec().metrics.len() + 2,
     }
 }
 
@@ -94,6 +175,7 @@ impl OptimiseState {
     /// The study as currently chosen in the editor.
     pub fn spec(&self) -> StudySpec {
         StudySpec {
+            kind: self.kind,
             params: self
                 .choices
                 .iter()
@@ -107,6 +189,7 @@ impl OptimiseState {
 
     /// Restores an editor state from a saved spec (parameters not in the spec are unticked).
     pub fn load_spec(&mut self, spec: &StudySpec) {
+        self.kind = spec.kind;
         for choice in &mut self.choices {
             choice.enabled = false;
         }
@@ -129,6 +212,27 @@ impl OptimiseState {
         self.budget = spec.budget.max(1);
     }
 
+    /// The step running now (the last one started), if any.
+    pub fn current_step(&self) -> Option<&StepState> {
+        self.steps.last()
+    }
+
+    /// A one-line summary for the status bar: step, iteration, best cost.
+    pub fn progress_summary(&self) -> String {
+        match self.current_step() {
+            None => "starting…".to_string(),
+            Some(step) if self.planned_steps > 1 => format!(
+                "step {}/{} {}, iteration {}/{}",
+                step.info.index + 1,
+                self.planned_steps,
+                step.info.name,
+                step.iterations,
+                step.info.budget
+            ),
+            Some(step) => format!("iteration {}/{}", step.iterations, step.info.budget),
+        }
+    }
+
     /// Starts the study on a background thread.
     pub fn start(
         &mut self,
@@ -140,7 +244,7 @@ impl OptimiseState {
             return Err("a study is already running".into());
         }
         let spec = self.spec();
-        if spec.params.is_empty() {
+        if spec.kind == StudyKind::Single && spec.params.is_empty() {
             return Err("Optimise: tick at least one parameter".into());
         }
         let (tx, rx) = mpsc::channel();
@@ -150,12 +254,12 @@ impl OptimiseState {
         std::thread::Builder::new()
             .name("epas-gui-study".into())
             .spawn(move || {
-                let iteration_tx = tx.clone();
-                let iteration_ctx = ctx.clone();
+                let progress_tx = tx.clone();
+                let progress_ctx = ctx.clone();
                 let outcome = std::panic::catch_unwind(AssertUnwindSafe(|| {
-                    runner.run(&setup, &thread_spec, &thread_cancel, &|event| {
-                        let _ = iteration_tx.send(StudyMessage::Iteration(event));
-                        iteration_ctx.request_repaint();
+                    runner.run(&setup, &thread_spec, &thread_cancel, &|progress| {
+                        let _ = progress_tx.send(StudyMessage::Progress(progress));
+                        progress_ctx.request_repaint();
                     })
                 }));
                 let result = outcome.unwrap_or_else(|panic| {
@@ -169,8 +273,11 @@ impl OptimiseState {
             })
             .map_err(|e| format!("could not start the study thread: {e}"))?;
         self.run = Some(StudyRun { cancel, rx });
+        self.planned_steps = steps_of(spec.kind);
         self.running_spec = Some(spec);
         self.iterations.clear();
+        self.steps.clear();
+        self.plots = StudyPlots::default();
         self.outcome = None;
         Ok(())
     }
@@ -185,10 +292,14 @@ impl OptimiseState {
     /// Takes the study thread's messages; errors go to `messages`.
     pub fn poll(&mut self, messages: &mut Messages) {
         let Some(run) = &self.run else { return };
-        let mut finished = false;
+        let mut received = Vec::new();
         while let Ok(message) = run.rx.try_recv() {
+            received.push(message);
+        }
+        self.fresh |= !received.is_empty();
+        for message in received {
             match message {
-                StudyMessage::Iteration(event) => self.iterations.push(event),
+                StudyMessage::Progress(progress) => self.take_progress(progress),
                 StudyMessage::Done(Ok(outcome)) => {
                     let text = match outcome.reason {
                         StopReason::BudgetReached => "the budget was used",
@@ -200,35 +311,178 @@ impl OptimiseState {
                         outcome.iterations
                     ));
                     self.outcome = Some(outcome);
-                    finished = true;
+                    self.run = None;
                 }
                 StudyMessage::Done(Err(e)) => {
                     messages.error(format!("Optimisation failed: {e}"));
-                    finished = true;
+                    self.run = None;
                 }
             }
         }
-        if finished {
-            self.run = None;
+    }
+
+    /// Records one progress message and extends the plot data.
+    fn take_progress(&mut self, progress: StudyProgress) {
+        match progress {
+            StudyProgress::StepStarted(info) => {
+                self.plots.best.push((info.name.clone(), Vec::new()));
+                self.plots
+                    .step_starts
+                    .push(((self.iterations.len() + 1) as f64, info.name.clone()));
+                self.steps.push(StepState {
+                    info,
+                    iterations: 0,
+                    best: f64::INFINITY,
+                    finished: None,
+                    surrogate: None,
+                    sampled: Vec::new(),
+                });
+            }
+            StudyProgress::Iteration(mut event) => {
+                if self.steps.is_empty() {
+                    // A runner that does not announce its step: one unnamed step.
+                    self.take_progress(StudyProgress::StepStarted(StepInfo {
+                        index: 0,
+                        name: "study".into(),
+                        params: Vec::new(),
+                        bounds: Vec::new(),
+                        budget: self.running_spec.as_ref().map_or(0, |s| s.budget),
+                    }));
+                }
+                let index = event.step.min(self.steps.len() - 1);
+                let x_plot = (self.iterations.len() + 1) as f64;
+                let step = &mut self.steps[index];
+                step.iterations = step.iterations.max(event.iteration);
+                step.best = step.best.min(event.best);
+                if let Some(grid) = event.surrogate.take() {
+                    step.surrogate = Some(grid);
+                }
+                if event.x.len() == 2 {
+                    step.sampled.push(PlotPoint::new(event.x[0], event.x[1]));
+                }
+                let plots = &mut self.plots;
+                for (k, v) in event.x.iter().enumerate() {
+                    let label = step
+                        .info
+                        .params
+                        .get(k)
+                        .cloned()
+                        .unwrap_or_else(|| format!("parameter {k}"));
+                    let colour = match plots.param_labels.iter().position(|l| *l == label) {
+                        Some(c) => c,
+                        None => {
+                            plots.param_labels.push(label.clone());
+                            plots.param_labels.len() - 1
+                        }
+                    };
+                    // One line per step and parameter, so steps are not joined. Values are
+                    // drawn as the position in the box (0 = min, 1 = max): the boxes differ.
+                    let y = match step.info.bounds.get(k) {
+                        Some(&(lo, hi)) if hi > lo => (v - lo) / (hi - lo),
+                        _ => *v,
+                    };
+                    let point = PlotPoint::new(x_plot, y);
+                    match plots
+                        .params
+                        .iter_mut()
+                        .rev()
+                        .find(|l| l.step == index && l.param == k)
+                    {
+                        Some(line) => line.points.push(point),
+                        None => plots.params.push(ParamLine {
+                            label,
+                            colour,
+                            step: index,
+                            param: k,
+                            points: vec![point],
+                        }),
+                    }
+                }
+                match event.cost {
+                    Some(c) => plots.costs.push(PlotPoint::new(x_plot, c)),
+                    None => plots.failed += 1,
+                }
+                if event.best.is_finite()
+                    && let Some((_, line)) = plots.best.get_mut(index)
+                {
+                    line.push(PlotPoint::new(x_plot, event.best));
+                }
+                self.iterations.push(event);
+            }
+            StudyProgress::StepFinished {
+                step,
+                best_x,
+                best_cost,
+            } => {
+                if let Some(s) = self.steps.get_mut(step) {
+                    s.finished = Some((best_x, best_cost));
+                }
+            }
         }
     }
 
-    /// Writes the best point into `setup`; false when there is none.
-    pub fn apply_best(&self, setup: &mut Setup) -> bool {
-        let (Some(outcome), Some(spec)) = (&self.outcome, &self.running_spec) else {
-            return false;
+    /// Writes every tuned parameter of the last study into `setup`; the number written.
+    pub fn apply_best(&self, setup: &mut Setup) -> Result<usize, String> {
+        let Some(outcome) = &self.outcome else {
+            return Ok(0);
         };
-        let Some(best) = &outcome.best_x else {
-            return false;
-        };
-        for (b, v) in spec.params.iter().zip(best) {
-            b.param.set(setup, *v);
+        let mut tuned = setup.clone();
+        for (path, value) in &outcome.tuned {
+            tuned = set_param(&tuned, path, *value).map_err(|e| e.to_string())?;
         }
-        true
+        *setup = tuned;
+        Ok(outcome.tuned.len())
     }
 }
 
-/// The study editor, the buttons and the live plots.
+/// Distinct line colours for parameters and steps.
+fn palette(i: usize) -> egui::Color32 {
+    const COLOURS: [egui::Color32; 6] = [
+        egui::Color32::from_rgb(235, 125, 35),
+        egui::Color32::from_rgb(60, 140, 220),
+        egui::Color32::from_rgb(60, 170, 90),
+        egui::Color32::from_rgb(190, 80, 190),
+        egui::Color32::from_rgb(200, 170, 40),
+        egui::Color32::from_rgb(90, 190, 190),
+    ];
+    COLOURS[i % COLOURS.len()]
+}
+
+/// Room above the data for the step names, as a fraction of the data's top.
+const MARKER_HEADROOM: f64 = 0.15;
+
+/// A vertical line where each step starts, with the step's name above `top` (more than one
+/// step).
+fn step_markers(plot_ui: &mut egui_plot::PlotUi<'_>, starts: &[(f64, String)], top: f64) {
+    if starts.len() < 2 {
+        return;
+    }
+    let colour = egui::Color32::from_gray(110);
+    for (x, name) in starts {
+        // Unnamed: step markers stay out of the legend.
+        plot_ui.vline(
+            egui_plot::VLine::new("", *x - 0.5)
+                .color(colour)
+                .style(egui_plot::LineStyle::dashed_dense()),
+        );
+        plot_ui.text(
+            egui_plot::Text::new(
+                "",
+                PlotPoint::new(*x - 0.5, top * (1.0 + 0.2 * MARKER_HEADROOM)),
+                name.as_str(),
+            )
+            .anchor(egui::Align2::LEFT_BOTTOM)
+            .color(colour),
+        );
+    }
+}
+
+/// A parameter label without its unit, for compact table cells.
+fn short_label(label: &str) -> &str {
+    label.split(" [").next().unwrap_or(label)
+}
+
+/// The study editor, the buttons, the live status, the steps table and the live plots.
 pub fn optimise_view_ui(
     ui: &mut egui::Ui,
     state: &mut OptimiseState,
@@ -239,11 +493,29 @@ pub fn optimise_view_ui(
     messages: &mut Messages,
 ) {
     let running = state.is_running();
+    if std::mem::take(&mut state.fresh) {
+        // New rows change the grids' column widths, which egui settles on the next frame.
+        ui.ctx().request_repaint();
+    }
     ui.heading("Optimisation");
-    ui.columns(2, |columns| {
-        study_editor_ui(&mut columns[0], state, setup, selected_curve, running);
-        metric_choice_ui(&mut columns[1], state, setup, metric_names, running);
+    ui.horizontal(|ui| {
+        ui.label("Study:");
+        ui.add_enabled_ui(!running, |ui| {
+            ui.radio_value(&mut state.kind, StudyKind::ThreeStep, THREE_STEP_LABEL)
+                .on_hover_text("the seed paper's process: single metric, weights, multi, global");
+            ui.radio_value(&mut state.kind, StudyKind::Single, SINGLE_STUDY_LABEL)
+                .on_hover_text("one EGO optimisation of the ticked parameters");
+        });
     });
+    match state.kind {
+        StudyKind::ThreeStep => three_step_summary_ui(ui, setup),
+        StudyKind::Single => {
+            ui.columns(2, |columns| {
+                study_editor_ui(&mut columns[0], state, setup, selected_curve, running);
+                metric_choice_ui(&mut columns[1], state, setup, metric_names, running);
+            });
+        }
+    }
     ui.horizontal(|ui| {
         if ui
             .add_enabled(!running, egui::Button::new("Optimise"))
@@ -255,40 +527,110 @@ pub fn optimise_view_ui(
         if ui.add_enabled(running, egui::Button::new("Stop")).clicked() {
             state.stop();
         }
-        let has_best = state.outcome.as_ref().is_some_and(|o| o.best_x.is_some());
+        let has_best = state.outcome.as_ref().is_some_and(|o| !o.tuned.is_empty());
         if ui
             .add_enabled(has_best && !running, egui::Button::new("Apply best"))
-            .on_hover_text("copy the best point into the editable setup (undoable)")
+            .on_hover_text("copy the tuned parameters into the editable setup (undoable)")
             .clicked()
-            && state.apply_best(setup)
         {
-            messages.info("Applied the best point of the study.");
+            match state.apply_best(setup) {
+                Ok(n) => messages.info(format!("Applied the {n} tuned parameter(s) of the study.")),
+                Err(e) => messages.error(format!("Could not apply the study's result: {e}")),
+            }
         }
         if running {
             ui.spinner();
         }
         ui.label(study_status_text(state));
     });
+    steps_table_ui(ui, state);
     ui.separator();
-    iteration_plots_ui(ui, state, setup);
+    iteration_plots_ui(ui, state);
+}
+
+/// What the three-step process will do, from the core's spec.
+fn three_step_summary_ui(ui: &mut egui::Ui, setup: &Setup) {
+    let spec = three_step_spec();
+    let labels = |params: &[crate::optimise::space::ParamSpec]| {
+        params
+            .iter()
+            .map(|p| {
+                let label = TunableParam::from_path(&p.path)
+                    .map_or_else(|| p.display_name().to_string(), |t| t.label(setup));
+                format!("{} in [{}, {}]", short_label(&label), p.min, p.max)
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let bst = labels(&spec.bst);
+    let metrics = spec.metrics.join(", ");
+    ui.strong("The seed paper's three-step process, from the current setup");
+    egui::Grid::new("three-step-summary")
+        .num_columns(3)
+        .striped(true)
+        .show(ui, |ui| {
+            ui.strong("step");
+            ui.strong("what");
+            ui.strong("evaluations");
+            ui.end_row();
+            ui.label("i) single metric");
+            ui.label(format!("each of {metrics} alone, over {bst}"));
+            ui.label(format!("{} each", spec.budget_single));
+            ui.end_row();
+            ui.label("ii) weights");
+            ui.label("eq. 7: ω = |dM/dA| / M at each single-metric optimum");
+            ui.label(format!("3 × {}", spec.metrics.len()));
+            ui.end_row();
+            ui.label("iii) multi");
+            ui.label(format!("{metrics} weighted by ω (eq. 8), over {bst}"));
+            ui.label(format!("{}", spec.budget_multi));
+            ui.end_row();
+            ui.label("iv) global");
+            ui.label(format!(
+                "the tuned BST fixed, over {} on the same cost",
+                labels(&spec.next)
+            ));
+            ui.label(format!("{}", spec.budget_global));
+            ui.end_row();
+        });
 }
 
 fn study_status_text(state: &OptimiseState) -> String {
-    let budget = state
-        .running_spec
-        .as_ref()
-        .map_or(state.budget, |s| s.budget);
-    let best = state
-        .iterations
-        .last()
-        .map(|i| i.best)
-        .filter(|b| b.is_finite())
-        .map_or_else(|| "–".to_string(), |b| format!("{b:.4}"));
+    let format_best = |b: f64| {
+        if b.is_finite() {
+            format!("{b:.4}")
+        } else {
+            "–".to_string()
+        }
+    };
     match (&state.outcome, state.is_running()) {
-        (_, true) => format!(
-            "Iteration {}/{budget}, best J = {best}",
-            state.iterations.len()
-        ),
+        (_, true) => match state.current_step() {
+            None => "Starting: evaluating the start setup…".to_string(),
+            Some(step) if step.finished.is_some() => {
+                let next = if state.kind_of_run() == Some(StudyKind::ThreeStep)
+                    && step.info.index + 1 == three_step_spec().metrics.len()
+                {
+                    "computing the eq. 7 weights"
+                } else {
+                    "starting the next step"
+                };
+                format!("Step {} finished; {next}…", step.info.name)
+            }
+            Some(step) => {
+                let of_steps = if state.planned_steps > 1 {
+                    format!(" ({}/{})", step.info.index + 1, state.planned_steps)
+                } else {
+                    String::new()
+                };
+                format!(
+                    "Step {}{of_steps}: iteration {}/{}, best J = {}",
+                    step.info.name,
+                    step.iterations,
+                    step.info.budget,
+                    format_best(step.best)
+                )
+            }
+        },
         (Some(o), false) => {
             let reason = match o.reason {
                 StopReason::BudgetReached => "budget used",
@@ -296,12 +638,67 @@ fn study_status_text(state: &OptimiseState) -> String {
                 StopReason::Converged => "converged",
             };
             format!(
-                "Finished: {} iterations ({reason}), best J = {best}",
-                o.iterations
+                "Finished: {} iterations ({reason}), best J = {}",
+                o.iterations,
+                o.best_cost.map_or_else(|| "–".to_string(), format_best)
             )
         }
+        (None, false) if !state.steps.is_empty() => "The study ended with an error.".to_string(),
         (None, false) => "No study run yet.".to_string(),
     }
+}
+
+impl OptimiseState {
+    fn kind_of_run(&self) -> Option<StudyKind> {
+        self.running_spec.as_ref().map(|s| s.kind)
+    }
+}
+
+/// The steps so far: name, best point, best cost, evaluations.
+fn steps_table_ui(ui: &mut egui::Ui, state: &OptimiseState) {
+    if state.steps.is_empty() {
+        return;
+    }
+    ui.strong("Steps");
+    // The long best point goes last and the others get a fixed minimum width: a grid sizes
+    // its columns from the previous frame, so a new wider cell would overlap its neighbour.
+    egui::Grid::new("study-steps")
+        .num_columns(4)
+        .min_col_width(80.0)
+        .striped(true)
+        .show(ui, |ui| {
+            ui.strong("step");
+            ui.strong("best J");
+            ui.strong("evaluations");
+            ui.strong("best x");
+            ui.end_row();
+            for step in &state.steps {
+                ui.label(&step.info.name);
+                let best = match &step.finished {
+                    Some((_, cost)) => *cost,
+                    None => Some(step.best).filter(|b| b.is_finite()),
+                };
+                ui.label(best.map_or_else(|| "–".to_string(), |c| format!("{c:.4}")));
+                ui.label(format!("{}/{}", step.iterations, step.info.budget));
+                match &step.finished {
+                    Some((x, _)) => {
+                        let point = step
+                            .info
+                            .params
+                            .iter()
+                            .zip(x)
+                            .map(|(p, v)| format!("{} = {v:.4}", short_label(p)))
+                            .collect::<Vec<_>>()
+                            .join(", ");
+                        ui.label(point);
+                    }
+                    None => {
+                        ui.weak("running…");
+                    }
+                }
+                ui.end_row();
+            }
+        });
 }
 
 fn study_editor_ui(
@@ -397,122 +794,151 @@ fn metric_choice_ui(
         });
 }
 
-fn iteration_plots_ui(ui: &mut egui::Ui, state: &OptimiseState, setup: &Setup) {
-    let Some(spec) = &state.running_spec else {
+/// The step whose surrogate the heat map shows: the latest 2-D step.
+fn heat_map_step(state: &OptimiseState) -> Option<&StepState> {
+    state.steps.iter().rev().find(|s| s.info.params.len() == 2)
+}
+
+fn iteration_plots_ui(ui: &mut egui::Ui, state: &OptimiseState) {
+    if state.running_spec.is_none() {
         ui.weak("Press \"Optimise\" to run the study; its iterations appear here live.");
         return;
-    };
-    let iterations = &state.iterations;
+    }
+    let plots = &state.plots;
     let height = 200.0;
     ui.columns(2, |columns| {
         let ui = &mut columns[0];
         ui.strong("Parameter values per iteration");
-        let lines: Vec<(String, Vec<[f64; 2]>)> = spec
-            .params
-            .iter()
-            .enumerate()
-            .map(|(k, b)| {
-                let points = iterations
-                    .iter()
-                    .filter_map(|it| it.x.get(k).map(|v| [it.iteration as f64, *v]))
-                    .collect();
-                (b.param.label(setup), points)
-            })
-            .collect();
         Plot::new("study-params-plot")
             .height(height)
             .legend(Legend::default())
-            .x_axis_label("iteration")
+            .x_axis_label("iteration (whole study)")
+            .y_axis_label("position in box [0–1]")
+            .include_y(0.0)
+            .include_y(1.0 + MARKER_HEADROOM)
             .allow_scroll(false)
-            .show(ui, move |plot_ui| {
-                for (name, points) in lines {
-                    plot_ui.line(Line::new(name, PlotPoints::from(points)));
+            .show(ui, |plot_ui| {
+                step_markers(plot_ui, &plots.step_starts, 1.0);
+                for line in &plots.params {
+                    plot_ui.line(
+                        Line::new(line.label.as_str(), PlotPoints::Borrowed(&line.points))
+                            .color(palette(line.colour)),
+                    );
                 }
             });
         ui.strong("Cost and best so far per iteration");
-        let costs: Vec<[f64; 2]> = iterations
-            .iter()
-            .filter_map(|it| it.cost.map(|c| [it.iteration as f64, c]))
-            .collect();
-        let best: Vec<[f64; 2]> = iterations
-            .iter()
-            .filter(|it| it.best.is_finite())
-            .map(|it| [it.iteration as f64, it.best])
-            .collect();
-        let failed = iterations.iter().filter(|it| it.cost.is_none()).count();
-        if failed > 0 {
+        if plots.failed > 0 {
             ui.colored_label(
                 OUTSIDE_COLOUR,
-                format!("{failed} iteration(s) failed or had a refused metric (no cost)."),
+                format!(
+                    "{} iteration(s) failed or had a refused metric (no cost).",
+                    plots.failed
+                ),
             );
         }
+        let single = plots.best.len() <= 1;
+        let top = plots
+            .costs
+            .iter()
+            .map(|p| p.y)
+            .filter(|y| y.is_finite())
+            .fold(0.0_f64, f64::max);
         Plot::new("study-cost-plot")
             .height(height)
             .legend(Legend::default())
-            .x_axis_label("iteration")
+            .x_axis_label("iteration (whole study)")
             .y_axis_label("cost J")
+            .include_y(0.0)
+            .include_y(top * (1.0 + MARKER_HEADROOM))
             .allow_scroll(false)
-            .show(ui, move |plot_ui| {
-                plot_ui.points(Points::new("cost", PlotPoints::from(costs)).radius(3.0));
-                plot_ui
-                    .line(Line::new("best so far", PlotPoints::from(best)).color(CURRENT_COLOUR));
+            .show(ui, |plot_ui| {
+                step_markers(plot_ui, &plots.step_starts, top);
+                plot_ui.points(Points::new("cost", PlotPoints::Borrowed(&plots.costs)).radius(3.0));
+                // Costs of different steps measure different metrics: one best line per step,
+                // under one legend entry.
+                for (i, (_, points)) in plots.best.iter().enumerate() {
+                    let colour = if single { CURRENT_COLOUR } else { palette(i) };
+                    plot_ui.line(
+                        Line::new("best so far (per step)", PlotPoints::Borrowed(points))
+                            .color(colour)
+                            .width(2.0),
+                    );
+                }
             });
 
         let ui = &mut columns[1];
-        ui.strong("Surrogate mean over the parameter box");
-        let surrogate = iterations.iter().rev().find_map(|it| it.surrogate.clone());
-        if spec.params.len() < 2 {
-            ui.weak("The heat map needs two parameters.");
-            return;
-        }
-        if surrogate.is_none() {
-            ui.weak("No surrogate yet.");
-        }
-        let sampled: Vec<[f64; 2]> = iterations
-            .iter()
-            .filter(|it| it.x.len() >= 2)
-            .map(|it| [it.x[0], it.x[1]])
-            .collect();
-        let best_point: Option<[f64; 2]> = state
-            .outcome
-            .as_ref()
-            .and_then(|o| o.best_x.as_ref())
-            .filter(|x| x.len() >= 2)
-            .map(|x| [x[0], x[1]]);
-        Plot::new("study-surrogate-plot")
-            .height(2.0 * height + 30.0)
-            .legend(Legend::default())
-            .x_axis_label(spec.params[0].param.label(setup))
-            .y_axis_label(spec.params[1].param.label(setup))
-            .allow_scroll(false)
-            .show(ui, move |plot_ui| {
-                if let Some(grid) = surrogate {
-                    let (w, h) = (
-                        grid.x_range.1 - grid.x_range.0,
-                        grid.y_range.1 - grid.y_range.0,
-                    );
-                    plot_ui.add(
-                        Heatmap::new(grid.values, grid.cols)
-                            .at(PlotPoint::new(grid.x_range.0, grid.y_range.0))
-                            .size(w as f32, h as f32)
-                            .show_labels(false)
-                            .name("surrogate mean"),
-                    );
-                }
-                plot_ui.points(
-                    Points::new("sampled points", PlotPoints::from(sampled))
-                        .shape(MarkerShape::Circle)
-                        .radius(3.5)
-                        .color(egui::Color32::WHITE),
-                );
-                if let Some(b) = best_point {
-                    plot_ui.points(
-                        Points::new("best", PlotPoints::from(vec![b]))
-                            .shape(MarkerShape::Diamond)
-                            .radius(6.0)
-                            .color(CURRENT_COLOUR),
-                    );
-                }
-            });
+        surrogate_ui(ui, state, 2.0 * height + 30.0);
     });
+}
+
+/// The surrogate mean of the latest 2-D step with its sampled points and best point.
+fn surrogate_ui(ui: &mut egui::Ui, state: &OptimiseState, height: f32) {
+    let Some(step) = heat_map_step(state) else {
+        ui.strong("Surrogate mean over the parameter box");
+        ui.weak(match state.current_step() {
+            Some(s) => format!(
+                "The heat map needs a step with two parameters; step {} has {}.",
+                s.info.name,
+                s.info.params.len()
+            ),
+            None => "The heat map needs two parameters.".to_string(),
+        });
+        return;
+    };
+    ui.strong(format!(
+        "Surrogate mean over the parameter box (step {})",
+        step.info.name
+    ));
+    if let Some(current) = state.current_step()
+        && current.info.index != step.info.index
+    {
+        ui.weak(format!(
+            "Step {} has {} parameter(s): the map shows step {}.",
+            current.info.name,
+            current.info.params.len(),
+            step.info.name
+        ));
+    } else if step.surrogate.is_none() {
+        ui.weak("No surrogate yet.");
+    }
+    let best_point = step
+        .finished
+        .as_ref()
+        .filter(|(x, cost)| x.len() == 2 && cost.is_some())
+        .map(|(x, _)| PlotPoint::new(x[0], x[1]));
+    Plot::new("study-surrogate-plot")
+        .height(height)
+        .legend(Legend::default())
+        .x_axis_label(step.info.params[0].clone())
+        .y_axis_label(step.info.params[1].clone())
+        .allow_scroll(false)
+        .show(ui, |plot_ui| {
+            if let Some(grid) = &step.surrogate {
+                let (w, h) = (
+                    grid.x_range.1 - grid.x_range.0,
+                    grid.y_range.1 - grid.y_range.0,
+                );
+                plot_ui.add(
+                    Heatmap::new(grid.values.clone(), grid.cols)
+                        .at(PlotPoint::new(grid.x_range.0, grid.y_range.0))
+                        .size(w as f32, h as f32)
+                        .show_labels(false)
+                        .name("surrogate mean"),
+                );
+            }
+            plot_ui.points(
+                Points::new("sampled points", PlotPoints::Borrowed(&step.sampled))
+                    .shape(MarkerShape::Circle)
+                    .radius(3.5)
+                    .color(egui::Color32::WHITE),
+            );
+            if let Some(b) = best_point {
+                plot_ui.points(
+                    Points::new("best", PlotPoints::Owned(vec![b]))
+                        .shape(MarkerShape::Diamond)
+                        .radius(6.0)
+                        .color(CURRENT_COLOUR),
+                );
+            }
+        });
 }

@@ -5,7 +5,8 @@
 use std::sync::Arc;
 
 use crate::evaluation::Evaluation;
-use crate::setup::Setup;
+use crate::metrics::loops::{MIN_CYCLES, cycle_window};
+use crate::setup::{CaseGroup, Setup};
 use crate::sim::{Trace, ch};
 
 /// At most this many points per plotted series.
@@ -21,6 +22,9 @@ pub const SWEEP_CASE: &str = "FS-100-ay3";
 pub const SWD_POINTS_PER_RUN: usize = 400;
 /// Prefix of the sine-with-dwell cases.
 pub const SWD_PREFIX: &str = "SWD-";
+/// Whole cycles the weave metrics drop after the first accepted crossing (A1 of the
+/// catalogue's `weave_window`): the hysteresis shows the same window.
+pub const WEAVE_DISCARD_CYCLES: usize = 1;
 
 /// A named, downsampled (x, y) series.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -38,11 +42,28 @@ pub struct FrequencyResponse {
     pub phase_deg: Vec<[f64; 2]>,
 }
 
+/// The time span of the steady cycles a hysteresis loop shows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SteadyWindow {
+    /// Time of the first plotted sample [s].
+    pub start_s: f64,
+    /// Time of the last plotted sample [s].
+    pub end_s: f64,
+    /// Whole cycles in the window.
+    pub cycles: usize,
+}
+
 /// Everything the plots draw for one evaluation.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct PlotData {
-    /// SWT [N·m] over SWA [deg] of the on-centre weave.
+    /// SWT [N·m] over SWA [deg] of the on-centre weave's steady cycles: the analysis window
+    /// of the weave metrics (after the fade-in and the first full cycle), nothing of the start
+    /// transient.
     pub hysteresis: Option<Series>,
+    /// Where [`PlotData::hysteresis`] lies in time.
+    pub hysteresis_window: Option<SteadyWindow>,
+    /// Why the weave ran but its steady cycles could not be found (then nothing is drawn).
+    pub hysteresis_refusal: Option<String>,
     /// SWT [N·m] over ay [g] of the ramp.
     pub ramp_swt_vs_ay: Option<Series>,
     /// SWT [N·m] over SWA [deg] of the ramp.
@@ -65,9 +86,9 @@ pub struct PreparedEvaluation {
 }
 
 impl PreparedEvaluation {
-    /// Derives the plot data of `evaluation` (call this off the UI thread).
+    /// Derives the plot data of `evaluation` of `setup` (call this off the UI thread).
     pub fn new(evaluation: Evaluation, setup: Arc<Setup>) -> Self {
-        let plots = PlotData::from_evaluation(&evaluation);
+        let plots = PlotData::from_evaluation(&evaluation, &setup);
         Self {
             evaluation: Arc::new(evaluation),
             plots: Arc::new(plots),
@@ -77,8 +98,9 @@ impl PreparedEvaluation {
 }
 
 impl PlotData {
-    /// Picks the plotted cases out of the evaluation's traces.
-    pub fn from_evaluation(evaluation: &Evaluation) -> Self {
+    /// Picks the plotted cases out of the evaluation's traces (`setup` is the evaluated one:
+    /// its test plan gives the weave's frequency).
+    pub fn from_evaluation(evaluation: &Evaluation, setup: &Setup) -> Self {
         let trace = |id: &str| {
             evaluation
                 .cases
@@ -88,7 +110,21 @@ impl PlotData {
         };
         let mut data = PlotData::default();
         if let Some(t) = trace(WEAVE_CASE) {
-            data.hysteresis = xy_series(&t, ch::SWA_DEG, ch::SWT_NM, WEAVE_CASE);
+            let freq_hz = setup.test_plan.groups.iter().find_map(|g| match g {
+                CaseGroup::Weave(w) if w.id == WEAVE_CASE => Some(w.freq_hz),
+                _ => None,
+            });
+            let steady = match freq_hz {
+                Some(f) => steady_cycles(&t, f, WEAVE_CASE),
+                None => Err(format!("the test plan has no weave {WEAVE_CASE}")),
+            };
+            match steady {
+                Ok((series, window)) => {
+                    data.hysteresis = Some(series);
+                    data.hysteresis_window = Some(window);
+                }
+                Err(why) => data.hysteresis_refusal = Some(why),
+            }
         }
         if let Some(t) = trace(RAMP_CASE) {
             data.ramp_swt_vs_ay = xy_series(&t, ch::AY_G, ch::SWT_NM, RAMP_CASE);
@@ -128,20 +164,67 @@ pub fn xy_series_limited(
     name: &str,
     max_points: usize,
 ) -> Option<Series> {
-    let (xs, ys) = (trace.get(x)?, trace.get(y)?);
+    downsampled(trace.get(x)?, trace.get(y)?, name, max_points)
+}
+
+/// `ys` over `xs`, downsampled to at most `max_points` (+ the last sample); None when empty.
+fn downsampled(xs: &[f64], ys: &[f64], name: &str, max_points: usize) -> Option<Series> {
     let n = xs.len().min(ys.len());
     if n == 0 {
         return None;
     }
     let stride = n.div_ceil(max_points.max(1)).max(1);
     let mut points: Vec<[f64; 2]> = (0..n).step_by(stride).map(|i| [xs[i], ys[i]]).collect();
-    if (n - 1) % stride != 0 {
+    if !(n - 1).is_multiple_of(stride) {
         points.push([xs[n - 1], ys[n - 1]]);
     }
     Some(Series {
         name: name.to_string(),
         points,
     })
+}
+
+/// SWT over SWA of a weave's steady cycles only: the analysis window of the weave metrics
+/// (`cycle_window` with [`WEAVE_DISCARD_CYCLES`] and [`MIN_CYCLES`], as the catalogue's
+/// `weave_window` finds it: after the fade-in and the first full cycle). Err with the reason
+/// when the window cannot be found; the start transient is never returned instead.
+pub fn steady_cycles(
+    trace: &Trace,
+    freq_hz: f64,
+    name: &str,
+) -> Result<(Series, SteadyWindow), String> {
+    let channel = |c: &str| {
+        trace
+            .get(c)
+            .ok_or_else(|| format!("the trace has no channel {c}"))
+    };
+    let (t, swa, swt) = (
+        channel(ch::T_S)?,
+        channel(ch::SWA_DEG)?,
+        channel(ch::SWT_NM)?,
+    );
+    let window =
+        cycle_window(t, swa, freq_hz, WEAVE_DISCARD_CYCLES, MIN_CYCLES).map_err(|r| r.reason)?;
+    let cut = |x: &[f64]| x.get(window.start..window.end).map(<[f64]>::to_vec);
+    let (Some(tw), Some(swa_w), Some(swt_w)) = (cut(t), cut(swa), cut(swt)) else {
+        return Err(format!(
+            "the window {}..{} does not fit the trace",
+            window.start, window.end
+        ));
+    };
+    let series = downsampled(&swa_w, &swt_w, name, MAX_PLOT_POINTS)
+        .ok_or_else(|| "the steady window is empty".to_string())?;
+    let (Some(&start_s), Some(&end_s)) = (tw.first(), tw.last()) else {
+        return Err("the steady window is empty".into());
+    };
+    Ok((
+        series,
+        SteadyWindow {
+            start_s,
+            end_s,
+            cycles: window.cycles,
+        },
+    ))
 }
 
 /// 40 log-spaced frequencies over 0.3–3 Hz, the evaluation band of the sweep.
@@ -222,6 +305,118 @@ mod tests {
             (ch::SWA_DEG.into(), u),
             (ch::YAW_RATE_DPS.into(), y),
         ])
+    }
+
+    /// A weave like the plan's: `settle_s` at rest, a linear fade-in over one cycle, then
+    /// steady cycles; SWT follows SWA with a friction step, and the fade-in is marked by an
+    /// SWT offset of 100 N·m so any transient sample is recognisable.
+    fn weave_trace(settle_s: f64, freq_hz: f64, cycles: u32) -> Trace {
+        let dt = 0.001;
+        let fade_s = 1.0 / freq_hz;
+        let end_s = settle_s + f64::from(cycles) / freq_hz + 0.5;
+        let n = (end_s / dt).round() as usize;
+        let t: Vec<f64> = (0..n).map(|i| i as f64 * dt).collect();
+        let w = std::f64::consts::TAU * freq_hz;
+        let swa: Vec<f64> = t
+            .iter()
+            .map(|&t| {
+                let tau = t - settle_s;
+                if tau <= 0.0 || tau >= f64::from(cycles) / freq_hz {
+                    0.0
+                } else {
+                    10.0 * (tau / fade_s).min(1.0) * (w * tau).sin()
+                }
+            })
+            .collect();
+        let swt: Vec<f64> = t
+            .iter()
+            .zip(&swa)
+            .map(|(&t, a)| {
+                let tau = t - settle_s;
+                let rate = (w * tau).cos();
+                let transient = if tau < fade_s { 100.0 } else { 0.0 };
+                0.1 * a + 0.5 * rate.signum() + transient
+            })
+            .collect();
+        Trace::from_columns(vec![
+            (ch::T_S.into(), t),
+            (ch::SWA_DEG.into(), swa),
+            (ch::SWT_NM.into(), swt),
+        ])
+    }
+
+    #[test]
+    fn hysteresis_shows_the_steady_cycles_only() {
+        // 3 s settle, 5 s fade-in at 0.2 Hz, 6 cycles in all (the default OC-100-ay3).
+        let (settle_s, freq_hz) = (3.0, 0.2);
+        let fade_end_s = settle_s + 1.0 / freq_hz;
+        let trace = weave_trace(settle_s, freq_hz, 6);
+        let (series, window) =
+            steady_cycles(&trace, freq_hz, WEAVE_CASE).unwrap_or_else(|e| panic!("{e}"));
+        // A1 accepts the fade-in's mid crossing at 5.5 s (the first band exit only arms the
+        // trigger), drops one full cycle after it and starts at the next crossing: 10.5 s,
+        // i.e. after the fade-in (8 s) and into the steady cycles, never before.
+        assert!(window.start_s >= fade_end_s, "starts at {}", window.start_s);
+        assert!(
+            (window.start_s - 10.5).abs() < 0.002,
+            "first plotted sample at {} s",
+            window.start_s
+        );
+        assert_eq!(window.cycles, 4);
+        assert!((window.end_s - (window.start_s + 4.0 / freq_hz)).abs() < 0.01);
+        // The first plotted point is the sample at the window start, and nothing of the
+        // transient (SWT offset 100 N·m) is in the series.
+        let t = trace.get(ch::T_S).unwrap_or_default();
+        let first = t.iter().position(|&x| x >= window.start_s - 1e-9);
+        let swa = trace.get(ch::SWA_DEG).unwrap_or_default();
+        assert_eq!(
+            series.points.first().map(|p| p[0]),
+            first.map(|i| swa[i]),
+            "the first plotted sample"
+        );
+        assert!(series.points.iter().all(|p| p[1].abs() < 50.0));
+        assert!(series.points.len() <= MAX_PLOT_POINTS + 1);
+    }
+
+    #[test]
+    fn hysteresis_without_a_steady_window_says_why() {
+        // Two cycles only: after dropping one there are not the four the metrics need.
+        let trace = weave_trace(3.0, 0.2, 2);
+        let err = steady_cycles(&trace, 0.2, WEAVE_CASE)
+            .err()
+            .unwrap_or_default();
+        assert!(err.contains("cycles"), "{err}");
+        // A trace without the channels.
+        let empty = Trace::from_columns(vec![(ch::T_S.into(), vec![0.0, 0.001])]);
+        assert!(steady_cycles(&empty, 0.2, WEAVE_CASE).is_err());
+    }
+
+    #[test]
+    fn plot_data_uses_the_plan_frequency_and_keeps_the_reason() {
+        let setup = crate::gui::backend::default_setup().expect("embedded preset");
+        let case = |trace: Trace| crate::evaluation::CaseOutcome {
+            id: WEAVE_CASE.into(),
+            manoeuvre: "weave".into(),
+            speed_kph: 100.0,
+            ok: true,
+            error: None,
+            smoothness: None,
+            trace: Some(Arc::new(trace)),
+        };
+        let evaluation = |trace: Trace| Evaluation {
+            preset: setup.name.clone(),
+            cost: None,
+            metrics: Vec::new(),
+            realism: crate::metrics::realism::realism_report(&[]),
+            cases: vec![case(trace)],
+            timing: crate::evaluation::Timing { wall_ms: 0.0 },
+        };
+        let good = PlotData::from_evaluation(&evaluation(weave_trace(3.0, 0.2, 6)), &setup);
+        assert!(good.hysteresis.is_some() && good.hysteresis_refusal.is_none());
+        assert!(good.hysteresis_window.is_some_and(|w| w.start_s >= 8.0));
+        let short = PlotData::from_evaluation(&evaluation(weave_trace(3.0, 0.2, 2)), &setup);
+        assert!(short.hysteresis.is_none() && short.hysteresis_window.is_none());
+        assert!(short.hysteresis_refusal.is_some());
     }
 
     #[test]

@@ -181,10 +181,7 @@ impl TunerApp {
             }
             if self.optimise.is_running() {
                 ui.separator();
-                ui.label(format!(
-                    "Optimising: iteration {}",
-                    self.optimise.iterations.len()
-                ));
+                ui.label(format!("Optimising: {}", self.optimise.progress_summary()));
             }
         });
     }
@@ -244,6 +241,7 @@ impl TunerApp {
                     &mut self.setup,
                     Some(&self.baseline.setup),
                     &mut self.state.selected_curve,
+                    &mut self.bst_plot,
                 );
             });
         egui::CollapsingHeader::new("Active return")
@@ -258,6 +256,21 @@ impl TunerApp {
             .show(ui, |ui| {
                 active_damping_ui(ui, &mut self.setup.ecu.active_damping)
             });
+        egui::CollapsingHeader::new("Friction compensation")
+            .id_salt("fc-section")
+            .default_open(true)
+            .show(ui, |ui| {
+                friction_compensation_ui(ui, &mut self.setup.ecu.friction_compensation)
+            });
+        egui::CollapsingHeader::new("Inertia compensation")
+            .id_salt("ic-section")
+            .default_open(true)
+            .show(ui, |ui| {
+                inertia_compensation_ui(ui, &mut self.setup.ecu.inertia_compensation)
+            });
+        egui::CollapsingHeader::new("Stability compensator")
+            .id_salt("comp-section")
+            .show(ui, |ui| compensator_ui(ui, &mut self.setup.ecu.compensator));
         vehicle_ui(ui, &mut self.setup.vehicle);
         steering_ui(ui, &mut self.setup.steering);
     }
@@ -288,18 +301,36 @@ impl TunerApp {
                 egui::ScrollArea::vertical()
                     .id_salt("feel-scroll")
                     .show(ui, |ui| {
-                        ui.columns(2, |columns| {
-                            hysteresis_plot_ui(
-                                &mut columns[0],
-                                &self.plots,
-                                baseline_plots.as_deref(),
-                                260.0,
+                        // The bars' names, bars and values need more width than the loop.
+                        let spacing = ui.spacing().item_spacing.x;
+                        let width = ui.available_width() - spacing;
+                        let plot_width = (0.42 * width).max(200.0);
+                        ui.horizontal_top(|ui| {
+                            let top_down = egui::Layout::top_down(egui::Align::Min);
+                            ui.allocate_ui_with_layout(
+                                egui::vec2(plot_width, 0.0),
+                                top_down,
+                                |ui| {
+                                    ui.set_width(plot_width);
+                                    hysteresis_plot_ui(
+                                        ui,
+                                        &self.plots,
+                                        baseline_plots.as_deref(),
+                                        420.0,
+                                    );
+                                },
                             );
-                            metric_bars_ui(
-                                &mut columns[1],
-                                &self.metrics,
-                                baseline_evaluation.as_deref(),
-                                &self.setup.targets,
+                            ui.allocate_ui_with_layout(
+                                egui::vec2((width - plot_width).max(200.0), 0.0),
+                                top_down,
+                                |ui| {
+                                    metric_bars_ui(
+                                        ui,
+                                        &self.metrics,
+                                        baseline_evaluation.as_deref(),
+                                        &self.setup.targets,
+                                    );
+                                },
                             );
                         });
                         ui.separator();

@@ -244,8 +244,20 @@ fn metric_row_ui(
         (None, Some(reason)) => format!("– ({reason})"),
         (None, None) => "–".to_string(),
     };
-    match m.within {
+    // A refusal's reason can be a sentence: shortened here, in full on hover.
+    const VALUE_CHARS: usize = 30;
+    let full = value_text.clone();
+    let value_text = if value_text.chars().count() > VALUE_CHARS {
+        let short: String = value_text.chars().take(VALUE_CHARS - 1).collect();
+        format!("{short}…")
+    } else {
+        value_text
+    };
+    let response = match m.within {
         Some(false) => ui.colored_label(OUTSIDE_COLOUR, value_text),
         _ => ui.label(value_text),
     };
+    if full.chars().count() > VALUE_CHARS {
+        response.on_hover_text(full);
+    }
 }

@@ -1,28 +1,52 @@
-//! Parameter editing: the BST curves (plot of every speed curve, power-law A/B sliders or a
-//! point table for the selected curve), active return and active damping sliders with units
-//! and allowed ranges, and the vehicle and steering parameters in collapsible sections.
+//! Parameter editing: the BST curves (plot of every speed curve as rack assist force against
+//! SWT, the seed's Figure 6 view, over the baseline's; power-law A/B sliders or a point table
+//! for the selected curve), active return, active damping, friction compensation and inertia
+//! compensation with units and allowed ranges, the stability compensator, and the vehicle and
+//! steering parameters in collapsible sections.
 
 use std::ops::RangeInclusive;
 
-use egui_plot::{Legend, Line, Plot, PlotPoints};
+use egui_plot::{
+    AxisHints, HLine, Legend, Line, LineStyle, Plot, PlotPoint, PlotPoints, log_grid_spacer,
+};
 
 use crate::setup::{
-    ActiveDampingParams, ActiveReturnParams, BstCurve, BstForm, BstParams, Setup, SteeringParams,
+    ActiveDampingParams, ActiveReturnParams, BstCurve, BstForm, BstParams, CompensatorParams,
+    FrictionCompensationParams, InertiaCompensationParams, MotorParams, Setup, SteeringParams,
     VehicleParams,
 };
 
 use super::{BASELINE_COLOUR, CURRENT_COLOUR};
 use crate::gui::backend::TunableParam;
 
-/// SWT range of the BST plot and of tables made from a power law.
-const BST_PLOT_MAX_SWT_NM: f64 = 6.0;
+/// SWT range of the BST plot: the seed's Figure 6 runs to 8 N·m.
+pub const BST_PLOT_MAX_SWT_NM: f64 = 8.0;
+/// Samples per curve over the plotted SWT range (0.05 N·m apart).
+pub const BST_PLOT_SAMPLES: usize = 160;
+/// SWT range of tables made from a power law when the form is switched to tables.
+const TABLE_FILL_MAX_SWT_NM: f64 = 6.0;
+/// Curves are drawn up to this multiple of the motor's rack-force limit (beyond it they leave
+/// the plot, so the steep low-speed curves do not squash the others).
+const BST_PLOT_CEILING_OVER_LIMIT: f64 = 1.3;
+
+/// Title of the BST plot (tests look for it).
+pub const BST_PLOT_TITLE: &str = "Rack assist force against SWT, every speed curve";
 
 /// Pinion radius from the c-factor (rack travel per pinion revolution).
 pub fn pinion_radius_m(steering: &SteeringParams) -> f64 {
     steering.rack_travel_per_rev_mm / 1000.0 / std::f64::consts::TAU
 }
 
-/// Assist torque of a power-law curve (MODEL.md §4.5: driver torque = A·F_rack^B).
+/// The largest rack force the motor can supply [N]: its torque limit through the belt and the
+/// ball screw (2π·belt ratio / lead), times the assist efficiency.
+pub fn motor_rack_force_limit_n(steering: &SteeringParams, motor: &MotorParams) -> f64 {
+    let ratio_rad_per_m =
+        std::f64::consts::TAU * steering.belt_ratio / (steering.ballscrew_lead_mm * 1e-3);
+    motor.torque_limit_nm * ratio_rad_per_m * steering.assist_efficiency
+}
+
+/// Assist torque of a power-law curve (`form = power_law`: F_assist = (|T|/A)^(1/B), the assist
+/// torque r_p·F_assist), by the ECU's own curve evaluation.
 pub fn power_law_assist_nm(a: f64, b: f64, swt_nm: f64, pinion_radius_m: f64) -> f64 {
     if a <= 0.0 || b <= 0.0 {
         return 0.0;
@@ -43,34 +67,162 @@ pub fn curve_assist_nm(curve: &BstCurve, form: BstForm, swt_nm: f64, pinion_radi
     crate::model::ecu::curve_assist_nm(curve, form, swt_nm, pinion_radius_m)
 }
 
-fn curve_points(curve: &BstCurve, form: BstForm, r_p: f64) -> Vec<[f64; 2]> {
-    match form {
-        BstForm::Table => curve
-            .swt_nm
+/// Rack assist force [N] of one curve at `swt_nm`: its pinion-equivalent assist torque over
+/// the pinion radius.
+pub fn rack_assist_force_n(
+    curve: &BstCurve,
+    form: BstForm,
+    swt_nm: f64,
+    pinion_radius_m: f64,
+) -> f64 {
+    curve_assist_nm(curve, form, swt_nm, pinion_radius_m) / pinion_radius_m
+}
+
+/// The BST plot's points of one curve: (SWT [N·m], rack assist force [kN]) from 0 to
+/// [`BST_PLOT_MAX_SWT_NM`] in [`BST_PLOT_SAMPLES`] steps, with a table's own points added so
+/// its corners are drawn where they are. Works for every form.
+pub fn bst_force_points_kn(curve: &BstCurve, form: BstForm, pinion_radius_m: f64) -> Vec<[f64; 2]> {
+    let mut swt: Vec<f64> = (0..=BST_PLOT_SAMPLES)
+        .map(|i| BST_PLOT_MAX_SWT_NM * i as f64 / BST_PLOT_SAMPLES as f64)
+        .collect();
+    if form == BstForm::Table {
+        swt.extend(
+            curve
+                .swt_nm
+                .iter()
+                .copied()
+                .filter(|x| (0.0..=BST_PLOT_MAX_SWT_NM).contains(x)),
+        );
+        swt.sort_by(f64::total_cmp);
+        swt.dedup();
+    }
+    swt.into_iter()
+        .map(|t| {
+            [
+                t,
+                rack_assist_force_n(curve, form, t, pinion_radius_m) / 1000.0,
+            ]
+        })
+        .collect()
+}
+
+/// `points` up to where they pass `ceiling` (the crossing interpolated), so a line leaves the
+/// top of the plot instead of stretching its range.
+fn clip_at_ceiling(points: &[[f64; 2]], ceiling: f64) -> Vec<PlotPoint> {
+    let mut out = Vec::with_capacity(points.len());
+    for (i, p) in points.iter().enumerate() {
+        if p[1] <= ceiling || !ceiling.is_finite() {
+            out.push(PlotPoint::new(p[0], p[1]));
+            continue;
+        }
+        if let Some(q) = i.checked_sub(1).map(|j| points[j])
+            && q[1] < ceiling
+        {
+            let f = (ceiling - q[1]) / (p[1] - q[1]);
+            out.push(PlotPoint::new(q[0] + f * (p[0] - q[0]), ceiling));
+        }
+        break;
+    }
+    out
+}
+
+/// One speed curve of the BST plot.
+#[derive(Debug, Clone, PartialEq)]
+struct BstLine {
+    name: String,
+    points: Vec<PlotPoint>,
+    selected: bool,
+}
+
+/// What the BST plot draws, rebuilt only when the curves (or the baseline's) change.
+#[derive(Debug, Clone, Default)]
+pub struct BstPlotCache {
+    /// The inputs the lines were built from.
+    key: Option<BstPlotKey>,
+    lines: Vec<BstLine>,
+    baseline: Vec<Vec<PlotPoint>>,
+    limit_kn: f64,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+struct BstPlotKey {
+    bst: BstParams,
+    r_p: f64,
+    limit_n: f64,
+    selected: usize,
+    baseline: Option<(BstParams, f64)>,
+}
+
+impl BstPlotCache {
+    /// Rebuilds the lines when the inputs differ from the last build.
+    fn update(&mut self, setup: &Setup, baseline: Option<&Setup>, selected: usize) {
+        let r_p = pinion_radius_m(&setup.steering);
+        let limit_n = motor_rack_force_limit_n(&setup.steering, &setup.ecu.motor);
+        let same = self.key.as_ref().is_some_and(|k| {
+            k.bst == setup.ecu.bst
+                && k.r_p == r_p
+                && k.limit_n == limit_n
+                && k.selected == selected
+                && match (&k.baseline, baseline) {
+                    (Some((b, r)), Some(s)) => {
+                        *b == s.ecu.bst && *r == pinion_radius_m(&s.steering)
+                    }
+                    (None, None) => true,
+                    _ => false,
+                }
+        });
+        if same {
+            return;
+        }
+        let limit_kn = limit_n / 1000.0;
+        let ceiling = if limit_kn > 0.0 {
+            BST_PLOT_CEILING_OVER_LIMIT * limit_kn
+        } else {
+            f64::INFINITY
+        };
+        let bst = &setup.ecu.bst;
+        self.lines = bst
+            .curves
             .iter()
-            .zip(&curve.assist_nm)
-            .map(|(x, y)| [*x, *y])
-            .collect(),
-        BstForm::PowerLaw | BstForm::PowerLawTotal | BstForm::Boost => (0..=120)
-            .map(|i| {
-                let swt = BST_PLOT_MAX_SWT_NM * i as f64 / 120.0;
-                [swt, curve_assist_nm(curve, form, swt, r_p)]
+            .enumerate()
+            .map(|(i, c)| BstLine {
+                name: format!("{:.0} km/h", c.speed_kph),
+                points: clip_at_ceiling(&bst_force_points_kn(c, bst.form, r_p), ceiling),
+                selected: i == selected,
             })
-            .collect(),
+            .collect();
+        self.baseline = baseline.map_or_else(Vec::new, |b| {
+            let r = pinion_radius_m(&b.steering);
+            b.ecu
+                .bst
+                .curves
+                .iter()
+                .map(|c| clip_at_ceiling(&bst_force_points_kn(c, b.ecu.bst.form, r), ceiling))
+                .collect()
+        });
+        self.limit_kn = limit_kn;
+        self.key = Some(BstPlotKey {
+            bst: bst.clone(),
+            r_p,
+            limit_n,
+            selected,
+            baseline: baseline.map(|b| (b.ecu.bst.clone(), pinion_radius_m(&b.steering))),
+        });
     }
 }
 
-/// Fills empty tables from the power law (when the form is switched to tables).
-fn fill_tables_from_power_law(bst: &mut BstParams, r_p: f64) {
+/// Fills empty tables from the curves' previous form (when the form is switched to tables).
+fn fill_tables_from(bst: &mut BstParams, previous: BstForm, r_p: f64) {
     for curve in &mut bst.curves {
         if curve.swt_nm.is_empty() {
             curve.swt_nm = (0..=12)
-                .map(|i| BST_PLOT_MAX_SWT_NM * i as f64 / 12.0)
+                .map(|i| TABLE_FILL_MAX_SWT_NM * i as f64 / 12.0)
                 .collect();
+            let evaluated = curve.clone();
             curve.assist_nm = curve
                 .swt_nm
                 .iter()
-                .map(|x| power_law_assist_nm(curve.a, curve.b, *x, r_p))
+                .map(|x| curve_assist_nm(&evaluated, previous, *x, r_p))
                 .collect();
         }
     }
@@ -121,27 +273,29 @@ pub fn bst_editor_ui(
     setup: &mut Setup,
     baseline: Option<&Setup>,
     selected_curve: &mut usize,
+    plot_cache: &mut BstPlotCache,
 ) {
-    let r_p = pinion_radius_m(&setup.steering);
-    let bst = &mut setup.ecu.bst;
-    if bst.curves.is_empty() {
+    if setup.ecu.bst.curves.is_empty() {
         ui.colored_label(ui.visuals().error_fg_color, "The preset has no BST curves.");
         return;
     }
-    *selected_curve = (*selected_curve).min(bst.curves.len() - 1);
+    *selected_curve = (*selected_curve).min(setup.ecu.bst.curves.len() - 1);
+    plot_cache.update(setup, baseline, *selected_curve);
+    let r_p = pinion_radius_m(&setup.steering);
+    let bst = &mut setup.ecu.bst;
 
     ui.horizontal(|ui| {
         let label = ui.label("Curve form");
         let before = bst.form;
         egui::ComboBox::from_id_salt("bst-form")
             .selected_text(match bst.form {
-                BstForm::PowerLaw => "Power law A·F^B",
+                BstForm::PowerLaw => "Power law T = A·F^B",
                 BstForm::PowerLawTotal => "Power law, total force",
                 BstForm::Table => "Table",
                 BstForm::Boost => "Boost A·(T−T0)^B",
             })
             .show_ui(ui, |ui| {
-                ui.selectable_value(&mut bst.form, BstForm::PowerLaw, "Power law A·F^B");
+                ui.selectable_value(&mut bst.form, BstForm::PowerLaw, "Power law T = A·F^B");
                 ui.selectable_value(
                     &mut bst.form,
                     BstForm::PowerLawTotal,
@@ -153,58 +307,69 @@ pub fn bst_editor_ui(
             .response
             .labelled_by(label.id);
         if before != bst.form && bst.form == BstForm::Table {
-            fill_tables_from_power_law(bst, r_p);
+            fill_tables_from(bst, before, r_p);
         }
     });
 
-    ui.strong("Assist against SWT, every speed curve");
+    ui.strong(BST_PLOT_TITLE);
     let form = bst.form;
-    let selected = *selected_curve;
-    let baseline_curve = baseline.and_then(|b| {
-        b.ecu.bst.curves.get(selected).map(|c| {
-            (
-                curve_points(c, b.ecu.bst.form, pinion_radius_m(&b.steering)),
-                c.speed_kph,
-            )
-        })
-    });
-    let curves: Vec<(String, Vec<[f64; 2]>, bool)> = bst
-        .curves
-        .iter()
-        .enumerate()
-        .map(|(i, c)| {
-            (
-                format!("V{i} {:.0} km/h", c.speed_kph),
-                curve_points(c, form, r_p),
-                i == selected,
-            )
-        })
-        .collect();
+    let cache = &*plot_cache;
+    // Short legend names, top left: the curves only get there at large SWT, off its right.
+    // Legend in drawing order: the baseline under the speed curves (hidden where they agree),
+    // the speed curves, the motor limit.
     Plot::new("bst-curves")
-        .height(190.0)
-        .legend(Legend::default())
-        .x_axis_label("SWT [N·m]")
-        .y_axis_label("assist [N·m]")
+        .height(260.0)
+        .legend(
+            Legend::default()
+                .position(egui_plot::Corner::LeftTop)
+                .follow_insertion_order(true),
+        )
+        // A label on every N·m: the default needs 60 px between x labels, one N·m has ~40.
+        .custom_x_axes(vec![
+            AxisHints::new_x()
+                .label("SWT (torsion-bar torque) [N·m]")
+                .label_spacing(24.0..=36.0),
+        ])
+        .y_axis_label("rack assist force [kN]")
+        .y_grid_spacer(log_grid_spacer(2))
+        .include_x(0.0)
+        .include_x(BST_PLOT_MAX_SWT_NM)
+        .include_y(0.0)
         .allow_scroll(false)
         .show(ui, |plot_ui| {
-            if let Some((points, speed)) = baseline_curve {
+            for points in &cache.baseline {
+                // One legend entry for all baseline curves (same name).
                 plot_ui.line(
-                    Line::new(
-                        format!("baseline {speed:.0} km/h"),
-                        PlotPoints::from(points),
-                    )
-                    .color(BASELINE_COLOUR)
-                    .style(egui_plot::LineStyle::dashed_loose()),
+                    Line::new("baseline", PlotPoints::Borrowed(points))
+                        .color(BASELINE_COLOUR)
+                        .style(LineStyle::dashed_loose()),
                 );
             }
-            for (name, points, is_selected) in curves {
-                let mut line = Line::new(name, PlotPoints::from(points));
-                if is_selected {
-                    line = line.width(3.0).color(CURRENT_COLOUR);
+            for line in &cache.lines {
+                let mut l = Line::new(line.name.as_str(), PlotPoints::Borrowed(&line.points));
+                if line.selected {
+                    l = l.width(3.0).color(CURRENT_COLOUR);
                 }
-                plot_ui.line(line);
+                plot_ui.line(l);
+            }
+            if cache.limit_kn > 0.0 {
+                plot_ui.hline(
+                    HLine::new("motor limit", cache.limit_kn)
+                        .color(egui::Color32::from_gray(150))
+                        .style(LineStyle::dotted_dense()),
+                );
             }
         });
+    ui.weak(format!(
+        "Dashed grey: the baseline's curves; dotted: the motor's limit, {:.1} kN.",
+        cache.limit_kn
+    ));
+    if (bst.gain - 1.0).abs() > 1e-12 {
+        ui.weak(format!(
+            "Curves as calibrated; the ECU multiplies them by the BST gain {:.3}.",
+            bst.gain
+        ));
+    }
 
     ui.horizontal_wrapped(|ui| {
         ui.label("Selected curve:");
@@ -382,6 +547,97 @@ pub fn active_damping_ui(ui: &mut egui::Ui, active_damping: &mut ActiveDampingPa
                 0.0..=1.0,
             );
         });
+}
+
+/// Friction compensation: overall gain, the compensated friction per speed, and how it is
+/// shaped (rate scale and filter, fade torque, output limit).
+pub fn friction_compensation_ui(ui: &mut egui::Ui, fc: &mut FrictionCompensationParams) {
+    let (lo, hi) = TunableParam::FrictionCompensationGain.allowed_range();
+    slider_row_ui(ui, &mut fc.gain, lo..=hi, "Friction compensation gain [-]");
+    slider_row_ui(
+        ui,
+        &mut fc.rate_scale_rad_s,
+        0.001..=0.2,
+        "Friction comp. rate scale ω0 [rad/s]",
+    );
+    slider_row_ui(
+        ui,
+        &mut fc.rate_filter_s,
+        0.0..=0.05,
+        "Friction comp. rate filter [s]",
+    );
+    slider_row_ui(
+        ui,
+        &mut fc.fade_torque_nm,
+        0.2..=8.0,
+        "Friction comp. fade torque [N·m]",
+    );
+    slider_row_ui(
+        ui,
+        &mut fc.max_torque_nm,
+        0.0..=5.0,
+        "Friction comp. max torque [N·m]",
+    );
+    egui::CollapsingHeader::new("Compensated friction per speed")
+        .id_salt("fc-table")
+        .show(ui, |ui| {
+            speed_table_ui(
+                ui,
+                "fc-table-grid",
+                &fc.speeds_kph,
+                &mut fc.torque_nm,
+                "friction torque [N·m]",
+                0.0..=3.0,
+            );
+        });
+}
+
+/// Inertia compensation: overall gain, the compensated inertia per speed and the filter of the
+/// steering-wheel acceleration estimate.
+pub fn inertia_compensation_ui(ui: &mut egui::Ui, ic: &mut InertiaCompensationParams) {
+    let (lo, hi) = TunableParam::InertiaCompensationGain.allowed_range();
+    slider_row_ui(ui, &mut ic.gain, lo..=hi, "Inertia compensation gain [-]");
+    slider_row_ui(
+        ui,
+        &mut ic.acceleration_filter_s,
+        0.0..=0.05,
+        "Inertia comp. acceleration filter [s]",
+    );
+    egui::CollapsingHeader::new("Compensated inertia per speed")
+        .id_salt("ic-table")
+        .show(ui, |ui| {
+            speed_table_ui(
+                ui,
+                "ic-table-grid",
+                &ic.speeds_kph,
+                &mut ic.inertia_kgm2,
+                "inertia [kg·m²]",
+                0.0..=0.3,
+            );
+        });
+}
+
+/// The stability compensator: the gradient-scaled lead and the fixed torque-rate lead τ0.
+pub fn compensator_ui(ui: &mut egui::Ui, compensator: &mut CompensatorParams) {
+    ui.checkbox(&mut compensator.enabled, "Stability compensator on");
+    slider_row_ui(
+        ui,
+        &mut compensator.lead_time_s,
+        0.0..=0.02,
+        "Gradient-scaled lead τd [s]",
+    );
+    slider_row_ui(
+        ui,
+        &mut compensator.derivative_filter_s,
+        0.0..=0.01,
+        "Derivative filter [s]",
+    );
+    slider_row_ui(
+        ui,
+        &mut compensator.torque_rate_gain_s,
+        0.0..=0.01,
+        "Torque-rate lead τ0 [s]",
+    );
 }
 
 fn speed_table_ui(
@@ -704,15 +960,124 @@ pub fn steering_ui(ui: &mut egui::Ui, steering: &mut SteeringParams) {
 mod tests {
     use super::*;
 
+    fn power_law_curve(a: f64, b: f64) -> BstCurve {
+        BstCurve {
+            speed_kph: 100.0,
+            a,
+            b,
+            t0_nm: 0.0,
+            swt_nm: Vec::new(),
+            assist_nm: Vec::new(),
+        }
+    }
+
+    fn relative_error(value: f64, expected: f64) -> f64 {
+        ((value - expected) / expected).abs()
+    }
+
+    /// The force of the plot at an SWT that is one of its samples.
+    fn plotted_kn(points: &[[f64; 2]], swt: f64) -> f64 {
+        points
+            .iter()
+            .find(|p| (p[0] - swt).abs() < 1e-12)
+            .map_or(f64::NAN, |p| p[1])
+    }
+
     #[test]
-    fn power_law_matches_the_seed_numbers() {
-        // MODEL.md §4.5: at A0, B0 the driver torque is ≈ 3.0 N·m at 960 N of rack force.
+    fn bst_plot_is_the_seed_figure_6_power_law_in_kn() {
+        // Seed Figure 6 at the start point: F_assist = (T/A)^(1/B).
         let (a, b) = (0.2864, 0.3421);
         let r_p = 0.054 / std::f64::consts::TAU;
-        let assist = power_law_assist_nm(a, b, 3.0, r_p);
-        let force = (assist + 3.0) / r_p;
-        assert!((force - 960.0).abs() < 60.0, "rack force {force}");
+        let points = bst_force_points_kn(&power_law_curve(a, b), BstForm::PowerLaw, r_p);
+        assert_eq!(points.len(), BST_PLOT_SAMPLES + 1);
+        assert_eq!(points.first().map(|p| p[0]), Some(0.0));
+        assert_eq!(points.last().map(|p| p[0]), Some(BST_PLOT_MAX_SWT_NM));
+        assert_eq!(points[0][1], 0.0);
+        for (swt, roughly_n) in [(1.0, 38.7), (2.0, 290.0), (3.0, 960.0), (5.0, 4270.0)] {
+            let exact_n = (swt / a).powf(1.0 / b);
+            let plotted = plotted_kn(&points, swt);
+            assert!(
+                relative_error(plotted, exact_n / 1000.0) < 1e-9,
+                "{swt} N·m: plotted {plotted} kN, formula {exact_n} N"
+            );
+            assert!(
+                relative_error(exact_n, roughly_n) < 0.02,
+                "{swt} N·m: {exact_n} N against the seed's ≈ {roughly_n} N"
+            );
+        }
+        assert!(points.windows(2).all(|w| w[1][1] >= w[0][1]), "monotone");
         assert_eq!(power_law_assist_nm(0.0, b, 3.0, r_p), 0.0);
+    }
+
+    #[test]
+    fn bst_plot_of_the_total_force_reading_subtracts_the_driver_share() {
+        // power_law_total: A·F^B is the driver torque for the total rack force, the assist
+        // supplies the rest: F_assist = (T/A)^(1/B) − T/r_p, never below 0.
+        let (a, b) = (0.2864, 0.3421);
+        let r_p = 0.054 / std::f64::consts::TAU;
+        let points = bst_force_points_kn(&power_law_curve(a, b), BstForm::PowerLawTotal, r_p);
+        for swt in [1.0, 3.0, 5.0] {
+            let expected_n = ((swt / a).powf(1.0 / b) - swt / r_p).max(0.0);
+            let plotted = plotted_kn(&points, swt) * 1000.0;
+            assert!(
+                (plotted - expected_n).abs() <= 1e-9 * expected_n.max(1.0),
+                "{swt} N·m: plotted {plotted} N, expected {expected_n} N"
+            );
+        }
+        assert_eq!(plotted_kn(&points, 1.0), 0.0, "no assist near centre");
+    }
+
+    #[test]
+    fn bst_plot_of_a_table_is_its_assist_over_the_pinion_radius() {
+        let curve = BstCurve {
+            speed_kph: 0.0,
+            a: 0.0,
+            b: 0.0,
+            t0_nm: 0.0,
+            swt_nm: vec![0.0, 1.0, 2.33],
+            assist_nm: vec![0.0, 2.0, 6.0],
+        };
+        let r_p = 0.01;
+        let points = bst_force_points_kn(&curve, BstForm::Table, r_p);
+        // The table's own corner at 2.33 N·m is a plotted point.
+        assert!((plotted_kn(&points, 2.33) - 6.0 / r_p / 1000.0).abs() < 1e-12);
+        assert!((plotted_kn(&points, 0.5) - 1.0 / r_p / 1000.0).abs() < 1e-12);
+        assert!(points.windows(2).all(|w| w[1][0] > w[0][0]), "sorted SWT");
+        assert_eq!(points.last().map(|p| p[0]), Some(BST_PLOT_MAX_SWT_NM));
+    }
+
+    #[test]
+    fn bst_plot_of_the_boost_law() {
+        let curve = BstCurve {
+            speed_kph: 0.0,
+            a: 2.0,
+            b: 2.0,
+            t0_nm: 1.0,
+            swt_nm: Vec::new(),
+            assist_nm: Vec::new(),
+        };
+        let r_p = 0.01;
+        let points = bst_force_points_kn(&curve, BstForm::Boost, r_p);
+        // assist = A·max(T − T0, 0)^B = 2·(3 − 1)² = 8 N·m at 3 N·m.
+        assert!((plotted_kn(&points, 3.0) - 8.0 / r_p / 1000.0).abs() < 1e-9);
+        assert_eq!(plotted_kn(&points, 0.5), 0.0);
+    }
+
+    #[test]
+    fn curves_leave_the_plot_at_the_ceiling() {
+        let points = [[0.0, 0.0], [1.0, 5.0], [2.0, 15.0], [3.0, 40.0]];
+        let clipped = clip_at_ceiling(&points, 10.0);
+        assert_eq!(clipped.len(), 3);
+        assert!((clipped[2].x - 1.5).abs() < 1e-12 && clipped[2].y == 10.0);
+        assert_eq!(clip_at_ceiling(&points, f64::INFINITY).len(), 4);
+    }
+
+    #[test]
+    fn motor_limit_of_the_default_car_is_about_12_kn() {
+        let setup = crate::gui::backend::default_setup().expect("embedded preset");
+        let limit = motor_rack_force_limit_n(&setup.steering, &setup.ecu.motor);
+        // 5 N·m · 2π · 2.7 / 7 mm = 12.1 kN.
+        assert!((limit - 12_117.6).abs() < 1.0, "{limit}");
     }
 
     #[test]
@@ -729,5 +1094,32 @@ mod tests {
         assert_eq!(curve_assist_nm(&curve, BstForm::Table, -1.5, 0.01), 4.0);
         // Beyond the last point the ECU continues with the last slope (the motor limit caps it).
         assert_eq!(curve_assist_nm(&curve, BstForm::Table, 9.0, 0.01), 34.0);
+    }
+
+    #[test]
+    fn new_gains_have_paths_and_ranges() {
+        let mut setup = crate::gui::backend::default_setup().expect("embedded preset");
+        for (param, path) in [
+            (
+                TunableParam::FrictionCompensationGain,
+                "ecu.friction_compensation.gain",
+            ),
+            (
+                TunableParam::InertiaCompensationGain,
+                "ecu.inertia_compensation.gain",
+            ),
+        ] {
+            assert_eq!(param.path(), path);
+            assert_eq!(TunableParam::from_path(path), Some(param));
+            assert_eq!(param.allowed_range(), (0.0, 2.0));
+            assert!(param.set(&mut setup, 1.5));
+            assert_eq!(param.get(&setup), Some(1.5));
+            assert_eq!(crate::setup::load::get_param(&setup, path).ok(), Some(1.5));
+        }
+        assert_eq!(
+            TunableParam::from_path("ecu.bst.curves[5].b"),
+            Some(TunableParam::BstB { curve: 5 })
+        );
+        assert_eq!(TunableParam::from_path("ecu.bst.curves[5].t0_nm"), None);
     }
 }

@@ -41,37 +41,76 @@ fn overlay_plot_ui(
     height: f32,
 ) {
     ui.strong(title);
+    plot_body_ui(ui, id, (x_label, y_label), current, baseline, height);
+}
+
+/// The plot of [`overlay_plot_ui`] without its title.
+fn plot_body_ui(
+    ui: &mut egui::Ui,
+    id: &str,
+    (x_label, y_label): (&str, &str),
+    current: Option<&Series>,
+    baseline: Option<&Series>,
+    height: f32,
+) {
     if current.is_none() && baseline.is_none() {
         ui.weak("No data yet: waiting for the evaluation.");
     }
-    let (current, baseline) = (current.cloned(), baseline.cloned());
     Plot::new(id)
         .height(height)
         .legend(Legend::default())
         .x_axis_label(x_label)
         .y_axis_label(y_label)
         .allow_scroll(false)
-        .show(ui, move |plot_ui| {
-            if let Some(b) = &baseline {
+        .show(ui, |plot_ui| {
+            if let Some(b) = baseline {
                 plot_ui.line(baseline_line(b));
             }
-            if let Some(c) = &current {
+            if let Some(c) = current {
                 plot_ui.line(current_line(c));
             }
         });
 }
 
-/// The on-centre weave's SWT over SWA, current against baseline.
+/// The on-centre weave's SWT over SWA, current against baseline: the steady cycles only (the
+/// metrics' analysis window), or why they could not be found, never the start transient.
 pub fn hysteresis_plot_ui(
     ui: &mut egui::Ui,
     current: &PlotData,
     baseline: Option<&PlotData>,
     height: f32,
 ) {
-    overlay_plot_ui(
+    ui.strong(HYSTERESIS_TITLE);
+    let window_text = |data: &PlotData| {
+        data.hysteresis_window.map(|w| {
+            format!(
+                "{} steady cycles, t = {:.1}–{:.1} s",
+                w.cycles, w.start_s, w.end_s
+            )
+        })
+    };
+    match (&current.hysteresis_refusal, window_text(current)) {
+        (Some(why), _) => {
+            ui.colored_label(
+                ui.visuals().warn_fg_color,
+                format!("No steady cycles to show: {why}"),
+            );
+        }
+        (None, Some(text)) => {
+            let base = baseline.and_then(window_text);
+            ui.weak(match base {
+                Some(b) if b != text => format!("current: {text}; baseline: {b}"),
+                _ => format!("{text} (after the fade-in and the first cycle)"),
+            });
+        }
+        (None, None) => {}
+    }
+    if let Some(why) = baseline.and_then(|b| b.hysteresis_refusal.as_ref()) {
+        ui.weak(format!("Baseline: no steady cycles: {why}"));
+    }
+    plot_body_ui(
         ui,
         "hysteresis-plot",
-        HYSTERESIS_TITLE,
         ("SWA [deg]", "SWT [N·m]"),
         current.hysteresis.as_ref(),
         baseline.and_then(|b| b.hysteresis.as_ref()),
