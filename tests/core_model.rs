@@ -786,7 +786,7 @@ fn two_runs_are_bit_identical() {
 
 #[test]
 fn a_preset_can_take_its_tyres_from_a_tir_file() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/tyres");
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("presets/tyres");
     let mut s = sedan();
     let file = dir.join("Sedan_Pac02Tire.tir").display().to_string();
     s.tyres.front = epas_tuner::setup::TyreSource::TirFile(file.clone());
@@ -813,5 +813,22 @@ fn a_preset_can_take_its_tyres_from_a_tir_file() {
     assert!(
         err.contains("tyres.front") && err.contains("no/such/file.tir"),
         "{err}"
+    );
+}
+
+#[test]
+fn a_preset_beside_the_shipped_tyres_loads_them_by_relative_path() {
+    // What a user writes in a preset saved in presets/: the path is resolved against the
+    // preset's folder, and the file ships with the repository.
+    let presets = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("presets");
+    let mut s = sedan();
+    let relative = epas_tuner::setup::TyreSource::TirFile("tyres/Sedan_Pac02Tire.tir".into());
+    s.tyres.front = relative.clone();
+    s.tyres.rear = relative;
+    let model = Model::new(&s, Some(&presets)).expect("the shipped .tir loads from presets/");
+    assert!(model.static_cornering_stiffness()[0] < 0.0);
+    assert!(
+        Model::new(&s, None).is_err(),
+        "without the preset's folder the relative path must not resolve by accident"
     );
 }

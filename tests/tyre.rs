@@ -1,7 +1,7 @@
 //! Known-answer tests for the tyre model and the `.tir` reader (MODEL.md §3.5, §9.1).
 //!
-//! The public tyre files are read from `../shared/data/tyres/` (CI has them; a missing file is
-//! a failure, not a skip). They are not copied into the repository.
+//! The public tyre files ship with the project in `presets/tyres/` (BSD-3, see its SOURCES.md),
+//! so the tests read nothing outside the repository; a missing file is a failure, not a skip.
 
 use std::path::PathBuf;
 
@@ -12,7 +12,7 @@ use epas_tuner::setup::{MfCoefficients, MfVersion};
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
 fn tyre_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/tyres")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("presets/tyres")
 }
 
 fn book_path() -> PathBuf {
@@ -25,7 +25,7 @@ fn sedan_path() -> PathBuf {
 
 fn read(path: &PathBuf) -> String {
     std::fs::read_to_string(path)
-        .unwrap_or_else(|e| panic!("shared tyre file {} must exist: {e}", path.display()))
+        .unwrap_or_else(|e| panic!("the shipped tyre file {} must exist: {e}", path.display()))
 }
 
 /// PacejkaBook_Defaults as MODEL.md §9.1 uses it: offsets zeroed (they already are).
@@ -433,7 +433,7 @@ fn relaxation_step_reaches_63_percent_at_sigma() {
 // ---------------------------------------------------------------- parser
 
 #[test]
-fn shared_files_parse() {
+fn shipped_files_parse() {
     let book = load_tir(&book_path()).unwrap();
     assert_eq!(book.version, MfVersion::Mf61);
     assert_eq!(book.fnomin, 4000.0);
