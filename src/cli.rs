@@ -3,6 +3,7 @@
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::{Context as _, anyhow};
 use clap::{Parser, Subcommand, ValueEnum};
@@ -18,8 +19,8 @@ use epas_tuner::metrics::catalogue::{
 use epas_tuner::metrics::realism::RealismReport;
 use epas_tuner::metrics::smoothness::{Smoothness, SmoothnessSpec, Status, check_case};
 use epas_tuner::metrics::swd_profile::{SWD_FREQ_HZ, SteerDirection};
-use epas_tuner::setup::Setup;
 use epas_tuner::setup::load::{default_setup, load_setup};
+use epas_tuner::setup::{Setup, limits};
 use epas_tuner::sim::engine::{Model, RunSpec, SteerInput, simulate};
 use epas_tuner::sim::{Trace, ch};
 
@@ -154,6 +155,36 @@ enum MeasureManoeuvre {
 enum Failure {
     BadInput(anyhow::Error),
     Runtime(anyhow::Error),
+    /// The reader of stdout went away (`epas-tuner cases | head -1`): Unix tools stop quietly
+    /// with success, everything written to files is complete, so this is not an error.
+    ClosedOutput,
+}
+
+/// What a failed write to stdout means: a closed pipe ends the command quietly, anything else
+/// (a full disk behind a redirect) is a runtime failure.
+fn stdout_failure(e: std::io::Error) -> Failure {
+    if e.kind() == std::io::ErrorKind::BrokenPipe {
+        Failure::ClosedOutput
+    } else {
+        runtime(anyhow::Error::new(e).context("cannot write to stdout"))
+    }
+}
+
+/// `println!` that returns a closed stdout as [`Failure::ClosedOutput`] instead of panicking.
+macro_rules! outln {
+    () => {
+        writeln!(std::io::stdout()).map_err(stdout_failure)?
+    };
+    ($($arg:tt)*) => {
+        writeln!(std::io::stdout(), $($arg)*).map_err(stdout_failure)?
+    };
+}
+
+/// `print!` with the same closed-pipe handling as [`outln!`].
+macro_rules! out {
+    ($($arg:tt)*) => {
+        write!(std::io::stdout(), $($arg)*).map_err(stdout_failure)?
+    };
 }
 
 type CliResult = Result<(), Failure>;
@@ -233,8 +264,10 @@ pub fn run() -> i32 {
             json,
         ),
     };
+    // Anything still buffered goes out now: `process::exit` would drop it.
+    let result = result.and_then(|()| std::io::stdout().flush().map_err(stdout_failure));
     match result {
-        Ok(()) => 0,
+        Ok(()) | Err(Failure::ClosedOutput) => 0,
         Err(Failure::BadInput(e)) => {
             eprintln!("error: {}", error_text(&e));
             2
@@ -327,16 +360,16 @@ fn evaluate_cmd(preset: Option<&Path>, json: bool, out: Option<&Path>) -> CliRes
         write_atomic(path, &text).map_err(runtime)?;
     }
     if json {
-        println!("{text}");
+        outln!("{text}");
     } else {
-        print_table(&eval.metrics);
-        println!("{}", realism_line(&eval.realism));
-        print_cases(&eval);
+        print_table(&eval.metrics)?;
+        outln!("{}", realism_line(&eval.realism));
+        print_cases(&eval)?;
         match eval.cost {
-            Some(j) => println!("cost J = {j:.5} (seed eq. 4 over the weighted targets)"),
-            None => println!("cost J: not available (a weighted metric was refused)"),
+            Some(j) => outln!("cost J = {j:.5} (seed eq. 4 over the weighted targets)"),
+            None => outln!("cost J: not available (a weighted metric was refused)"),
         }
-        println!("wall time {:.0} ms", eval.timing.wall_ms);
+        outln!("wall time {:.0} ms", eval.timing.wall_ms);
     }
     Ok(())
 }
@@ -395,10 +428,15 @@ fn realism_line(r: &RealismReport) -> String {
     )
 }
 
-fn print_table(metrics: &[MetricResult]) {
-    println!(
+fn print_table(metrics: &[MetricResult]) -> CliResult {
+    outln!(
         "{:<4} {:<52} {:>10} {:<12} {:>21} {:<6}",
-        "id", "metric", "value", "unit", "target", "within"
+        "id",
+        "metric",
+        "value",
+        "unit",
+        "target",
+        "within"
     );
     for m in metrics {
         let value = m.value.map_or_else(|| "refused".to_string(), fmt_value);
@@ -410,25 +448,31 @@ fn print_table(metrics: &[MetricResult]) {
             Some(false) => "NO",
             None => "",
         };
-        println!(
+        outln!(
             "{:<4} {:<52} {:>10} {:<12} {:>21} {:<6}",
-            m.id, m.name, value, m.unit, target, within
+            m.id,
+            m.name,
+            value,
+            m.unit,
+            target,
+            within
         );
         if let Some(reason) = &m.refused {
-            println!("     └ refused: {reason}");
+            outln!("     └ refused: {reason}");
         }
     }
+    Ok(())
 }
 
-fn print_cases(eval: &Evaluation) {
+fn print_cases(eval: &Evaluation) -> CliResult {
     let failed: Vec<_> = eval.cases.iter().filter(|c| !c.ok).collect();
-    println!(
+    outln!(
         "{} cases, {} ok",
         eval.cases.len(),
         eval.cases.len() - failed.len()
     );
     for c in failed {
-        println!(
+        outln!(
             "  case {} failed: {}",
             c.id,
             c.error.as_deref().unwrap_or("?")
@@ -439,27 +483,32 @@ fn print_cases(eval: &Evaluation) {
         .iter()
         .filter_map(|c| Some((c, c.smoothness.as_ref()?.failure()?)))
         .collect();
-    println!(
+    outln!(
         "loop smoothness: {} of {} runs with a trace fail (MODEL.md §6.3b)",
         rippling.len(),
         eval.cases.iter().filter(|c| c.smoothness.is_some()).count()
     );
     for (c, why) in rippling {
-        println!("  case {}: {why}", c.id);
+        outln!("  case {}: {why}", c.id);
     }
+    Ok(())
 }
 
 fn cases_cmd(preset: Option<&Path>) -> CliResult {
     let setup = load(preset)?;
     let cases = expand(&setup.test_plan);
-    println!(
+    outln!(
         "{:<14} {:<16} {:>10} {:<5} {:>10}",
-        "id", "manoeuvre", "speed_kph", "dir", "x A"
+        "id",
+        "manoeuvre",
+        "speed_kph",
+        "dir",
+        "x A"
     );
     for c in &cases {
         let dir = if c.sign > 0.0 { "L" } else { "R" };
         let mult = c.multiplier.map_or_else(String::new, |m| format!("{m:.1}"));
-        println!(
+        outln!(
             "{:<14} {:<16} {:>10.1} {:<5} {:>10}",
             c.id,
             c.kind.name(),
@@ -468,7 +517,7 @@ fn cases_cmd(preset: Option<&Path>) -> CliResult {
             mult
         );
     }
-    println!("{} cases", cases.len());
+    outln!("{} cases", cases.len());
     Ok(())
 }
 
@@ -517,12 +566,29 @@ fn simulate_cmd(
                 "--manoeuvre, --speed-kph and --amplitude-deg are required without --case"
             )));
         };
-        check_positive("--speed-kph", speed)?;
-        check_finite("--amplitude-deg", amp)?;
+        check_speed("--speed-kph", speed)?;
+        check_range(
+            "--amplitude-deg",
+            amp,
+            -limits::MAX_SWA_DEG,
+            false,
+            limits::MAX_SWA_DEG,
+            "deg",
+        )?;
+        if let Some(d) = duration_s {
+            check_range("--duration-s", d, 0.0, true, limits::MAX_RUN_S, "s")?;
+        }
         let mut input: Box<dyn SteerInput> = match m {
             SimManoeuvre::Hold => Box::new(Hold::new(amp, duration_s.unwrap_or(8.0))),
             SimManoeuvre::Ramp => {
-                check_positive("--rate-dps", rate_dps)?;
+                check_range(
+                    "--rate-dps",
+                    rate_dps,
+                    limits::MIN_SWA_RATE_DPS,
+                    false,
+                    limits::MAX_SWA_RATE_DPS,
+                    "deg/s",
+                )?;
                 // Ramp to |A| at R deg/s (no ay stop), then hold 2 s; a duration cuts it short.
                 let mut r = Ramp::new(amp.signum(), rate_dps, 3.0, f64::INFINITY, amp.abs(), 2.0);
                 if let Some(d) = duration_s {
@@ -531,7 +597,7 @@ fn simulate_cmd(
                 Box::new(r)
             }
             SimManoeuvre::Weave => {
-                check_positive("--freq-hz", freq_hz)?;
+                check_freq("--freq-hz", freq_hz)?;
                 let cycles = duration_s.map_or(6.0, |d| ((d - 3.0) * freq_hz).floor().max(1.0));
                 Box::new(Weave {
                     amplitude_deg: amp,
@@ -542,8 +608,23 @@ fn simulate_cmd(
                 })
             }
         };
-        if let Some(d) = duration_s {
-            check_positive("--duration-s", d)?;
+        // Each option is in range, but together they may still ask for too long a run
+        // (a 720° ramp at 0.1°/s): refused here, naming them, before the engine sizes a trace.
+        let run_s = input.max_duration_s();
+        if !limits::within(run_s, 0.0, limits::MAX_RUN_S) {
+            let duration = duration_s.map_or(String::new(), |d| format!(", --duration-s {d}"));
+            let options = match m {
+                SimManoeuvre::Hold => format!("--duration-s {}", duration_s.unwrap_or(8.0)),
+                SimManoeuvre::Ramp => {
+                    format!("--amplitude-deg {amp} at --rate-dps {rate_dps}{duration}")
+                }
+                SimManoeuvre::Weave => format!("--freq-hz {freq_hz}{duration}"),
+            };
+            return Err(bad(anyhow!(
+                "the {} would run {run_s:.0} s ({options}); allowed: at most {} s",
+                format!("{m:?}").to_lowercase(),
+                limits::MAX_RUN_S
+            )));
         }
         simulate(&model, &RunSpec::at_speed(speed), input.as_mut()).map_err(runtime)?
     };
@@ -552,20 +633,32 @@ fn simulate_cmd(
     Ok(())
 }
 
-fn check_finite(name: &str, v: f64) -> CliResult {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(bad(anyhow!("{name} = {v}: expected a finite number")))
+/// `lo ≤ v ≤ hi` (or `lo < v` when `lo_open`), else bad input naming the option, the value,
+/// the allowed range and its unit.
+fn check_range(name: &str, v: f64, lo: f64, lo_open: bool, hi: f64, unit: &str) -> CliResult {
+    let above_lo = if lo_open { v > lo } else { v >= lo };
+    if v.is_finite() && above_lo && v <= hi {
+        return Ok(());
     }
+    let op = if lo_open { "<" } else { "≤" };
+    Err(bad(anyhow!(
+        "{name} = {v}: expected {lo} {op} value ≤ {hi} {unit}"
+    )))
 }
 
-fn check_positive(name: &str, v: f64) -> CliResult {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(bad(anyhow!("{name} = {v}: expected a positive number")))
-    }
+fn check_speed(name: &str, v: f64) -> CliResult {
+    check_range(name, v, 0.0, true, limits::MAX_SPEED_KPH, "km/h")
+}
+
+fn check_freq(name: &str, v: f64) -> CliResult {
+    check_range(
+        name,
+        v,
+        limits::MIN_FREQ_HZ,
+        false,
+        limits::MAX_FREQ_HZ,
+        "Hz",
+    )
 }
 
 fn measure_cmd(
@@ -577,9 +670,12 @@ fn measure_cmd(
     deadband_torque_nm: Option<f64>,
     json: bool,
 ) -> CliResult {
+    if let Some(v) = speed_kph {
+        check_speed("--speed-kph", v)?;
+    }
     let mut metric_options = default_setup().map_err(runtime)?.metric_options;
     if let Some(t) = deadband_torque_nm {
-        check_positive("--deadband-torque-nm", t)?;
+        check_range("--deadband-torque-nm", t, 0.0, true, 20.0, "N·m")?;
         metric_options.deadband_torque_nm = t;
     }
     let trace = Trace::read_csv(csv, &ch::REQUIRED).map_err(bad)?;
@@ -600,12 +696,12 @@ fn measure_cmd(
     // measured car's ripple is a finding about that car, not a fault of the tool.
     let smoothness_spec = match manoeuvre {
         MeasureManoeuvre::Weave => {
-            check_positive("--freq-hz", freq_hz)?;
+            check_freq("--freq-hz", freq_hz)?;
             SmoothnessSpec::Weave { freq_hz }
         }
         MeasureManoeuvre::Ramp => SmoothnessSpec::Ramp,
         MeasureManoeuvre::Sweep => {
-            check_positive("--sweep-end-hz", sweep_end_hz)?;
+            check_freq("--sweep-end-hz", sweep_end_hz)?;
             SmoothnessSpec::Sweep {
                 end_hz: sweep_end_hz,
             }
@@ -642,7 +738,7 @@ fn measure_cmd(
         .filter(|m| map.contains_key(m.id.as_str()))
         .collect();
     if json {
-        println!(
+        outln!(
             "{}",
             serde_json::to_string_pretty(&serde_json::json!({
                 "csv": csv.display().to_string(),
@@ -652,8 +748,8 @@ fn measure_cmd(
             .map_err(runtime)?
         );
     } else {
-        print_table(&rows);
-        println!("loop smoothness: {}", describe_smoothness(&smoothness));
+        print_table(&rows)?;
+        outln!("loop smoothness: {}", describe_smoothness(&smoothness));
     }
     Ok(())
 }
@@ -682,6 +778,9 @@ fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, Failure> 
     })
 }
 
+/// Most points per parameter of a sensitivity sweep: each is a whole 46-case evaluation.
+const MAX_SENSITIVITY_STEPS: usize = 1000;
+
 fn sensitivity_cmd(
     preset: Option<&Path>,
     spec: Option<&Path>,
@@ -697,9 +796,10 @@ fn sensitivity_cmd(
     if let Some(n) = steps {
         spec.steps = n;
     }
-    if spec.steps < 2 {
+    if !(2..=MAX_SENSITIVITY_STEPS).contains(&spec.steps) {
         return Err(bad(anyhow!(
-            "--steps = {}: expected at least 2",
+            "--steps = {}: expected 2 to {MAX_SENSITIVITY_STEPS} points per parameter (each is \
+             a full evaluation)",
             spec.steps
         )));
     }
@@ -714,31 +814,31 @@ fn sensitivity_cmd(
     })
     .map_err(runtime)?;
     if json {
-        println!("{}", serde_json::to_string_pretty(&table).map_err(runtime)?);
+        outln!("{}", serde_json::to_string_pretty(&table).map_err(runtime)?);
         return Ok(());
     }
     eprintln!();
-    print!("{:<6}", "metric");
+    out!("{:<6}", "metric");
     for row in &table.rows {
-        print!(" {:>12}", truncate(row.param.display_name(), 12));
+        out!(" {:>12}", truncate(row.param.display_name(), 12));
     }
-    println!();
+    outln!();
     for (k, def) in epas_tuner::metrics::catalogue::CATALOGUE.iter().enumerate() {
-        print!("{:<6}", def.id);
+        out!("{:<6}", def.id);
         for row in &table.rows {
             let cell = &row.cells[k];
             match cell.change_pct {
-                Some(c) => print!(" {:>11.1}%", c),
-                None => print!(" {:>12}", "n/a"),
+                Some(c) => out!(" {:>11.1}%", c),
+                None => out!(" {:>12}", "n/a"),
             }
         }
-        println!();
+        outln!();
     }
-    println!(
+    outln!(
         "% change = (max/min − 1)·100 over each parameter's range (seed eq. 3 gives max/min·100); n/a: refused somewhere or sign change"
     );
     for row in &table.rows {
-        println!(
+        outln!(
             "  {}: {} from {} to {} in {} steps",
             row.param.display_name(),
             row.param.path,
@@ -767,6 +867,7 @@ fn optimise_cmd(preset: Option<&Path>, study: Option<&Path>, out: &Path, json: b
         ..EvalOptions::default()
     };
     let started = std::time::Instant::now();
+    let stdout_closed = AtomicBool::new(false);
     let progress = |event: StudyEvent| {
         let line = match event {
             StudyEvent::StepStarted { step, params } => {
@@ -807,8 +908,13 @@ fn optimise_cmd(preset: Option<&Path>, study: Option<&Path>, out: &Path, json: b
         };
         if json {
             eprintln!("{line}")
-        } else {
-            println!("{line}")
+        } else if !stdout_closed.load(Ordering::Relaxed)
+            && writeln!(std::io::stdout(), "{line}").is_err()
+        {
+            // The study must still finish and write its preset when the reader of the progress
+            // has gone: the first failed write stops the progress lines, and the summary's
+            // write reports the failure (quietly for a closed pipe).
+            stdout_closed.store(true, Ordering::Relaxed);
         }
     };
     let result = run_study(&setup, &spec, &options, &progress).map_err(runtime)?;
@@ -820,13 +926,13 @@ fn optimise_cmd(preset: Option<&Path>, study: Option<&Path>, out: &Path, json: b
     )
     .map_err(runtime)?;
     if json {
-        println!(
+        outln!(
             "{}",
             serde_json::to_string_pretty(&result).map_err(runtime)?
         );
         return Ok(());
     }
-    println!();
+    outln!();
     for step in &result.steps {
         let x: Vec<String> = step
             .params
@@ -834,7 +940,7 @@ fn optimise_cmd(preset: Option<&Path>, study: Option<&Path>, out: &Path, json: b
             .zip(&step.best_x)
             .map(|(p, v)| format!("{} = {v:.4}", p.display_name()))
             .collect();
-        println!(
+        outln!(
             "{:<12} {}  cost {}",
             step.step,
             x.join(", "),
@@ -856,13 +962,13 @@ fn optimise_cmd(preset: Option<&Path>, study: Option<&Path>, out: &Path, json: b
             let dev = m
                 .deviation_pct
                 .map_or(String::new(), |d| format!("{d:+.2} % from the middle"));
-            println!("    {:<4} {v:>10} {range:<14} {within:<8} {dev}", m.id);
+            outln!("    {:<4} {v:>10} {range:<14} {within:<8} {dev}", m.id);
         }
     }
     let g = &result.guard;
     if g.enabled {
         let ids: Vec<&str> = g.metrics.iter().map(|m| m.id.as_str()).collect();
-        println!(
+        outln!(
             "guard: {} metrics kept within their targets ({}); not guarded (outside or refused at the start): {}; {} candidates rejected, {} guard evaluations",
             ids.len(),
             ids.join(", "),
@@ -875,7 +981,7 @@ fn optimise_cmd(preset: Option<&Path>, study: Option<&Path>, out: &Path, json: b
             g.evaluations
         );
     } else {
-        println!("guard: off");
+        outln!("guard: off");
     }
     if !result.weights.is_empty() {
         let w: Vec<String> = result
@@ -883,9 +989,9 @@ fn optimise_cmd(preset: Option<&Path>, study: Option<&Path>, out: &Path, json: b
             .iter()
             .map(|w| format!("ω_{} = {:.4}", w.id, w.weight))
             .collect();
-        println!("eq. 7 weights: {}", w.join(", "));
+        outln!("eq. 7 weights: {}", w.join(", "));
     }
-    println!(
+    outln!(
         "{} evaluations in {:.1} s{}; tuned preset: {}; history: {}",
         result.evaluations,
         started.elapsed().as_secs_f64(),

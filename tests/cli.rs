@@ -705,7 +705,11 @@ fn a_negative_speed_is_bad_input_naming_the_option() {
         args.extend(speed.iter().filter(|a| !a.is_empty()));
         args.extend(["--amplitude-deg", "10"]);
         let (out, file) = simulate(&dir, "x.csv", &args);
-        assert_bad_input(&out, &args.join(" "), &["--speed-kph", "-5", "positive"]);
+        assert_bad_input(
+            &out,
+            &args.join(" "),
+            &["--speed-kph = -5: expected 0 < value ≤ 250 km/h"],
+        );
         assert!(!file.exists(), "no CSV for bad input");
     }
 }
@@ -714,11 +718,11 @@ fn a_negative_speed_is_bad_input_naming_the_option() {
 fn other_negative_numbers_reach_the_range_check() {
     let dir = TempDir::new("negative-options");
     let cases = [
-        ("ramp", "--rate-dps"),
-        ("weave", "--freq-hz"),
-        ("hold", "--duration-s"),
+        ("ramp", "--rate-dps", "0.1 ≤ value ≤ 2000 deg/s"),
+        ("weave", "--freq-hz", "0.01 ≤ value ≤ 20 Hz"),
+        ("hold", "--duration-s", "0 < value ≤ 600 s"),
     ];
-    for (manoeuvre, option) in cases {
+    for (manoeuvre, option, range) in cases {
         let args = [
             "--manoeuvre",
             manoeuvre,
@@ -730,7 +734,7 @@ fn other_negative_numbers_reach_the_range_check() {
             "-3",
         ];
         let (out, file) = simulate(&dir, "x.csv", &args);
-        let expected = format!("{option} = -3: expected a positive number");
+        let expected = format!("{option} = -3: expected {range}");
         assert_bad_input(&out, &args.join(" "), &[&expected]);
         assert!(!file.exists(), "no CSV for bad input");
     }
@@ -762,4 +766,153 @@ fn a_bad_manoeuvre_value_is_bad_input_listing_the_choices() {
         "measure --manoeuvre slalom",
         &["slalom", "weave", "ramp", "sweep", "swd"],
     );
+}
+
+// ---------------------------------------------------------------- input limits (issue 10)
+
+#[test]
+fn out_of_range_options_are_refused_before_anything_runs() {
+    // Each of these once aborted in the allocator (exit 134), ran (exit 0) or "diverged" (1).
+    let dir = TempDir::new("limits");
+    let cases: [(&[&str], &str); 8] = [
+        (
+            &["--manoeuvre", "hold", "--duration-s", "1e7"],
+            "--duration-s = 10000000: expected 0 < value ≤ 600 s",
+        ),
+        (
+            &["--manoeuvre", "weave", "--freq-hz", "1e-7"],
+            "--freq-hz = 0.0000001: expected 0.01 ≤ value ≤ 20 Hz",
+        ),
+        (
+            &["--manoeuvre", "weave", "--freq-hz", "1e5"],
+            "--freq-hz = 100000: expected 0.01 ≤ value ≤ 20 Hz",
+        ),
+        (
+            &["--manoeuvre", "ramp", "--rate-dps", "1e-6"],
+            "--rate-dps = 0.000001: expected 0.1 ≤ value ≤ 2000 deg/s",
+        ),
+        (
+            &["--manoeuvre", "hold", "--speed-kph", "1e9"],
+            "--speed-kph = 1000000000: expected 0 < value ≤ 250 km/h",
+        ),
+        (
+            &["--manoeuvre", "weave", "--amplitude-deg", "1e6"],
+            "--amplitude-deg = 1000000: expected -720 ≤ value ≤ 720 deg",
+        ),
+        // In range one by one, too long together.
+        (
+            &[
+                "--manoeuvre",
+                "ramp",
+                "--amplitude-deg",
+                "720",
+                "--rate-dps",
+                "0.2",
+            ],
+            "the ramp would run 3605 s (--amplitude-deg 720 at --rate-dps 0.2); allowed: at most 600 s",
+        ),
+        (
+            &["--manoeuvre", "weave", "--freq-hz", "0.01"],
+            "the weave would run 604 s (--freq-hz 0.01); allowed: at most 600 s",
+        ),
+    ];
+    for (extra, expected) in cases {
+        let mut args = extra.to_vec();
+        for (option, default) in [("--speed-kph", "100"), ("--amplitude-deg", "10")] {
+            if !args.contains(&option) {
+                args.extend([option, default]);
+            }
+        }
+        let (out, file) = simulate(&dir, "x.csv", &args);
+        assert_bad_input(&out, &args.join(" "), &[expected]);
+        assert!(!file.exists(), "no CSV for bad input");
+    }
+}
+
+#[test]
+fn a_preset_asking_for_an_endless_run_is_refused_with_its_field_path() {
+    let dir = TempDir::new("endless");
+    // (group index in the default plan, field, value, what the message names)
+    let cases: [(usize, &str, Value, &[&str]); 5] = [
+        (
+            5,
+            "sweep_s",
+            Value::from(1e9),
+            &[
+                "test_plan.groups[5].sweep_s",
+                "0 < value ≤ 600 s",
+                "1000000000",
+            ],
+        ),
+        (
+            1,
+            "hold_s",
+            Value::from(1e9),
+            &["test_plan.groups[1].hold_s", "0 ≤ value ≤ 600 s"],
+        ),
+        (
+            12,
+            "cycles",
+            Value::from(4_000_000_000_u64),
+            &[
+                "test_plan.groups[12].cycles",
+                "1 to 1000000 cycles",
+                "4000000000",
+            ],
+        ),
+        // Each field in range, the run too long: 100 cycles at 0.2 Hz = 500 s + 3 s settling is
+        // fine, 200 cycles is not.
+        (
+            12,
+            "cycles",
+            Value::from(200),
+            &[
+                "test_plan.groups[12]",
+                "a run of at most 600 s",
+                "1003 s (settle_s + cycles / freq_hz)",
+            ],
+        ),
+        (
+            20,
+            "freq_hz",
+            Value::from(50.0),
+            &["test_plan.groups[20].freq_hz", "0.01 ≤ value ≤ 20 Hz"],
+        ),
+    ];
+    for (group, field, value, fragments) in cases {
+        let mut preset = default_preset();
+        preset["test_plan"]["groups"][group][field] = value.clone();
+        let path = write_preset(&dir, "p.json", &preset);
+        let out = epas(&["cases", "--preset", path.to_str().unwrap()]);
+        let what = format!("groups[{group}].{field} = {value}");
+        assert_bad_input(&out, &what, fragments);
+        assert!(
+            text(&out.stderr).contains("p.json"),
+            "{what}: names the file"
+        );
+    }
+}
+
+#[test]
+fn a_closed_stdout_ends_the_command_quietly_with_success() {
+    use std::io::Read as _;
+    use std::process::Stdio;
+    for args in [&["cases"][..], &["evaluate"][..]] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_epas-tuner"))
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("the binary starts");
+        // Read one byte, then hang up, as `| head -c 1` does.
+        let mut first = [0_u8; 1];
+        let mut stdout = child.stdout.take().expect("piped");
+        stdout.read_exact(&mut first).expect("some output");
+        drop(stdout);
+        let out = child.wait_with_output().expect("it ends");
+        let stderr = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+        assert!(!stderr.contains("Broken pipe"), "{args:?}: {stderr}");
+    }
 }

@@ -832,3 +832,16 @@ fn a_preset_beside_the_shipped_tyres_loads_them_by_relative_path() {
         "without the preset's folder the relative path must not resolve by accident"
     );
 }
+
+#[test]
+fn a_run_too_long_for_memory_is_refused_before_its_trace_is_allocated() {
+    // 1e7 s at 1 kHz would be 1e10 samples × 17 channels: an allocator abort, not an error,
+    // unless the engine sizes the trace first.
+    let model = Model::new(&sedan(), None).expect("model");
+    match simulate(&model, &RunSpec::at_speed(100.0), &mut Hold::new(10.0, 1e7)) {
+        Err(SimError::TooLong {
+            duration_s, max_s, ..
+        }) => assert!(duration_s >= 1e7 && max_s == 600.0),
+        other => panic!("expected a refusal, got {:?}", other.map(|t| t.len())),
+    }
+}

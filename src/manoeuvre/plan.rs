@@ -8,6 +8,7 @@ use rayon::prelude::*;
 
 use super::inputs::{Ramp, SineWithDwell, Sweep, Weave};
 use crate::evaluation::Cancel;
+use crate::setup::limits::MAX_SWD_RUNS;
 use crate::setup::{AmplitudeSpec, CaseGroup, RampSpec, SwdSeries, SwdSpec, TestPlan};
 use crate::sim::engine::{Model, RunSpec, SpeedMode, simulate};
 use crate::sim::{Trace, ch};
@@ -150,29 +151,38 @@ fn single(gi: usize, id: &str, kind: ManoeuvreKind, speed_kph: f64, sign: f64) -
     }
 }
 
-/// The SWD multipliers actually run for a given "A" (METRICS.md §3.4).
-pub fn swd_multipliers(spec: &SwdSpec, a_deg: f64) -> Vec<f64> {
+/// The SWD multipliers actually run for a given "A" (METRICS.md §3.4). Refuses an "A" that is
+/// not a positive finite angle or that would expand the series beyond [`MAX_SWD_RUNS`] runs.
+pub fn swd_multipliers(spec: &SwdSpec, a_deg: f64) -> Result<Vec<f64>, String> {
+    if !(a_deg.is_finite() && a_deg > 0.0) {
+        return Err(format!(
+            "FMVSS \"A\" = {a_deg}°: expected a positive angle (SWA at 0.3 g on the reference ramp)"
+        ));
+    }
     match spec.series {
-        SwdSeries::Seed => spec
+        SwdSeries::Seed => Ok(spec
             .multipliers
             .iter()
             .copied()
             .filter(|m| m * a_deg <= spec.stop_at_deg + 1e-9)
-            .collect(),
+            .collect()),
         SwdSeries::Fmvss126Full => {
-            let mut out = Vec::new();
             let final_deg = if 6.5 * a_deg > 300.0 {
                 300.0
             } else {
                 (6.5 * a_deg).clamp(270.0, 300.0)
             };
-            let mut m = 1.5;
-            while m * a_deg < final_deg - 1e-9 {
-                out.push(m);
-                m += 0.5;
+            // 1.5·A, 2.0·A, … below the final angle, then the final angle itself.
+            let steps = ((final_deg / a_deg - 1.5) / 0.5 - 1e-9).ceil().max(0.0);
+            if steps >= MAX_SWD_RUNS as f64 {
+                return Err(format!(
+                    "FMVSS \"A\" = {a_deg}°: the series to {final_deg}° would need {steps} runs \
+                     (at most {MAX_SWD_RUNS}); a car's A is 10–50°"
+                ));
             }
+            let mut out: Vec<f64> = (0..steps as usize).map(|k| 1.5 + 0.5 * k as f64).collect();
             out.push(final_deg / a_deg);
-            out
+            Ok(out)
         }
     }
 }
@@ -401,7 +411,10 @@ pub fn run_plan(
                     ),
                     Ok(a) => {
                         let m = c.multiplier.unwrap_or(1.0);
-                        if !swd_multipliers(s, a).iter().any(|x| (x - m).abs() < 1e-9)
+                        let series = swd_multipliers(s, a);
+                        if let Err(e) = series {
+                            finish(c, Some(m * a), Err(e))
+                        } else if !series.iter().flatten().any(|x| (x - m).abs() < 1e-9)
                             && s.series == SwdSeries::Seed
                         {
                             finish(
@@ -470,8 +483,13 @@ fn expand_full_swd_series(
         if done.contains(&c.group_index) {
             continue;
         }
+        // An "A" the series refuses leaves the case as it is: it runs and fails with the reason.
+        let Ok(series) = swd_multipliers(spec, a) else {
+            out.push(c);
+            continue;
+        };
         done.push(c.group_index);
-        for (k, m) in swd_multipliers(spec, a).into_iter().enumerate() {
+        for (k, m) in series.into_iter().enumerate() {
             out.push(CaseInfo {
                 id: format!("{}-{:02}", spec.id, k + 1),
                 multiplier: Some(m),
@@ -586,4 +604,53 @@ fn needed_groups(plan: &TestPlan, only: Option<&[String]>) -> Vec<bool> {
         }
     }
     wanted
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::setup::Direction;
+
+    fn full_series() -> SwdSpec {
+        SwdSpec {
+            id: "SWD".into(),
+            speed_kph: 80.0,
+            freq_hz: 0.7,
+            dwell_s: 0.5,
+            first_direction: Direction::Left,
+            series: SwdSeries::Fmvss126Full,
+            multipliers: Vec::new(),
+            stop_at_deg: 270.0,
+            reference_from: "RS-080".into(),
+            settle_s: 2.0,
+            after_s: 2.3,
+        }
+    }
+
+    #[test]
+    fn the_full_fmvss_series_steps_by_half_an_a_to_the_final_angle() {
+        // A = 27°: 6.5·A = 175.5° < 270°, so the series ends at 270° = 10·A after 1.5…9.5·A.
+        let m = swd_multipliers(&full_series(), 27.0).expect("a car's A");
+        let expected: Vec<f64> = (0..17)
+            .map(|k| 1.5 + 0.5 * k as f64)
+            .chain([10.0])
+            .collect();
+        assert_eq!(m, expected);
+        // A = 25°: 10.5·A = 262.5° is the last step below 270° = 10.8·A.
+        let m = swd_multipliers(&full_series(), 25.0).expect("a car's A");
+        assert_eq!(m.len(), 20);
+        assert_eq!(m[18], 10.5);
+        assert!((m[19] - 10.8).abs() < 1e-12);
+    }
+
+    #[test]
+    fn an_a_no_car_has_is_refused_instead_of_looping() {
+        for a in [0.0, -5.0, f64::NAN, f64::INFINITY] {
+            let e = swd_multipliers(&full_series(), a).expect_err("refused");
+            assert!(e.contains("expected a positive angle"), "{a}: {e}");
+        }
+        // 1e-9° would need 1.35e11 runs: refused by the count, not run.
+        let e = swd_multipliers(&full_series(), 1e-9).expect_err("refused");
+        assert!(e.contains("at most 200"), "{e}");
+    }
 }

@@ -3,6 +3,7 @@
 
 use std::collections::HashSet;
 
+use super::limits::{self, MAX_SWD_RUNS};
 use super::load::{Problem, SetupError};
 use super::params::*;
 use super::plan::{AmplitudeSpec, CaseGroup, Direction, TestPlan};
@@ -119,6 +120,52 @@ impl Checker {
 
     fn non_negative(&mut self, path: &str, v: f64) -> bool {
         self.require(v.is_finite() && v >= 0.0, path, "a finite number >= 0", v)
+    }
+
+    /// `lo ≤ v ≤ hi` (or `lo < v` when `lo_open`) for a finite `v`, with the unit in the message.
+    fn range(&mut self, path: &str, v: f64, lo: f64, lo_open: bool, hi: f64, unit: &str) -> bool {
+        let above_lo = if lo_open { v > lo } else { v >= lo };
+        let op = if lo_open { "<" } else { "≤" };
+        self.require(
+            v.is_finite() && above_lo && v <= hi,
+            path,
+            format!("{lo} {op} value ≤ {hi} {unit}"),
+            v,
+        )
+    }
+
+    /// A vehicle speed of a test: above 0, at most [`limits::MAX_SPEED_KPH`].
+    fn speed(&mut self, path: &str, v: f64) -> bool {
+        self.range(path, v, 0.0, true, limits::MAX_SPEED_KPH, "km/h")
+    }
+
+    /// A drive frequency within [`limits::MIN_FREQ_HZ`]..=[`limits::MAX_FREQ_HZ`].
+    fn freq(&mut self, path: &str, v: f64) -> bool {
+        self.range(
+            path,
+            v,
+            limits::MIN_FREQ_HZ,
+            false,
+            limits::MAX_FREQ_HZ,
+            "Hz",
+        )
+    }
+
+    /// A duration field: 0 to [`limits::MAX_RUN_S`].
+    fn duration(&mut self, path: &str, v: f64) -> bool {
+        self.range(path, v, 0.0, false, limits::MAX_RUN_S, "s")
+    }
+
+    /// The whole run a group asks for, `run_s` by `how`, within [`limits::MAX_RUN_S`].
+    fn run_length(&mut self, path: &str, run_s: f64, how: &str) {
+        // Written so that a NaN run length is refused too.
+        if !limits::within(run_s, 0.0, limits::MAX_RUN_S) {
+            self.push(
+                path,
+                format!("a run of at most {} s", limits::MAX_RUN_S),
+                format!("{run_s:.0} s ({how})"),
+            );
+        }
     }
 
     /// A speed/breakpoint axis: at least one point, finite, >= 0, strictly increasing.
@@ -651,12 +698,39 @@ fn check_plan(c: &mut Checker, plan: &TestPlan) {
         };
         match group {
             CaseGroup::RampSteer(s) => {
-                c.positive(&at(&p, "speed_kph"), s.speed_kph);
-                c.positive(&at(&p, "rate_dps"), s.rate_dps);
-                c.positive(&at(&p, "stop_ay_g"), s.stop_ay_g);
-                c.positive(&at(&p, "max_swa_deg"), s.max_swa_deg);
-                c.non_negative(&at(&p, "settle_s"), s.settle_s);
-                c.non_negative(&at(&p, "hold_s"), s.hold_s);
+                c.speed(&at(&p, "speed_kph"), s.speed_kph);
+                let rate_ok = c.range(
+                    &at(&p, "rate_dps"),
+                    s.rate_dps,
+                    limits::MIN_SWA_RATE_DPS,
+                    false,
+                    limits::MAX_SWA_RATE_DPS,
+                    "deg/s",
+                );
+                c.range(
+                    &at(&p, "stop_ay_g"),
+                    s.stop_ay_g,
+                    0.0,
+                    true,
+                    limits::MAX_AY_G,
+                    "g",
+                );
+                let swa_ok = c.range(
+                    &at(&p, "max_swa_deg"),
+                    s.max_swa_deg,
+                    0.0,
+                    true,
+                    limits::MAX_SWA_DEG,
+                    "deg",
+                );
+                let settle_ok = c.duration(&at(&p, "settle_s"), s.settle_s);
+                if c.duration(&at(&p, "hold_s"), s.hold_s) && settle_ok && rate_ok && swa_ok {
+                    c.run_length(
+                        &p,
+                        s.settle_s + s.max_swa_deg / s.rate_dps + s.hold_s,
+                        "settle_s + max_swa_deg / rate_dps + hold_s",
+                    );
+                }
                 if s.directions.is_empty() {
                     c.push(
                         &at(&p, "directions"),
@@ -679,7 +753,7 @@ fn check_plan(c: &mut Checker, plan: &TestPlan) {
                 }
             }
             CaseGroup::FrequencySweep(s) => {
-                c.positive(&at(&p, "speed_kph"), s.speed_kph);
+                c.speed(&at(&p, "speed_kph"), s.speed_kph);
                 c.require(
                     s.record_interval_s.is_finite()
                         && s.record_interval_s >= 0.001 - 1e-12
@@ -691,9 +765,7 @@ fn check_plan(c: &mut Checker, plan: &TestPlan) {
                     ),
                     s.record_interval_s,
                 );
-                if c.positive(&at(&p, "start_hz"), s.start_hz)
-                    && c.finite(&at(&p, "end_hz"), s.end_hz)
-                {
+                if c.freq(&at(&p, "start_hz"), s.start_hz) && c.freq(&at(&p, "end_hz"), s.end_hz) {
                     c.require(
                         s.end_hz > s.start_hz,
                         &at(&p, "end_hz"),
@@ -701,9 +773,15 @@ fn check_plan(c: &mut Checker, plan: &TestPlan) {
                         s.end_hz,
                     );
                 }
-                if c.positive(&at(&p, "sweep_s"), s.sweep_s)
-                    && c.non_negative(&at(&p, "taper_s"), s.taper_s)
-                {
+                let sweep_ok = c.range(
+                    &at(&p, "sweep_s"),
+                    s.sweep_s,
+                    0.0,
+                    true,
+                    limits::MAX_RUN_S,
+                    "s",
+                );
+                if sweep_ok && c.non_negative(&at(&p, "taper_s"), s.taper_s) {
                     c.require(
                         2.0 * s.taper_s <= s.sweep_s,
                         &at(&p, "taper_s"),
@@ -711,16 +789,27 @@ fn check_plan(c: &mut Checker, plan: &TestPlan) {
                         s.taper_s,
                     );
                 }
-                c.non_negative(&at(&p, "settle_s"), s.settle_s);
-                c.non_negative(&at(&p, "rest_s"), s.rest_s);
+                let settle_ok = c.duration(&at(&p, "settle_s"), s.settle_s);
+                if c.duration(&at(&p, "rest_s"), s.rest_s) && settle_ok && sweep_ok {
+                    c.run_length(
+                        &p,
+                        s.settle_s + s.sweep_s + s.rest_s,
+                        "settle_s + sweep_s + rest_s",
+                    );
+                }
                 check_amplitude(c, &at(&p, "amplitude"), &s.amplitude);
                 ramp_ref(c, "amplitude.from", &s.amplitude.from);
             }
             CaseGroup::Weave(s) => {
-                c.positive(&at(&p, "speed_kph"), s.speed_kph);
-                c.positive(&at(&p, "freq_hz"), s.freq_hz);
-                if s.cycles == 0 {
-                    c.push(&at(&p, "cycles"), "at least 1 cycle", "0");
+                c.speed(&at(&p, "speed_kph"), s.speed_kph);
+                let freq_ok = c.freq(&at(&p, "freq_hz"), s.freq_hz);
+                let cycles_ok = (1..=limits::MAX_COUNT).contains(&(s.cycles as usize));
+                if !cycles_ok {
+                    c.push(
+                        &at(&p, "cycles"),
+                        format!("1 to {} cycles", limits::MAX_COUNT),
+                        s.cycles.to_string(),
+                    );
                 }
                 if s.fade_in_cycles > s.cycles {
                     c.push(
@@ -729,14 +818,27 @@ fn check_plan(c: &mut Checker, plan: &TestPlan) {
                         s.fade_in_cycles.to_string(),
                     );
                 }
-                c.non_negative(&at(&p, "settle_s"), s.settle_s);
+                if c.duration(&at(&p, "settle_s"), s.settle_s) && freq_ok && cycles_ok {
+                    c.run_length(
+                        &p,
+                        s.settle_s + f64::from(s.cycles) / s.freq_hz,
+                        "settle_s + cycles / freq_hz",
+                    );
+                }
                 check_amplitude(c, &at(&p, "amplitude"), &s.amplitude);
                 ramp_ref(c, "amplitude.from", &s.amplitude.from);
             }
             CaseGroup::SineWithDwell(s) => {
-                c.positive(&at(&p, "speed_kph"), s.speed_kph);
-                c.positive(&at(&p, "freq_hz"), s.freq_hz);
-                c.non_negative(&at(&p, "dwell_s"), s.dwell_s);
+                c.speed(&at(&p, "speed_kph"), s.speed_kph);
+                let freq_ok = c.freq(&at(&p, "freq_hz"), s.freq_hz);
+                let dwell_ok = c.duration(&at(&p, "dwell_s"), s.dwell_s);
+                if s.multipliers.len() > MAX_SWD_RUNS {
+                    c.push(
+                        &at(&p, "multipliers"),
+                        format!("at most {MAX_SWD_RUNS} multipliers"),
+                        format!("{} multipliers", s.multipliers.len()),
+                    );
+                }
                 if s.multipliers.is_empty() {
                     c.push(
                         &at(&p, "multipliers"),
@@ -746,7 +848,7 @@ fn check_plan(c: &mut Checker, plan: &TestPlan) {
                 }
                 for (k, &m) in s.multipliers.iter().enumerate() {
                     let mp = format!("{p}.multipliers[{k}]");
-                    if c.positive(&mp, m)
+                    if c.range(&mp, m, 0.0, true, MAX_SWD_MULTIPLIER, "× A")
                         && k > 0
                         && s.multipliers[k - 1].is_finite()
                         && m <= s.multipliers[k - 1]
@@ -761,17 +863,50 @@ fn check_plan(c: &mut Checker, plan: &TestPlan) {
                         );
                     }
                 }
-                c.positive(&at(&p, "stop_at_deg"), s.stop_at_deg);
+                c.range(
+                    &at(&p, "stop_at_deg"),
+                    s.stop_at_deg,
+                    0.0,
+                    true,
+                    limits::MAX_SWA_DEG,
+                    "deg",
+                );
                 ramp_ref(c, "reference_from", &s.reference_from);
-                c.non_negative(&at(&p, "settle_s"), s.settle_s);
-                c.non_negative(&at(&p, "after_s"), s.after_s);
+                let settle_ok = c.duration(&at(&p, "settle_s"), s.settle_s);
+                if c.duration(&at(&p, "after_s"), s.after_s) && settle_ok && freq_ok && dwell_ok {
+                    // The steer is 1.5 sine cycles plus the dwell (FMVSS 126 S7.9).
+                    c.run_length(
+                        &p,
+                        s.settle_s + 1.5 / s.freq_hz + s.dwell_s + s.after_s,
+                        "settle_s + 1.5 / freq_hz + dwell_s + after_s",
+                    );
+                }
             }
         }
     }
 }
 
+/// Largest SWD multiplier of "A": FMVSS 126 stops at 6.5·A or 270–300°; 50·A is no test.
+const MAX_SWD_MULTIPLIER: f64 = 50.0;
+/// Most pilot corrections of a weave or sweep amplitude (each is a short run; 2–3 converge).
+const MAX_AMPLITUDE_CORRECTIONS: u32 = 20;
+
 fn check_amplitude(c: &mut Checker, p: &str, a: &AmplitudeSpec) {
-    c.positive(&at(p, "target_ay_g"), a.target_ay_g);
+    c.range(
+        &at(p, "target_ay_g"),
+        a.target_ay_g,
+        0.0,
+        true,
+        limits::MAX_AY_G,
+        "g",
+    );
+    if a.correct_iterations > MAX_AMPLITUDE_CORRECTIONS {
+        c.push(
+            &at(p, "correct_iterations"),
+            format!("at most {MAX_AMPLITUDE_CORRECTIONS} pilot corrections"),
+            a.correct_iterations.to_string(),
+        );
+    }
     c.require(
         a.tolerance > 0.0 && a.tolerance < 1.0,
         &at(p, "tolerance"),

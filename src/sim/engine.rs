@@ -11,6 +11,7 @@ use crate::model::steering::{RackState, SteeringGeometry};
 use crate::model::tyre::MfTyre;
 use crate::model::util::{DEG_PER_RAD, G};
 use crate::model::vehicle::{Accelerations, BodyForces, BodyState, FL, FR, RL, RR, VehicleModel};
+use crate::setup::limits::{MAX_RUN_S, MAX_TRACE_BYTES, within};
 use crate::setup::{
     ColumnParams, EcuParams, MfCoefficients, ModelOptions, Setup, SpeedControllerParams,
     SteeringModel, TyreForceModel, TyreOffsets, TyreSource,
@@ -37,6 +38,18 @@ pub enum SimError {
     },
     #[error("simulation cancelled")]
     Cancelled,
+    /// Refused before anything was allocated: the run would outlast the limit or its trace
+    /// would not fit the memory cap.
+    #[error(
+        "run refused: {duration_s:.4e} s of simulated time ({trace_bytes:.3e} bytes of trace); \
+         allowed: at most {max_s} s and {max_bytes} bytes"
+    )]
+    TooLong {
+        duration_s: f64,
+        trace_bytes: f64,
+        max_s: f64,
+        max_bytes: u64,
+    },
 }
 
 /// The steering-wheel angle the robot imposes, possibly reacting to the car (ramp stop rule).
@@ -251,7 +264,19 @@ pub fn simulate(
         .record_interval_s
         .unwrap_or(model.options.record_interval_s);
     let record_every = ((interval / h).round() as usize).max(1);
-    let capacity = (input.max_duration_s() / (h * record_every as f64)).ceil() as usize + 4;
+    // Sized before allocation: a user's 1e7 s hold must be a refusal, not an allocator abort.
+    let duration_s = input.max_duration_s();
+    let samples = (duration_s / (h * record_every as f64)).ceil() + 4.0;
+    let trace_bytes = samples * (CHANNELS.len() * std::mem::size_of::<f64>()) as f64;
+    if !(within(duration_s, 0.0, MAX_RUN_S) && within(trace_bytes, 0.0, MAX_TRACE_BYTES as f64)) {
+        return Err(SimError::TooLong {
+            duration_s,
+            trace_bytes,
+            max_s: MAX_RUN_S,
+            max_bytes: MAX_TRACE_BYTES,
+        });
+    }
+    let capacity = samples as usize;
     let mut trace = Trace::with_channels(&CHANNELS, capacity);
 
     let geo = &model.steering;
