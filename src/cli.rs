@@ -787,7 +787,7 @@ fn sensitivity_cmd(
     steps: Option<usize>,
     json: bool,
 ) -> CliResult {
-    use epas_tuner::optimise::sensitivity::{SensitivitySpec, run_sensitivity};
+    use epas_tuner::optimise::sensitivity::{SensitivityError, SensitivitySpec, run_sensitivity};
     let setup = load(preset)?;
     let mut spec: SensitivitySpec = match spec {
         Some(p) => read_json(p)?,
@@ -812,7 +812,11 @@ fn sensitivity_cmd(
             eprint!("\r{done}/{total} evaluations");
         }
     })
-    .map_err(runtime)?;
+    .map_err(|e| match e {
+        // The spec named something the preset cannot sweep: the user's input.
+        SensitivityError::Invalid(_) => bad(e),
+        SensitivityError::Cancelled => runtime(e),
+    })?;
     if json {
         outln!("{}", serde_json::to_string_pretty(&table).map_err(runtime)?);
         return Ok(());
@@ -855,7 +859,9 @@ fn truncate(s: &str, n: usize) -> String {
 }
 
 fn optimise_cmd(preset: Option<&Path>, study: Option<&Path>, out: &Path, json: bool) -> CliResult {
-    use epas_tuner::optimise::study::{StudyEvent, StudySpec, ThreeStepSpec, run_study};
+    use epas_tuner::optimise::study::{
+        StudyError, StudyEvent, StudySpec, ThreeStepSpec, run_study,
+    };
     use epas_tuner::setup::load::save_setup_atomic;
     let setup = load(preset)?;
     let spec: StudySpec = match study {
@@ -917,7 +923,11 @@ fn optimise_cmd(preset: Option<&Path>, study: Option<&Path>, out: &Path, json: b
             stdout_closed.store(true, Ordering::Relaxed);
         }
     };
-    let result = run_study(&setup, &spec, &options, &progress).map_err(runtime)?;
+    let result = run_study(&setup, &spec, &options, &progress).map_err(|e| match e {
+        // The study file or preset asked for something impossible: the user's input.
+        StudyError::Invalid(_) | StudyError::Param(_) => bad(e),
+        _ => runtime(e),
+    })?;
     save_setup_atomic(&result.tuned, out).map_err(runtime)?;
     let history_path = out.with_extension("history.json");
     write_atomic(

@@ -916,3 +916,52 @@ fn a_closed_stdout_ends_the_command_quietly_with_success() {
         assert!(!stderr.contains("Broken pipe"), "{args:?}: {stderr}");
     }
 }
+
+#[test]
+fn a_parameter_that_does_not_exist_or_that_the_model_ignores_is_bad_input() {
+    let dir = TempDir::new("ignored-param");
+    let spec = |path: &str| {
+        serde_json::json!({"params": [{"path": path, "label": "x", "min": 0.1, "max": 0.5}],
+                           "steps": 3})
+    };
+    // Once a table of "n/a" and exit 0.
+    let missing = write_preset(&dir, "missing.json", &spec("ecu.no_such.gain"));
+    let out = epas(&["sensitivity", "--spec", missing.to_str().unwrap()]);
+    assert_bad_input(
+        &out,
+        "missing path",
+        &["ecu.no_such.gain", "no field `no_such` in `ecu`"],
+    );
+    // A/B on a table BST: once "tuned" to weights 0 and a cost of 0.00000.
+    let mut table = default_preset();
+    table["ecu"]["bst"]["form"] = Value::from("table");
+    let preset = write_preset(&dir, "table.json", &table);
+    let ab = write_preset(&dir, "ab.json", &spec("ecu.bst.curves[5].a"));
+    let ignored = [
+        "ecu.bst.curves[5].a",
+        "the model ignores it",
+        "\"form\": \"table\"",
+    ];
+    let out = epas(&[
+        "sensitivity",
+        "--preset",
+        preset.to_str().unwrap(),
+        "--spec",
+        ab.to_str().unwrap(),
+    ]);
+    assert_bad_input(&out, "sensitivity of A on a table BST", &ignored);
+    let tuned = dir.path("tuned.json");
+    let out = epas(&[
+        "optimise",
+        "--preset",
+        preset.to_str().unwrap(),
+        "--out",
+        tuned.to_str().unwrap(),
+    ]);
+    assert_bad_input(
+        &out,
+        "the default three-step study on a table BST",
+        &ignored,
+    );
+    assert!(!tuned.exists(), "nothing written for bad input");
+}

@@ -10,6 +10,7 @@ use super::study::Evaluator;
 use crate::evaluation::{Cancel, EvalOptions, Evaluation, evaluate};
 use crate::metrics::catalogue::CATALOGUE;
 use crate::setup::Setup;
+use crate::setup::load::require_used_by_model;
 
 /// What to sweep.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -180,6 +181,8 @@ pub fn run_sensitivity_with(
     let done = std::sync::atomic::AtomicUsize::new(0);
     let cancel: &Cancel = &base.cancel;
     let mut rows = Vec::new();
+    // Every path is checked before the first evaluation: a path that does not exist, or one
+    // the model ignores, would sweep to a table of "n/a" or of zeros.
     for p in &spec.params {
         if !(p.min.is_finite() && p.max.is_finite() && p.min <= p.max) {
             return Err(SensitivityError::Invalid(format!(
@@ -187,6 +190,10 @@ pub fn run_sensitivity_with(
                 p.path, p.min, p.max
             )));
         }
+        require_used_by_model(setup, &p.path)
+            .map_err(|e| SensitivityError::Invalid(e.to_string()))?;
+    }
+    for p in &spec.params {
         let values: Vec<f64> = (0..spec.steps)
             .map(|k| p.min + (p.max - p.min) * k as f64 / (spec.steps - 1) as f64)
             .collect();

@@ -25,7 +25,7 @@ pub type Evaluator<'a> = &'a (
         dyn Fn(&Setup, &EvalOptions, &(dyn Fn(Progress) + Sync)) -> Result<Evaluation, EvalError>
             + Sync
     );
-use crate::setup::load::{SetupError, get_param};
+use crate::setup::load::{SetupError, get_param, require_used_by_model};
 use crate::setup::{Setup, Target};
 
 /// One metric of a cost function with its weight ω.
@@ -696,6 +696,15 @@ pub fn run_study_with(
             rejected: 0,
         },
     };
+    // A parameter the model ignores (A/B on a table BST) would be "tuned" to a flat, perfect-
+    // looking cost: refused up front, naming the path and why.
+    let params: Vec<&ParamSpec> = match spec {
+        StudySpec::Optimisation(o) => o.params.iter().collect(),
+        StudySpec::ThreeStep(t) => t.bst.iter().chain(&t.next).collect(),
+    };
+    for p in params {
+        require_used_by_model(setup, &p.path)?;
+    }
     let (guard, study_metrics): (&GuardSpec, Vec<String>) = match spec {
         StudySpec::Optimisation(o) => (&o.guard, o.metrics.iter().map(|m| m.id.clone()).collect()),
         StudySpec::ThreeStep(t) => (&t.guard, t.metrics.clone()),

@@ -5,7 +5,7 @@
 use serde_json::Value;
 
 use super::load::SetupError;
-use super::params::Setup;
+use super::params::{BstForm, Setup};
 use super::validate::{validate, validation_problems};
 
 /// One step of a parameter path.
@@ -151,6 +151,66 @@ pub fn get_param(setup: &Setup, path: &str) -> Result<f64, SetupError> {
     }
 }
 
+/// Why the model would ignore the number at `path` for this setup, if it would: a study or
+/// sweep of it would tune nothing and report a flat, perfect-looking result. The path must
+/// exist (see [`get_param`]). Covers the fields whose use depends on a form or switch: the BST
+/// curve fields per `ecu.bst.form`, the upper column without `steering.column.enabled`, the
+/// stability compensator without `ecu.compensator.enabled`.
+pub fn ignored_by_model(setup: &Setup, path: &str) -> Result<Option<String>, SetupError> {
+    get_param(setup, path)?;
+    let steps = parse_param_path(path)?;
+    let keys: Vec<&str> = steps
+        .iter()
+        .filter_map(|s| match s {
+            Step::Key(k) => Some(k.as_str()),
+            Step::Index(_) => None,
+        })
+        .collect();
+    let form = setup.ecu.bst.form;
+    let form_name = match form {
+        BstForm::PowerLaw => "power_law",
+        BstForm::PowerLawTotal => "power_law_total",
+        BstForm::Table => "table",
+        BstForm::Boost => "boost",
+    };
+    let why = match keys.as_slice() {
+        ["ecu", "bst", "curves", field] => {
+            let used = match *field {
+                "a" | "b" => form != BstForm::Table,
+                "t0_nm" => form == BstForm::Boost,
+                "swt_nm" | "assist_nm" => form == BstForm::Table,
+                _ => true,
+            };
+            (!used).then(|| {
+                format!(
+                    "the model ignores it: the preset's BST has \"form\": \"{form_name}\", which does \
+                     not use `{field}` (A and B belong to the power-law and boost forms, the \
+                     swt_nm/assist_nm tables to \"table\", t0_nm to \"boost\")"
+                )
+            })
+        }
+        ["steering", "column", field] if *field != "enabled" && !setup.steering.column.enabled => {
+            Some("the model ignores it: `steering.column.enabled` is false".to_owned())
+        }
+        ["ecu", "compensator", field] if *field != "enabled" && !setup.ecu.compensator.enabled => {
+            Some("the model ignores it: `ecu.compensator.enabled` is false".to_owned())
+        }
+        _ => None,
+    };
+    Ok(why)
+}
+
+/// [`ignored_by_model`] as an error: the path exists and the model uses it.
+pub fn require_used_by_model(setup: &Setup, path: &str) -> Result<(), SetupError> {
+    match ignored_by_model(setup, path)? {
+        None => Ok(()),
+        Some(problem) => Err(SetupError::Param {
+            path: path.to_owned(),
+            problem,
+        }),
+    }
+}
+
 /// A copy of the setup with the number at `path` replaced, validated. Integer fields (e.g.
 /// `cycles`) accept only whole non-negative values. The input setup must be valid: a NaN
 /// elsewhere could not survive the round trip through JSON.
@@ -193,5 +253,63 @@ pub fn set_param(setup: &Setup, path: &str, value: f64) -> Result<Setup, SetupEr
             file: format!("setup after setting `{path}` = {value}"),
             problems,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::setup::load::default_setup;
+
+    #[test]
+    fn a_field_is_ignored_exactly_when_its_form_or_switch_does_not_use_it() {
+        let mut s = default_setup().expect("default");
+        s.ecu.bst.form = BstForm::PowerLaw;
+        assert_eq!(ignored_by_model(&s, "ecu.bst.curves[5].a").unwrap(), None);
+        assert!(
+            ignored_by_model(&s, "ecu.bst.curves[5].assist_nm[3]")
+                .unwrap()
+                .is_some_and(|why| why.contains("\"power_law\""))
+        );
+        assert!(
+            ignored_by_model(&s, "ecu.bst.curves[5].t0_nm")
+                .unwrap()
+                .is_some()
+        );
+        s.ecu.bst.form = BstForm::Table;
+        for path in ["ecu.bst.curves[5].a", "ecu.bst.curves[0].b"] {
+            let why = ignored_by_model(&s, path).unwrap().expect("ignored");
+            assert!(why.contains("\"table\""), "{why}");
+        }
+        assert_eq!(
+            ignored_by_model(&s, "ecu.bst.curves[5].assist_nm[3]").unwrap(),
+            None
+        );
+        // Gains and switches that every form uses.
+        assert_eq!(ignored_by_model(&s, "ecu.bst.gain").unwrap(), None);
+        assert_eq!(
+            ignored_by_model(&s, "ecu.active_damping.gain").unwrap(),
+            None
+        );
+        // The upper column only counts when it is modelled.
+        s.steering.column.enabled = false;
+        assert!(
+            ignored_by_model(&s, "steering.column.friction_nm")
+                .unwrap()
+                .is_some()
+        );
+        s.steering.column.enabled = true;
+        assert_eq!(
+            ignored_by_model(&s, "steering.column.friction_nm").unwrap(),
+            None
+        );
+        // A path that does not exist is an error, not "used".
+        assert!(ignored_by_model(&s, "ecu.no_such.gain").is_err());
+        assert!(
+            require_used_by_model(&s, "ecu.bst.curves[5].a")
+                .unwrap_err()
+                .to_string()
+                .contains("ecu.bst.curves[5].a")
+        );
     }
 }
