@@ -11,7 +11,9 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::manoeuvre::plan::{CaseInfo, CaseRun, ManoeuvreKind, PreEvents, expand, run_plan};
+use crate::manoeuvre::plan::{
+    CaseError, CaseInfo, CaseRun, ManoeuvreKind, PreEvents, expand, run_plan,
+};
 use crate::metrics::catalogue::{
     CATALOGUE, Extracted, SwdRun, gain_linearity, ramp_metrics, swd_metrics, sweep_metrics,
     weave_metrics,
@@ -195,7 +197,7 @@ pub fn evaluate(
             manoeuvre: r.info.kind.name().to_string(),
             speed_kph: r.info.speed_kph,
             ok: r.result.is_ok(),
-            error: r.result.as_ref().err().cloned(),
+            error: r.result.as_ref().err().map(ToString::to_string),
             smoothness,
             trace: r.result.ok(),
         })
@@ -435,11 +437,10 @@ fn fmvss_part<'a>(
             &["E2", "E3", "E4"],
             Refusal::new("no sine-with-dwell case was run"),
         ));
-    } else if let Some(failed) = swd
-        .iter()
-        .find(|r| r.result.as_ref().is_err_and(|e| !e.starts_with("skipped")))
-    {
-        let why = failed.result.as_ref().err().cloned().unwrap_or_default();
+    } else if let Some((failed, why)) = swd.iter().find_map(|r| match &r.result {
+        Err(why @ CaseError::Failed(_)) => Some((r, why)),
+        Ok(_) | Err(CaseError::Skipped(_)) => None,
+    }) {
         put(all_err(
             &["E2", "E3", "E4"],
             Refusal::new(format!("case {} failed: {why}", failed.info.id)),

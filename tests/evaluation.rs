@@ -540,3 +540,61 @@ fn the_full_fmvss_series_continues_to_270_degrees() {
     assert_eq!(swd[17].info.id, "SWD-L-18");
     assert!(swd.iter().all(|r| r.result.is_ok()), "every run simulated");
 }
+
+/// A seed-series run above the stop angle is skipped by rule, as a typed variant: the case
+/// reports it, and the FMVSS metrics read the runs that were made instead of failing on it.
+#[test]
+fn a_run_skipped_by_the_stop_angle_is_typed_and_does_not_fail_the_series() {
+    use epas_tuner::manoeuvre::plan::{CaseError, run_plan};
+    use epas_tuner::setup::{CaseGroup, SwdSeries};
+    use epas_tuner::sim::engine::Model;
+    let mut setup = default_car();
+    for g in &mut setup.test_plan.groups {
+        if let CaseGroup::SineWithDwell(s) = g {
+            s.series = SwdSeries::Seed;
+            s.multipliers = vec![1.5, 2.0, 12.0];
+            s.stop_at_deg = 270.0;
+        }
+    }
+    let model = Model::new(&setup, None).expect("model");
+    let swd_only = vec!["SWD-L".to_string()];
+    let (runs, _) = run_plan(
+        &model,
+        &setup.test_plan,
+        Some(&swd_only),
+        &Default::default(),
+        &|_| {},
+    );
+    let swd: Vec<_> = runs.iter().filter(|r| r.info.group == "SWD-L").collect();
+    assert_eq!(swd.len(), 3);
+    assert!(swd[0].result.is_ok() && swd[1].result.is_ok());
+    // 12·A = 324° > 270°.
+    match &swd[2].result {
+        Err(CaseError::Skipped(why)) => assert!(why.contains("exceeds the 270° stop"), "{why}"),
+        other => panic!(
+            "expected a skip, got {:?}",
+            other.as_ref().map(|_| "a trace")
+        ),
+    }
+    let eval = run(&setup, &only(&["RS-080", "SWD-L", "SWD-R"]));
+    let outcome = eval
+        .cases
+        .iter()
+        .find(|c| c.id == swd[2].info.id)
+        .expect("reported");
+    assert!(
+        !outcome.ok
+            && outcome
+                .error
+                .as_deref()
+                .is_some_and(|e| e.starts_with("skipped: "))
+    );
+    for id in ["E2", "E3", "E4"] {
+        let m = metric(&eval, id);
+        assert!(
+            m.refused.as_deref().is_none_or(|r| !r.contains("skipped")),
+            "{id}: {:?}",
+            m.refused
+        );
+    }
+}

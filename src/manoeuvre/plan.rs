@@ -72,13 +72,25 @@ impl CaseInfo {
     }
 }
 
+/// Why a case has no trace.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CaseError {
+    /// Not run, by the plan's own rule: the seed SWD series stops at its angle limit. Not a
+    /// failure: the metrics read the runs that were made.
+    #[error("skipped: {0}")]
+    Skipped(String),
+    /// Run, or tried, and failed: diverged, refused, or a pre-event it needs is missing.
+    #[error("{0}")]
+    Failed(String),
+}
+
 /// What running one case produced.
 #[derive(Debug, Clone)]
 pub struct CaseRun {
     pub info: CaseInfo,
     /// SWA amplitude used [deg] (ramps: the angle where the ramp stopped).
     pub amplitude_deg: Option<f64>,
-    pub result: Result<Arc<Trace>, String>,
+    pub result: Result<Arc<Trace>, CaseError>,
 }
 
 /// Pre-event results other cases and metrics need.
@@ -278,7 +290,7 @@ pub fn run_plan(
         cancel: Some(cancel.clone()),
         record_interval_s: None,
     };
-    let finish = |info: &CaseInfo, amplitude: Option<f64>, r: Result<Trace, String>| {
+    let finish_as = |info: &CaseInfo, amplitude: Option<f64>, r: Result<Trace, CaseError>| {
         let run = CaseRun {
             info: info.clone(),
             amplitude_deg: amplitude,
@@ -286,6 +298,9 @@ pub fn run_plan(
         };
         on_case(&run);
         run
+    };
+    let finish = |info: &CaseInfo, amplitude: Option<f64>, r: Result<Trace, String>| {
+        finish_as(info, amplitude, r.map_err(CaseError::Failed))
     };
 
     // Stage 1: ramps.
@@ -417,14 +432,14 @@ pub fn run_plan(
                         } else if !series.iter().flatten().any(|x| (x - m).abs() < 1e-9)
                             && s.series == SwdSeries::Seed
                         {
-                            finish(
+                            finish_as(
                                 c,
                                 Some(m * a),
-                                Err(format!(
-                                    "skipped: {m}·A = {:.1}° exceeds the {}° stop",
+                                Err(CaseError::Skipped(format!(
+                                    "{m}·A = {:.1}° exceeds the {}° stop",
                                     m * a,
                                     s.stop_at_deg
-                                )),
+                                ))),
                             )
                         } else {
                             let mut input = SineWithDwell {

@@ -390,9 +390,9 @@ impl Runner<'_> {
     }
 
     /// Evaluates `setup` on the groups the metrics need.
-    fn evaluate(&mut self, setup: &Setup, metric_ids: &[String]) -> Result<Evaluation, String> {
+    fn evaluate(&mut self, setup: &Setup, metric_ids: &[String]) -> Result<Evaluation, EvalError> {
         self.evaluations += 1;
-        (self.evaluator)(setup, &self.options_for(metric_ids), &|_| {}).map_err(|e| e.to_string())
+        (self.evaluator)(setup, &self.options_for(metric_ids), &|_| {})
     }
 
     /// A guard evaluation of `setup`: on `groups`, or the whole plan for `None`.
@@ -531,8 +531,10 @@ impl Runner<'_> {
             let x = suggestion.x;
             let candidate = apply(setup, params, &x);
             let evaluated = match &candidate {
+                // A cancelled evaluation is caught by the flag check below, before EGO is told.
                 Ok(s) => self
                     .evaluate(s, &ids)
+                    .map_err(|e| e.to_string())
                     .and_then(|e| weighted_cost(&e, setup, metrics).map(|c| (c, e))),
                 Err(e) => Err(e.to_string()),
             };
@@ -777,22 +779,38 @@ fn three_step(
     let h = t.weight_step * (p.max - p.min);
     let mut weights = Vec::new();
     for (id, x_opt) in t.metrics.iter().zip(&optima) {
-        let at = |runner: &mut Runner<'_>, a: f64| -> Option<f64> {
+        // The metric at A = a: Ok(None) when it was refused there; a cancellation stays one
+        // (it stops the study like any step), and any other failure says what failed.
+        let at = |runner: &mut Runner<'_>, a: f64| -> Result<Option<f64>, EvalError> {
             let mut x = x_opt.clone();
             x[t.weight_param] = a.clamp(p.min, p.max);
-            let s = apply(setup, &t.bst, &x).ok()?;
-            let e = runner.evaluate(&s, std::slice::from_ref(id)).ok()?;
-            e.metrics.iter().find(|m| &m.id == id).and_then(|m| m.value)
+            let s = apply(setup, &t.bst, &x)
+                .map_err(|e| EvalError::Plan(format!("eq. 7 point A = {a}: {e}")))?;
+            let e = runner.evaluate(&s, std::slice::from_ref(id))?;
+            Ok(e.metrics.iter().find(|m| &m.id == id).and_then(|m| m.value))
         };
         let a0 = x_opt[t.weight_param];
         let (lo, hi) = ((a0 - h).max(p.min), (a0 + h).min(p.max));
-        let weight = match (at(runner, lo), at(runner, hi), at(runner, a0)) {
-            (Some(m_lo), Some(m_hi), Some(m0)) if m0.abs() > 1e-12 && hi > lo => {
+        let mut sample = |a: f64| match at(runner, a) {
+            Ok(v) => Ok(v),
+            Err(EvalError::Cancelled) => Err(None),
+            Err(e) => Err(Some(StudyError::Invalid(format!(
+                "eq. 7 weight of {id}: the evaluation at A = {a} failed: {e}"
+            )))),
+        };
+        let samples = (|| Ok((sample(lo)?, sample(hi)?, sample(a0)?)))();
+        let weight = match samples {
+            Err(None) => {
+                runner.stopped = true;
+                return finish(runner, setup.clone(), steps, Vec::new());
+            }
+            Err(Some(e)) => return Err(e),
+            Ok((Some(m_lo), Some(m_hi), Some(m0))) if m0.abs() > 1e-12 && hi > lo => {
                 ((m_hi - m_lo) / (hi - lo) / m0).abs()
             }
-            _ => {
+            Ok(_) => {
                 return Err(StudyError::Invalid(format!(
-                    "eq. 7 weight of {id}: the metric was refused near its optimum"
+                    "eq. 7 weight of {id}: the metric was refused (or is 0) near its optimum"
                 )));
             }
         };

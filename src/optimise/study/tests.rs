@@ -397,3 +397,54 @@ fn a_step_without_a_feasible_point_keeps_the_setup() {
     assert_eq!(result.steps[0].best_x, vec![0.2]);
     assert_eq!(result.tuned, setup);
 }
+
+#[test]
+fn a_cancellation_during_the_eq7_weights_stops_the_study_instead_of_failing_it() {
+    // The evaluator reports a cancellation once both single steps are done, i.e. during the
+    // eq. 7 differences. Once those turned it into "the metric was refused", an error.
+    let calls = Mutex::new(Vec::new());
+    let singles_done = std::sync::atomic::AtomicBool::new(false);
+    let evaluator = |s: &Setup, o: &EvalOptions, _: &(dyn Fn(Progress) + Sync)| {
+        if singles_done.load(std::sync::atomic::Ordering::SeqCst) {
+            return Err(EvalError::Cancelled);
+        }
+        toy_evaluate(&calls, s, o)
+    };
+    let on_event = |event: StudyEvent| {
+        if let StudyEvent::StepFinished { step, .. } = event
+            && step == "single T2"
+        {
+            singles_done.store(true, std::sync::atomic::Ordering::SeqCst);
+        }
+    };
+    let spec = StudySpec::ThreeStep(ThreeStepSpec {
+        metrics: vec!["T1".into(), "T2".into()],
+        bst: toy_params(),
+        weight_param: 0,
+        weight_step: 0.02,
+        next: vec![ParamSpec::new(
+            "ecu.active_return.fade_torque_nm",
+            "fade",
+            0.5,
+            4.0,
+            None,
+        )],
+        budget_single: 8,
+        budget_multi: 8,
+        budget_global: 4,
+        seed: 5,
+        guard: GuardSpec { enabled: false },
+    });
+    let result = run_study_with(
+        &evaluator,
+        &toy_setup(),
+        &spec,
+        &EvalOptions::default(),
+        &on_event,
+    )
+    .expect("a cancelled study is a stopped result, not an error");
+    assert!(result.stopped);
+    let steps: Vec<&str> = result.steps.iter().map(|s| s.step.as_str()).collect();
+    assert_eq!(steps, ["single T1", "single T2"]);
+    assert!(result.weights.is_empty());
+}
