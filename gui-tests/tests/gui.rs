@@ -711,3 +711,50 @@ fn three_step_synthetic_stop_ends_it_within_a_step() {
             .is_some_and(|o| o.reason == StopReason::StoppedByUser)
     );
 }
+
+#[test]
+fn an_invalid_edit_is_shown_at_its_field_and_not_evaluated_until_corrected() {
+    let dir = temp_dir("invalid-edit");
+    let mut h = harness_sized(app_with(synthetic(1), &dir), 1400.0, 2000.0);
+    h.run_steps(2);
+    let evaluated_before = h.state().evaluations_started();
+    // Speeds of a table must increase: 40 after 50 km/h is what a slip of the hand gives.
+    h.state_mut()
+        .apply_edit(|s| s.ecu.friction_compensation.speeds_kph = vec![0.0, 50.0, 40.0, 150.0]);
+    h.run_steps(2);
+    let path = "ecu.friction_compensation.speeds_kph[2]";
+    assert_eq!(
+        h.state().evaluations_started(),
+        evaluated_before,
+        "an invalid setup is not evaluated"
+    );
+    let problems = h.state().invalid_edit();
+    assert_eq!(problems.len(), 1, "{problems:?}");
+    assert_eq!(problems[0].path, path);
+    // The edit is kept for the user to correct.
+    assert_eq!(
+        h.state().setup().ecu.friction_compensation.speeds_kph,
+        [0.0, 50.0, 40.0, 150.0]
+    );
+    // At the field (its section of the parameter panel) and in the error panel.
+    h.get_by_label_contains(&format!("Invalid: {path}: expected strictly increasing"));
+    assert!(
+        h.state()
+            .messages()
+            .all()
+            .iter()
+            .any(|m| m.text.starts_with("Not evaluated") && m.text.contains(path)),
+        "the error panel names the field"
+    );
+    h.get_by_label_contains("Edit not valid (1)");
+    // Corrected: evaluated again, the marks go.
+    h.state_mut()
+        .apply_edit(|s| s.ecu.friction_compensation.speeds_kph = vec![0.0, 50.0, 100.0, 150.0]);
+    h.run_steps(2);
+    assert!(h.state().evaluations_started() > evaluated_before);
+    assert!(h.state().invalid_edit().is_empty());
+    assert!(
+        h.query_by_label_contains("Invalid: ecu.friction_compensation")
+            .is_none()
+    );
+}

@@ -8,7 +8,8 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use crate::evaluation::Evaluation;
-use crate::setup::Setup;
+use crate::setup::load::Problem;
+use crate::setup::{Setup, validation_problems};
 
 use super::backend::{Backend, load_setup, save_setup_atomic};
 use super::files::{DialogPurpose, FileDialogs, export_evaluation_json, export_traces_csv};
@@ -109,6 +110,9 @@ pub struct TunerApp {
     full_result: Option<PreparedEvaluation>,
     /// Number of evaluations submitted for the working setup (tests watch it).
     evaluations_started: u64,
+    /// What is wrong with the working setup after an edit; empty when it is valid. While
+    /// non-empty the setup is not evaluated and the results shown are the last valid setup's.
+    invalid: Vec<Problem>,
     optimise: OptimiseState,
     sensitivity: SensitivityState,
     files: FileDialogs,
@@ -192,6 +196,7 @@ impl TunerApp {
             plots: PlotData::default(),
             full_result: None,
             evaluations_started: 0,
+            invalid: Vec::new(),
             optimise,
             sensitivity: SensitivityState::default(),
             files: FileDialogs::new(options.native_dialogs),
@@ -242,6 +247,11 @@ impl TunerApp {
     }
 
     /// The metrics as shown.
+    /// The problems of the working setup's last edit (empty when it is valid).
+    pub fn invalid_edit(&self) -> &[Problem] {
+        &self.invalid
+    }
+
     pub fn shown_metrics(&self) -> &[ShownMetric] {
         &self.metrics
     }
@@ -447,7 +457,35 @@ impl TunerApp {
         // The undo/redo itself is not a new edit: re-evaluate and autosave, no new step.
         self.last_change = None;
         self.autosave_due = Some(Instant::now() + AUTOSAVE_DELAY);
-        self.submit_evaluation(None);
+        self.submit_if_valid(None);
+    }
+
+    /// Evaluates the working setup if it is valid. Otherwise the edit stays in the setup for the
+    /// user to correct (and in the autosave), its problems go to the error panel and to the
+    /// field's section, and the results of the last valid setup stay shown.
+    fn submit_if_valid(&mut self, ctx: Option<&egui::Context>) {
+        let problems = validation_problems(&self.setup);
+        if problems.is_empty() {
+            if !self.invalid.is_empty() {
+                self.messages
+                    .info("The setup is valid again: evaluating it.".to_string());
+            }
+            self.invalid.clear();
+            self.submit_evaluation(ctx);
+            return;
+        }
+        if problems != self.invalid {
+            let list: Vec<String> = problems
+                .iter()
+                .map(|p| format!("{}: expected {}, found {}", p.path, p.expected, p.found))
+                .collect();
+            self.messages.error(format!(
+                "Not evaluated — {}. The results shown are the last valid setup's; correct \
+                 the value or undo.",
+                list.join("; ")
+            ));
+        }
+        self.invalid = problems;
     }
 
     fn submit_evaluation(&mut self, ctx: Option<&egui::Context>) {
@@ -552,7 +590,7 @@ impl TunerApp {
         self.last_change = Some(Instant::now());
         self.autosave_due = Some(Instant::now() + AUTOSAVE_DELAY);
         ctx.request_repaint_after(AUTOSAVE_DELAY);
-        self.submit_evaluation(Some(ctx));
+        self.submit_if_valid(Some(ctx));
     }
 
     fn close_undo_step_if_idle(&mut self, ctx: &egui::Context) {
@@ -634,8 +672,10 @@ impl TunerApp {
         }
         self.optimise.poll(&mut self.messages);
         self.sensitivity.poll(&mut self.messages);
-        if let Some(answer) = self.files.poll() {
-            self.on_dialog_answer(answer.purpose, answer.path);
+        match self.files.poll() {
+            Some(Ok(answer)) => self.on_dialog_answer(answer.purpose, answer.path),
+            Some(Err(e)) => self.messages.error(e),
+            None => {}
         }
     }
 

@@ -46,6 +46,9 @@ pub struct FileDialogs {
     tx: Sender<DialogAnswer>,
     rx: Receiver<DialogAnswer>,
     open: Option<DialogPurpose>,
+    /// The open dialog's thread: when it ends without an answer (it panicked inside the native
+    /// dialog), the dialog counts as closed so the next one can open.
+    thread: Option<std::thread::JoinHandle<()>>,
     /// Requests made while dialogs are disabled (what a test can check).
     pub requested: Vec<DialogPurpose>,
 }
@@ -59,6 +62,7 @@ impl FileDialogs {
             tx,
             rx,
             open: None,
+            thread: None,
             requested: Vec::new(),
         }
     }
@@ -85,7 +89,7 @@ impl FileDialogs {
         let tx = self.tx.clone();
         let ctx = ctx.clone();
         let suggested = suggested.map(Path::to_path_buf);
-        std::thread::Builder::new()
+        let thread = std::thread::Builder::new()
             .name("epas-gui-file-dialog".into())
             .spawn(move || {
                 let mut dialog = rfd::FileDialog::new().set_title(purpose.title());
@@ -110,19 +114,47 @@ impl FileDialogs {
                     }
                     DialogPurpose::ExportTracesCsv => dialog.pick_folder(),
                 };
+                // The receiver lives as long as the app; a send can only fail while it quits.
                 let _ = tx.send(DialogAnswer { purpose, path });
                 ctx.request_repaint();
             })
             .map_err(|e| format!("could not start the file dialog: {e}"))?;
         self.open = Some(purpose);
+        self.thread = Some(thread);
         Ok(())
     }
 
-    /// The answer of the open dialog, once it is closed.
-    pub fn poll(&mut self) -> Option<DialogAnswer> {
-        let answer = self.rx.try_recv().ok()?;
-        self.open = None;
-        Some(answer)
+    /// The answer of the open dialog once it is closed; an error when its thread died without
+    /// one (the dialog is then closed, and the next request opens a new one).
+    pub fn poll(&mut self) -> Option<Result<DialogAnswer, String>> {
+        if let Ok(answer) = self.rx.try_recv() {
+            self.open = None;
+            self.thread = None;
+            return Some(Ok(answer));
+        }
+        let finished = self.thread.as_ref().is_some_and(|t| t.is_finished());
+        if !finished {
+            return None;
+        }
+        // The thread may have sent its answer just before it ended.
+        if let Ok(answer) = self.rx.try_recv() {
+            self.open = None;
+            self.thread = None;
+            return Some(Ok(answer));
+        }
+        let purpose = self.open.take();
+        let why = match self.thread.take().map(std::thread::JoinHandle::join) {
+            Some(Err(panic)) => panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".to_string()),
+            _ => "it ended without an answer".to_string(),
+        };
+        Some(Err(format!(
+            "The file dialog{} failed ({why}); try again.",
+            purpose.map_or(String::new(), |p| format!(" \"{}\"", p.title()))
+        )))
     }
 }
 
@@ -158,4 +190,37 @@ pub fn export_traces_csv(dir: &Path, evaluation: &Evaluation) -> Result<usize, F
         written += 1;
     }
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_dialog_thread_that_dies_is_reported_and_the_next_dialog_opens() {
+        let mut dialogs = FileDialogs::new(false);
+        // What `request` leaves behind when the native dialog then panics on its thread.
+        dialogs.open = Some(DialogPurpose::OpenPreset);
+        dialogs.thread = Some(std::thread::spawn(|| panic!("native dialog crashed")));
+        let ctx = egui::Context::default();
+        assert!(
+            dialogs
+                .request(DialogPurpose::SavePresetAs, None, &ctx)
+                .is_err()
+        );
+        let answer = loop {
+            if let Some(a) = dialogs.poll() {
+                break a;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        };
+        let why = answer.expect_err("no answer came");
+        assert!(why.contains("native dialog crashed"), "{why}");
+        assert!(why.contains(DialogPurpose::OpenPreset.title()), "{why}");
+        assert!(!dialogs.is_open());
+        dialogs
+            .request(DialogPurpose::SavePresetAs, None, &ctx)
+            .expect("the next dialog opens");
+        assert_eq!(dialogs.requested, [DialogPurpose::SavePresetAs]);
+    }
 }

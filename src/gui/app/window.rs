@@ -146,6 +146,22 @@ impl TunerApp {
             ui.separator();
             ui.label(format!("Baseline: {}", self.baseline.label));
             ui.separator();
+            if !self.invalid.is_empty() {
+                let problems: Vec<String> = self
+                    .invalid
+                    .iter()
+                    .map(|p| format!("{}: expected {}, found {}", p.path, p.expected, p.found))
+                    .collect();
+                ui.colored_label(
+                    ui.visuals().error_fg_color,
+                    format!(
+                        "Edit not valid ({}): showing the last valid setup's results",
+                        self.invalid.len()
+                    ),
+                )
+                .on_hover_text(problems.join("\n"));
+                ui.separator();
+            }
             match (self.status.pass, &self.status.error) {
                 (Some(pass), _) => {
                     ui.spinner();
@@ -232,10 +248,23 @@ impl TunerApp {
 
     pub(super) fn parameter_panel_ui(&mut self, ui: &mut egui::Ui) {
         ui.heading("Parameters");
+        // Problems of fields this panel does not edit (a preset opened with them cannot be,
+        // since loading validates; kept so no problem can be invisible).
+        let elsewhere: Vec<&Problem> = self
+            .invalid
+            .iter()
+            .filter(|p| !PANEL_SECTIONS.iter().any(|prefix| under(&p.path, prefix)))
+            .collect();
+        problems_ui(ui, &elsewhere);
+        let invalid = std::mem::take(&mut self.invalid);
+        let section = |prefix: &str| -> Vec<&Problem> {
+            invalid.iter().filter(|p| under(&p.path, prefix)).collect()
+        };
         egui::CollapsingHeader::new("Basic steering torque (BST)")
             .id_salt("bst-section")
             .default_open(true)
             .show(ui, |ui| {
+                problems_ui(ui, &section("ecu.bst"));
                 bst_editor_ui(
                     ui,
                     &mut self.setup,
@@ -248,31 +277,41 @@ impl TunerApp {
             .id_salt("ar-section")
             .default_open(true)
             .show(ui, |ui| {
+                problems_ui(ui, &section("ecu.active_return"));
                 active_return_ui(ui, &mut self.setup.ecu.active_return)
             });
         egui::CollapsingHeader::new("Active damping")
             .id_salt("ad-section")
             .default_open(true)
             .show(ui, |ui| {
+                problems_ui(ui, &section("ecu.active_damping"));
                 active_damping_ui(ui, &mut self.setup.ecu.active_damping)
             });
         egui::CollapsingHeader::new("Friction compensation")
             .id_salt("fc-section")
             .default_open(true)
             .show(ui, |ui| {
+                problems_ui(ui, &section("ecu.friction_compensation"));
                 friction_compensation_ui(ui, &mut self.setup.ecu.friction_compensation)
             });
         egui::CollapsingHeader::new("Inertia compensation")
             .id_salt("ic-section")
             .default_open(true)
             .show(ui, |ui| {
+                problems_ui(ui, &section("ecu.inertia_compensation"));
                 inertia_compensation_ui(ui, &mut self.setup.ecu.inertia_compensation)
             });
         egui::CollapsingHeader::new("Stability compensator")
             .id_salt("comp-section")
-            .show(ui, |ui| compensator_ui(ui, &mut self.setup.ecu.compensator));
+            .show(ui, |ui| {
+                problems_ui(ui, &section("ecu.compensator"));
+                compensator_ui(ui, &mut self.setup.ecu.compensator)
+            });
+        problems_ui(ui, &section("vehicle"));
         vehicle_ui(ui, &mut self.setup.vehicle);
+        problems_ui(ui, &section("steering"));
         steering_ui(ui, &mut self.setup.steering);
+        self.invalid = invalid;
     }
 
     pub(super) fn central_ui(&mut self, ui: &mut egui::Ui) {
@@ -435,5 +474,36 @@ impl TunerApp {
             Some(_) => self.quit = QuitState::Idle,
             None => {}
         }
+    }
+}
+
+/// The path prefixes of the parameter panel's sections, in drawing order.
+const PANEL_SECTIONS: [&str; 8] = [
+    "ecu.bst",
+    "ecu.active_return",
+    "ecu.active_damping",
+    "ecu.friction_compensation",
+    "ecu.inertia_compensation",
+    "ecu.compensator",
+    "vehicle",
+    "steering",
+];
+
+/// True when `path` is `prefix` or a field or element inside it.
+fn under(path: &str, prefix: &str) -> bool {
+    path.strip_prefix(prefix)
+        .is_some_and(|rest| rest.is_empty() || rest.starts_with(['.', '[']))
+}
+
+/// An invalid edit's problems, in the error colour, where the field is edited.
+fn problems_ui(ui: &mut egui::Ui, problems: &[&Problem]) {
+    for p in problems {
+        ui.colored_label(
+            ui.visuals().error_fg_color,
+            format!(
+                "Invalid: {}: expected {}, found {}",
+                p.path, p.expected, p.found
+            ),
+        );
     }
 }
