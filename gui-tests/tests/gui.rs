@@ -17,7 +17,7 @@ use epas_tuner::gui::optimise_view::{SINGLE_STUDY_LABEL, THREE_STEP_LABEL};
 use epas_tuner::gui::panels::metric_bars::METRIC_BARS_TITLE;
 use epas_tuner::gui::panels::params::BST_PLOT_TITLE;
 use epas_tuner::gui::panels::plots::HYSTERESIS_TITLE;
-use epas_tuner::gui::persist::{AppPaths, MainView};
+use epas_tuner::gui::persist::{AppPaths, Autosave, MainView};
 use epas_tuner::gui::{AppOptions, TunerApp, app::FRICTION_FEEL_LABEL};
 use epas_tuner_gui_tests::Synthetic;
 
@@ -757,4 +757,75 @@ fn an_invalid_edit_is_shown_at_its_field_and_not_evaluated_until_corrected() {
         h.query_by_label_contains("Invalid: ecu.friction_compensation")
             .is_none()
     );
+}
+
+#[test]
+fn two_hundred_rapid_edits_end_with_the_latest_setup_evaluated_and_shown() {
+    let dir = temp_dir("rapid-edits");
+    // 2 ms per case: each evaluation takes ~0.1 s, far longer than the edits' spacing, so
+    // almost every edit replaces a running evaluation.
+    let mut h = harness(app_with(synthetic(2), &dir));
+    h.run_steps(2);
+    for k in 0..200 {
+        let gain = 0.5 + 0.005 * f64::from(k);
+        h.state_mut()
+            .apply_edit(|s| s.ecu.active_damping.gain = gain);
+        h.step();
+    }
+    let latest = h.state().setup().clone();
+    assert!((latest.ecu.active_damping.gain - (0.5 + 0.005 * 199.0)).abs() < 1e-12);
+    run_until(
+        &mut h,
+        "the last edit's evaluation",
+        Duration::from_secs(60),
+        |h| !h.state().is_evaluating() && h.state().evaluated_setup() == Some(h.state().setup()),
+    );
+    assert_eq!(h.state().evaluated_setup(), Some(&latest));
+    assert!(
+        h.state().evaluations_started() >= 200,
+        "every edit was submitted"
+    );
+}
+
+#[test]
+fn edits_survive_a_kill_at_any_moment_through_the_autosave() {
+    // A kill runs no exit code: the app is leaked (no Drop, no on_exit) right after edits made
+    // as a user makes them, at moments before and after the autosave delay (1.5 s).
+    let dir = temp_dir("kill-autosave");
+    let mut restored_gain = None;
+    for (k, wait_ms) in [1700_u64, 200, 2600, 0, 1900].into_iter().enumerate() {
+        let mut h = harness(app_with(synthetic(1), &dir));
+        h.run_steps(2);
+        if let Some(gain) = restored_gain {
+            // The previous life's edits come back on restart.
+            assert!(
+                h.state().restore_offered(),
+                "life {k}: the autosave is offered"
+            );
+            h.get_by_label("Restore autosave").click();
+            h.run_steps(2);
+            assert_eq!(h.state().setup().ecu.active_damping.gain, gain, "life {k}");
+        }
+        let gain = 0.25 + 0.5 * k as f64;
+        h.get_by_role_and_label(Role::Slider, DAMPING_SLIDER)
+            .set_value_accesskit(gain);
+        h.run_steps(2);
+        let deadline = Instant::now() + Duration::from_millis(wait_ms);
+        while Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(20));
+            h.step();
+        }
+        std::mem::forget(h);
+        // The file on disk is a complete autosave whenever it exists (atomic writes), and
+        // once the autosave delay has passed it holds this life's edit.
+        let saved = Autosave::load(&dir.join("autosave.json")).expect("a complete autosave");
+        if wait_ms >= 1600 {
+            let saved = saved.expect("autosaved after the delay");
+            assert_eq!(saved.setup.ecu.active_damping.gain, gain, "life {k}");
+            restored_gain = Some(gain);
+        } else {
+            // Killed inside the delay: the previous autosave (if any) is what survives.
+            restored_gain = restored_gain.filter(|_| saved.is_some());
+        }
+    }
 }

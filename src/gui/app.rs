@@ -256,6 +256,11 @@ impl TunerApp {
         &self.metrics
     }
 
+    /// The setup the shown full evaluation belongs to (None until one finished).
+    pub fn evaluated_setup(&self) -> Option<&Setup> {
+        self.full_result.as_ref().map(|r| r.setup.as_ref())
+    }
+
     /// The plot data as shown.
     pub fn plot_data(&self) -> &PlotData {
         &self.plots
