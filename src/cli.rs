@@ -202,6 +202,7 @@ pub fn run() -> i32 {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
+            // Help or an error for a closed terminal has nowhere to go; the exit code says it.
             let _ = e.print();
             return if e.use_stderr() { 2 } else { 0 };
         }
@@ -343,6 +344,7 @@ fn write_atomic(path: &Path, text: &str) -> anyhow::Result<()> {
         std::fs::rename(&tmp, path)
     })();
     if result.is_err() {
+        // The temp file is ours; the target was never touched, so cleanup failing changes nothing.
         let _ = std::fs::remove_file(&tmp);
     }
     result.with_context(|| format!("cannot write {}", path.display()))

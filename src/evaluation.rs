@@ -199,6 +199,7 @@ pub fn evaluate(
             ok: r.result.is_ok(),
             error: r.result.as_ref().err().map(ToString::to_string),
             smoothness,
+            // The error went into `error` just above; the outcome keeps the trace or none.
             trace: r.result.ok(),
         })
         .collect();

@@ -195,6 +195,7 @@ impl TunableParam {
         }
         let rest = path.strip_prefix("ecu.bst.curves[")?;
         let (index, field) = rest.split_once("].")?;
+        // Not a BST curve path (no index): the caller shows the generic label instead.
         let curve = index.parse().ok()?;
         match field {
             "a" => Some(TunableParam::BstA { curve }),
@@ -393,6 +394,7 @@ fn relay_on_this_thread<M: Send, R: Send>(
     let (tx, rx) = std::sync::mpsc::channel::<M>();
     let tx = std::sync::Mutex::new(tx);
     let send = move |m: M| {
+        // A poisoned lock or a gone receiver means the UI side ended: nobody to tell.
         if let Ok(tx) = tx.lock() {
             let _ = tx.send(m);
         }

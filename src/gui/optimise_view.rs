@@ -258,6 +258,8 @@ impl OptimiseState {
                 let progress_ctx = ctx.clone();
                 let outcome = std::panic::catch_unwind(AssertUnwindSafe(|| {
                     runner.run(&setup, &thread_spec, &thread_cancel, &|progress| {
+                        // The app holds the receiver; it is gone only once the window closed, and then
+                        // nobody waits for this message.
                         let _ = progress_tx.send(StudyMessage::Progress(progress));
                         progress_ctx.request_repaint();
                     })
@@ -268,6 +270,8 @@ impl OptimiseState {
                         panic_message(panic.as_ref())
                     ))
                 });
+                // The app holds the receiver; it is gone only once the window closed, and then
+                // nobody waits for this message.
                 let _ = tx.send(StudyMessage::Done(result));
                 ctx.request_repaint();
             })

@@ -139,7 +139,17 @@ impl EvalWorker {
         if let Err(mpsc::SendError(job)) = self.jobs.send(job) {
             // The thread is gone (it only ends if its loop itself panicked): start a new one.
             self.jobs = spawn_thread(self.name, self.evaluate.clone(), self.events_tx.clone());
-            let _ = self.jobs.send(job);
+            if let Err(mpsc::SendError(job)) = self.jobs.send(job) {
+                // The new thread could not start either (spawn_thread reported why): the job
+                // must not vanish, so its evaluation is reported as failed.
+                self.running = false;
+                // The receiver is this worker's own channel, alive as long as `self`.
+                let _ = self.events_tx.send(WorkerEvent::Failed {
+                    generation: job.generation,
+                    pass: Pass::Quick,
+                    message: "no evaluation thread could be started".to_string(),
+                });
+            }
         }
         self.generation
     }
@@ -203,6 +213,7 @@ fn spawn_thread(
         .name(format!("epas-gui-{name}"))
         .spawn(move || worker_loop(&evaluate, &jobs_rx, &thread_events));
     if let Err(e) = spawned {
+        // The receiver is the worker's own channel; it is gone only when the app shuts down.
         let _ = events.send(WorkerEvent::Failed {
             generation: 0,
             pass: Pass::Full,
@@ -325,6 +336,7 @@ fn run_pass(
         let Progress::CaseFinished {
             id, done, total, ..
         } = p;
+        // Progress is advisory; the receiver is gone only when the app shuts down.
         let _ = progress_events.send(WorkerEvent::Progress {
             generation,
             pass,

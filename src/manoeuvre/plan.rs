@@ -322,6 +322,8 @@ pub fn run_plan(
         ramp_runs
             .iter()
             .filter(|r| r.info.group == group)
+            // A failed ramp keeps its error in its CaseRun; "A" and the amplitudes that need it
+            // are then refused ("no ramp runs"), naming the group that needs them.
             .filter_map(|r| r.result.as_ref().ok().map(|t| t.as_ref()))
             .collect()
     };

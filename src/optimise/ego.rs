@@ -481,6 +481,7 @@ impl Ego {
         f_best: f64,
         u: &[f64],
     ) -> Option<(f64, Vec<f64>)> {
+        // A point the model cannot predict at is no candidate: the search moves on.
         let p = gp.predict_grad(u).ok()?;
         let d = u.len();
         match infill {
@@ -626,6 +627,7 @@ impl Ego {
                 let keep: Vec<usize> = (0..xs.len()).filter(|&i| !in_basin(&xs[i])).collect();
                 let kx: Vec<Vec<f64>> = keep.iter().map(|&i| xs[i].clone()).collect();
                 let ky: Vec<f64> = keep.iter().map(|&i| ys[i]).collect();
+                // Too few points outside the basin for a model: the full model proposes.
                 LikelihoodData::new(self.config.kernel, &kx, &ky)
                     .and_then(|data| Gp::with_theta(data, full_gp.theta()))
                     .ok()

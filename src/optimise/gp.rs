@@ -401,6 +401,7 @@ impl Gp {
                 let x0: Vec<f64> = s.iter().map(|v| v.ln()).collect();
                 minimize_box(
                     |lt| {
+                        // An infeasible θ (singular kernel) is no step for the line search.
                         data.log_likelihood_grad(lt).ok().map(|(f, g)| match prior {
                             Some(LogThetaPrior { mean, sd }) => {
                                 let w = 1.0 / (sd * sd);
@@ -658,14 +659,13 @@ where
                     .sum::<f64>();
             }
         }
-        let mut slope: f64 = p.iter().zip(&g).map(|(a, b)| a * b).sum();
+        let slope: f64 = p.iter().zip(&g).map(|(a, b)| a * b).sum();
         if slope >= 0.0 || !slope.is_finite() {
             h = identity(d);
             first_update = true;
             for k in 0..d {
                 p[k] = if free[k] { -g[k] } else { 0.0 };
             }
-            slope = p.iter().zip(&g).map(|(a, b)| a * b).sum();
         }
         let pmax = p.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         if pmax > max_step {
@@ -673,7 +673,6 @@ where
                 *v *= max_step / pmax;
             }
         }
-        let _ = slope;
         let mut t = 1.0;
         let mut accepted = None;
         for _ in 0..30 {

@@ -213,6 +213,9 @@ pub fn run_sensitivity_with(
         if cancel.is_cancelled() {
             return Err(SensitivityError::Cancelled);
         }
+        // A failed evaluation (not a refused metric) is named in every cell it leaves empty, so
+        // a sweep point that could not run never reads as a metric's refusal.
+        let failures: Vec<&String> = evals.iter().filter_map(|e| e.as_ref().err()).collect();
         let cells = CATALOGUE
             .iter()
             .map(|def| {
@@ -225,7 +228,18 @@ pub fn run_sensitivity_with(
                             .and_then(|m| m.value)
                     })
                     .collect();
-                cell(def.id, &samples)
+                let mut c = cell(def.id, &samples);
+                if let (Some(note), Some(first)) = (&mut c.note, failures.first()) {
+                    let missing = samples.iter().filter(|v| v.is_none()).count();
+                    let refused = missing - failures.len();
+                    *note = format!(
+                        "the evaluation failed at {} of {} points (first: {first}); refused at \
+                         {refused} more",
+                        failures.len(),
+                        evals.len()
+                    );
+                }
+                c
             })
             .collect();
         rows.push(SensitivityRow {
@@ -275,5 +289,57 @@ mod tests {
                 assert_eq!(get_param(&s, &p.path).ok(), Some(v), "{}", p.path);
             }
         }
+    }
+
+    #[test]
+    fn a_point_whose_evaluation_failed_is_named_not_counted_as_a_refusal() {
+        use crate::evaluation::{EvalError, Evaluation, Progress, Timing, cost_j, report_metrics};
+        use crate::metrics::realism::realism_report;
+        use std::collections::BTreeMap;
+        // T1 = 1 + gain, except that the evaluation at gain 1.0 fails outright.
+        let evaluator = |s: &Setup, _: &EvalOptions, _: &(dyn Fn(Progress) + Sync)| {
+            let gain = s.ecu.active_damping.gain;
+            if (gain - 1.0).abs() < 1e-9 {
+                return Err(EvalError::Plan("the model diverged".into()));
+            }
+            let values = BTreeMap::from([("T1", Ok(1.0 + gain))]);
+            let metrics = report_metrics(&values, &s.targets);
+            Ok(Evaluation {
+                preset: "toy".into(),
+                cost: cost_j(&metrics, &s.targets),
+                realism: realism_report(&metrics),
+                metrics,
+                cases: Vec::new(),
+                timing: Timing { wall_ms: 0.0 },
+            })
+        };
+        let spec = SensitivitySpec {
+            params: vec![ParamSpec::new(
+                "ecu.active_damping.gain",
+                "d",
+                0.0,
+                2.0,
+                None,
+            )],
+            steps: 3,
+        };
+        let setup = default_setup().expect("default");
+        let table = run_sensitivity_with(
+            &evaluator,
+            &setup,
+            &spec,
+            &EvalOptions::default(),
+            &|_, _| {},
+        )
+        .expect("runs");
+        let t1 = &table.rows[0].cells[0];
+        assert_eq!(t1.metric, "T1");
+        assert_eq!(t1.change_pct, None);
+        let note = t1.note.as_deref().unwrap_or_default();
+        assert_eq!(
+            note,
+            "the evaluation failed at 1 of 3 points (first: test plan: the model diverged); \
+             refused at 0 more"
+        );
     }
 }

@@ -375,9 +375,7 @@ pub fn simulate(
         } else {
             geo.rack_steer_rad(&rack)
         };
-        let mut body_forces = BodyForces::default();
         let mut tyre_rack_force = 0.0;
-        let mut front_fy_total = 0.0;
         let mut road_wheel_mean = rack_steer;
         if on_car {
             let loads = if model.options.load_transfer {
@@ -458,11 +456,10 @@ pub fn simulate(
                 if i < 2 {
                     let side = if i == FL { 1.0 } else { -1.0 };
                     tyre_rack_force += geo.kingpin_moment(side, fy, mz, fx, fz, steer[i]);
-                    front_fy_total += fy;
                 }
             }
             tyre_rack_force /= geo.steering_arm_m;
-            body_forces = BodyForces {
+            let body_forces = BodyForces {
                 fx_n: sum_fx,
                 fy_n: sum_fy,
                 mz_nm: sum_mz,
@@ -471,7 +468,6 @@ pub fn simulate(
         } else if let RackLoad::Spring { stiffness_n_per_m } = run.rack_load {
             tyre_rack_force = -stiffness_n_per_m * rack.position_m;
         }
-        let _ = (front_fy_total, body_forces);
 
         // Record the state at t with this step's accelerations.
         if step.is_multiple_of(record_every) {

@@ -174,6 +174,7 @@ impl Trace {
                     out.push(',');
                 }
                 let v = c.data.get(i).copied().unwrap_or(f64::NAN);
+                // Formatting into a String cannot fail.
                 let _ = write!(out, "{v:.9}");
             }
             out.push('\n');

@@ -101,6 +101,8 @@ impl SensitivityState {
                 let progress_ctx = ctx.clone();
                 let outcome = std::panic::catch_unwind(AssertUnwindSafe(|| {
                     runner.run(&setup, &spec, &thread_cancel, &|done, total| {
+                        // The app holds the receiver; it is gone only once the window closed, and then
+                        // nobody waits for this message.
                         let _ = progress_tx.send(SensitivityMessage::Progress(done, total));
                         progress_ctx.request_repaint();
                     })
@@ -111,6 +113,8 @@ impl SensitivityState {
                         panic_message(panic.as_ref())
                     ))
                 });
+                // The app holds the receiver; it is gone only once the window closed, and then
+                // nobody waits for this message.
                 let _ = tx.send(SensitivityMessage::Done(result));
                 ctx.request_repaint();
             })
