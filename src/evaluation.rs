@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -18,53 +18,13 @@ use crate::metrics::catalogue::{
 };
 use crate::metrics::realism::{RealismReport, realism_report};
 use crate::metrics::refusal::Refusal;
+pub use crate::metrics::report::{MetricResult, TargetRange};
 use crate::metrics::smoothness::{Smoothness, SmoothnessSpec, check_case};
 use crate::metrics::swd_profile::SteerDirection;
 use crate::setup::{CaseGroup, Setup, Target, TestPlan};
+pub use crate::sim::Cancel;
 use crate::sim::Trace;
 use crate::sim::engine::Model;
-
-/// A metric's outcome: a value, or a refusal with its reason (never a silent zero).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct MetricResult {
-    /// Stable id, e.g. "T1".
-    pub id: String,
-    /// Stable name, e.g. "Friction feel (SWT at 0 g)".
-    pub name: String,
-    pub unit: String,
-    pub value: Option<f64>,
-    pub refused: Option<String>,
-    pub target: Option<TargetRange>,
-    pub within: Option<bool>,
-}
-
-/// A target range as reported. An open side is ±∞ here (so `min <= v && v <= max` is the
-/// range test) and `null` in JSON, e.g. `{"min": null, "max": 35.0}` for E2 ≤ 35 %.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct TargetRange {
-    #[serde(serialize_with = "open_as_null")]
-    pub min: f64,
-    #[serde(serialize_with = "open_as_null")]
-    pub max: f64,
-}
-
-/// Writes an open (infinite) bound as `null`: JSON has no infinities.
-fn open_as_null<S: serde::Serializer>(bound: &f64, s: S) -> Result<S::Ok, S::Error> {
-    if bound.is_finite() {
-        s.serialize_some(bound)
-    } else {
-        s.serialize_none()
-    }
-}
-
-impl From<&Target> for TargetRange {
-    fn from(t: &Target) -> Self {
-        Self {
-            min: t.min,
-            max: t.max,
-        }
-    }
-}
 
 /// What happened to one case of the plan.
 #[derive(Debug, Clone, Serialize)]
@@ -111,21 +71,6 @@ pub enum Progress {
         done: usize,
         total: usize,
     },
-}
-
-/// A cancellation flag shared between the caller and the running evaluation.
-#[derive(Debug, Clone, Default)]
-pub struct Cancel(Arc<AtomicBool>);
-
-impl Cancel {
-    /// Asks the evaluation to stop as soon as possible.
-    pub fn cancel(&self) {
-        self.0.store(true, Ordering::Relaxed);
-    }
-    /// True once `cancel` was called.
-    pub fn is_cancelled(&self) -> bool {
-        self.0.load(Ordering::Relaxed)
-    }
 }
 
 /// Why an evaluation did not produce a result at all (single case failures are reported per case).

@@ -18,8 +18,9 @@
 //! metrics::extract ──▶ 32 × (value | refusal with reason) ──▶ Evaluation { metrics, cost J }
 //! ```
 //!
-//! Dependency direction: `gui`, `main` → `optimise` → `evaluation`, `metrics`, `manoeuvre` →
-//! `sim` → `model` → `setup`. The core never prints and never blocks on I/O.
+//! Dependency direction: `gui`, `main` → `optimise` → `evaluation` → `manoeuvre` → `metrics` →
+//! `sim` → `model` → `setup` (checked by `tests/layers.rs`). The core never prints and never
+//! blocks on I/O.
 
 pub mod evaluation;
 #[cfg(feature = "gui")]

@@ -7,10 +7,10 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 use super::inputs::{Ramp, SineWithDwell, Sweep, Weave};
-use crate::evaluation::Cancel;
+use crate::metrics::fmvss::fmvss_a_deg;
 use crate::setup::{AmplitudeSpec, CaseGroup, RampSpec, SwdSeries, SwdSpec, TestPlan};
 use crate::sim::engine::{Model, RunSpec, SpeedMode, simulate};
-use crate::sim::{Trace, ch};
+use crate::sim::{Cancel, Trace, ch};
 
 /// Which manoeuvre a case is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -190,47 +190,6 @@ pub fn swa_at_ay(trace: &Trace, ay_g: f64) -> Option<f64> {
     None
 }
 
-/// FMVSS 126 S7.6.1 "A": per ramp, OLS of |ay| on |SWA| over 0.1–0.375 g, solved for 0.3 g;
-/// the mean of both directions, rounded to 0.1°.
-pub fn fmvss_a_deg(ramps: &[&Trace]) -> Result<f64, String> {
-    let mut values = Vec::new();
-    for trace in ramps {
-        let (Some(ay), Some(swa)) = (trace.get(ch::AY_G), trace.get(ch::SWA_DEG)) else {
-            return Err("ramp trace lacks ay_g or swa_deg".into());
-        };
-        let (mut n, mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        let mut peak: f64 = 0.0;
-        for (a, s) in ay.iter().zip(swa) {
-            let (a, s) = (a.abs(), s.abs());
-            peak = peak.max(a);
-            if (0.1..=0.375).contains(&a) {
-                n += 1.0;
-                sx += s;
-                sy += a;
-                sxx += s * s;
-                sxy += s * a;
-            }
-        }
-        if peak < 0.375 {
-            return Err(format!(
-                "the ramp reached only {peak:.3} g; \"A\" needs 0.375 g"
-            ));
-        }
-        let denom = n * sxx - sx * sx;
-        if n < 10.0 || denom.abs() < f64::EPSILON {
-            return Err("too few ramp samples between 0.1 and 0.375 g".into());
-        }
-        let slope = (n * sxy - sx * sy) / denom;
-        let intercept = (sy - slope * sx) / n;
-        values.push((0.3 - intercept) / slope);
-    }
-    if values.is_empty() {
-        return Err("no ramp runs".into());
-    }
-    let mean = values.iter().sum::<f64>() / values.len() as f64;
-    Ok((mean * 10.0).round() / 10.0)
-}
-
 /// Peak |ay| [g] of a weave between the starts of cycles `from_cycle` and `to_cycle`.
 fn weave_peak_ay(
     trace: &Trace,
@@ -309,7 +268,7 @@ pub fn run_plan(
             let a = if traces.is_empty() {
                 Err(format!("ramp {} did not run", s.id))
             } else {
-                fmvss_a_deg(&traces)
+                fmvss_a_deg(&traces).map_err(|r| r.reason)
             };
             pre.fmvss_a_deg.push((s.id.clone(), a));
         }

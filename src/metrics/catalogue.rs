@@ -573,10 +573,7 @@ pub fn ramp_metrics(traces: &[&Trace], opts: &MetricOptions) -> Vec<Extracted> {
 
 /// E1: FMVSS 126 "A" from the 80 km/h ramps.
 pub fn reference_angle_metric(traces: &[&Trace]) -> Extracted {
-    (
-        "E1",
-        crate::manoeuvre::plan::fmvss_a_deg(traces).map_err(Refusal::new),
-    )
+    ("E1", super::fmvss::fmvss_a_deg(traces))
 }
 
 /// Frequency-sweep metrics T12, R8–R11, S4, S5.

@@ -13,6 +13,7 @@ use super::refusal::{
     BlockResult, Refusal, require_finite, require_len, require_same_len, sample_interval_s,
 };
 use super::swd_profile::SteerDirection;
+use crate::sim::{Trace, ch};
 
 /// Standard gravity, for ay in g → m/s².
 pub const G_MPS2: f64 = 9.80665;
@@ -258,4 +259,47 @@ pub fn double_integral(t_s: &[f64], a: &[f64], t0_s: f64, t1_s: f64) -> BlockRes
     }
     step(t1_s, a1);
     Ok(y)
+}
+
+/// FMVSS 126 S7.6.1 "A": per ramp, OLS of |ay| on |SWA| over 0.1–0.375 g, solved for 0.3 g;
+/// the mean of both directions, rounded to 0.1°. The test plan needs it as a pre-event (the SWD
+/// amplitudes are multiples of "A") and the catalogue reports it as E1; it lives here so the
+/// plan depends on the metrics and never the other way.
+pub fn fmvss_a_deg(ramps: &[&Trace]) -> BlockResult<f64> {
+    let mut values = Vec::new();
+    for trace in ramps {
+        let (Some(ay), Some(swa)) = (trace.get(ch::AY_G), trace.get(ch::SWA_DEG)) else {
+            return Err(Refusal::new("ramp trace lacks ay_g or swa_deg"));
+        };
+        let (mut n, mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        let mut peak: f64 = 0.0;
+        for (a, s) in ay.iter().zip(swa) {
+            let (a, s) = (a.abs(), s.abs());
+            peak = peak.max(a);
+            if (0.1..=0.375).contains(&a) {
+                n += 1.0;
+                sx += s;
+                sy += a;
+                sxx += s * s;
+                sxy += s * a;
+            }
+        }
+        if peak < 0.375 {
+            return Err(Refusal::new(format!(
+                "the ramp reached only {peak:.3} g; \"A\" needs 0.375 g"
+            )));
+        }
+        let denom = n * sxx - sx * sx;
+        if n < 10.0 || denom.abs() < f64::EPSILON {
+            return Err(Refusal::new("too few ramp samples between 0.1 and 0.375 g"));
+        }
+        let slope = (n * sxy - sx * sy) / denom;
+        let intercept = (sy - slope * sx) / n;
+        values.push((0.3 - intercept) / slope);
+    }
+    if values.is_empty() {
+        return Err(Refusal::new("no ramp runs"));
+    }
+    let mean = values.iter().sum::<f64>() / values.len() as f64;
+    Ok((mean * 10.0).round() / 10.0)
 }

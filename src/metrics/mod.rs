@@ -17,6 +17,7 @@
 //! | loop-smoothness checks (MODEL.md §6.3b) | [`smoothness`] |
 //! | A8 refusals and input checks | [`refusal`] |
 //! | realism ranges of §5.4 and the count inside them | [`realism`] |
+//! | the reported row of one metric (value or refusal, target, within) | [`report`] |
 
 pub mod catalogue;
 pub mod filter;
@@ -27,6 +28,7 @@ pub mod loops;
 pub mod ramp;
 pub mod realism;
 pub mod refusal;
+pub mod report;
 pub mod smoothness;
 pub mod swd_profile;
 

@@ -10,7 +10,7 @@
 
 use serde::Serialize;
 
-use crate::evaluation::MetricResult;
+use super::report::MetricResult;
 
 /// One metric's realism range.
 #[derive(Debug, Clone, Copy, PartialEq)]

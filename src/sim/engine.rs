@@ -4,8 +4,8 @@
 
 use std::path::Path;
 
+use super::cancel::Cancel;
 use super::trace::{Trace, ch};
-use crate::evaluation::Cancel;
 use crate::model::ecu::{Ecu, EcuInputs, Motor};
 use crate::model::steering::{RackState, SteeringGeometry};
 use crate::model::tyre::MfTyre;
