@@ -13,7 +13,8 @@ use epas_tuner::evaluation::{
 use epas_tuner::manoeuvre::inputs::{Hold, Ramp, Weave};
 use epas_tuner::manoeuvre::plan::{expand, run_plan};
 use epas_tuner::metrics::catalogue::{
-    SwdRun, ramp_metrics, reference_angle_metric, swd_metrics, sweep_metrics, weave_metrics,
+    SwdRun, SweepEstimator, ramp_metrics, reference_angle_metric, swd_metrics, sweep_metrics,
+    weave_metrics,
 };
 use epas_tuner::metrics::realism::RealismReport;
 use epas_tuner::metrics::smoothness::{Smoothness, SmoothnessSpec, Status, check_case};
@@ -623,13 +624,13 @@ fn measure_cmd(
     let extracted = match manoeuvre {
         MeasureManoeuvre::Weave => weave_metrics(&trace, freq_hz, speed_kph, None),
         MeasureManoeuvre::Ramp => {
-            let mut v = ramp_metrics(&[&trace], &metric_options);
+            let mut v = ramp_metrics(&[&trace], &metric_options, speed_kph);
             if speed_kph.is_some_and(|s| (s - 80.0).abs() < 1.0) {
                 v.push(reference_angle_metric(&[&trace]));
             }
             v
         }
-        MeasureManoeuvre::Sweep => sweep_metrics(&trace),
+        MeasureManoeuvre::Sweep => sweep_metrics(&trace, SweepEstimator::WelchH1, speed_kph),
         MeasureManoeuvre::Swd => swd_metrics(&[SwdRun {
             trace: &trace,
             sign: swd_sign(),

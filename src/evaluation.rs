@@ -13,12 +13,13 @@ use serde::Serialize;
 
 use crate::manoeuvre::plan::{CaseInfo, CaseRun, ManoeuvreKind, PreEvents, expand, run_plan};
 use crate::metrics::catalogue::{
-    CATALOGUE, Extracted, SwdRun, gain_linearity, ramp_metrics, swd_metrics, sweep_metrics,
-    weave_metrics,
+    CATALOGUE, Extracted, SwdRun, SweepEstimator, gain_linearity, ramp_metrics, swd_metrics,
+    sweep_metrics, weave_metrics,
 };
 use crate::metrics::realism::{RealismReport, realism_report};
 use crate::metrics::refusal::Refusal;
-pub use crate::metrics::report::{MetricResult, TargetRange};
+use crate::metrics::report::decide_within;
+pub use crate::metrics::report::{Censored, MetricResult, MetricValue, TargetRange};
 use crate::metrics::smoothness::{Smoothness, SmoothnessSpec, check_case};
 use crate::metrics::swd_profile::SteerDirection;
 use crate::setup::{CaseGroup, Setup, Target, TestPlan};
@@ -214,6 +215,9 @@ const REFERENCE_RAMP: &str = "RS-080";
 const LINEARITY_HIGH: &str = "OC-100-ay4";
 const LINEARITY_LOW: &str = "OC-100-ay2";
 
+/// The extracted metrics by id: a value (possibly censored, with details) or a refusal.
+pub type ExtractedMap = BTreeMap<&'static str, Result<MetricValue, Refusal>>;
+
 /// Extracts all 32 metrics from the plan's runs. `smoothness` holds the loop-smoothness verdict
 /// of each run (same order as `runs`, see [`check_smoothness`]): a metric read from a run that
 /// failed it is refused with its reason, e.g. "case OC-100-ay3: ripple: 14.2 extrema per cycle
@@ -223,7 +227,7 @@ pub fn extract_nominal(
     runs: &[CaseRun],
     pre: &PreEvents,
     smoothness: &[Option<Smoothness>],
-) -> BTreeMap<&'static str, Result<f64, Refusal>> {
+) -> ExtractedMap {
     let rippling = rippling_runs(runs, smoothness);
     let trace_of = |id: &str| -> Result<&Trace, Refusal> {
         match runs.iter().find(|r| r.info.id == id) {
@@ -260,12 +264,12 @@ pub fn extract_nominal(
         },
         || {
             rayon::join(
-                || sweep_part(&trace_of, &all_err),
+                || sweep_part(setup, &trace_of, &all_err),
                 || fmvss_part(runs, pre, &rippling, &trace_of, &all_err, weave_spec),
             )
         },
     );
-    let mut out: BTreeMap<&'static str, Result<f64, Refusal>> = BTreeMap::new();
+    let mut out = ExtractedMap::new();
     for (id, r) in weave.into_iter().chain(ramp).chain(sweep).chain(rest) {
         out.insert(id, r);
     }
@@ -317,15 +321,24 @@ fn ramp_part<'a>(setup: &Setup, trace_of: &TraceOf<'a>, all_err: &AllErr<'a>) ->
     // Ramp steer, both directions.
     let ramp_ids = [format!("{NOMINAL_RAMP}-L"), format!("{NOMINAL_RAMP}-R")];
     let ramps: Result<Vec<&Trace>, Refusal> = ramp_ids.iter().map(|id| trace_of(id)).collect();
+    let speed_kph = setup.test_plan.groups.iter().find_map(|g| match g {
+        CaseGroup::RampSteer(s) if s.id == NOMINAL_RAMP => Some(s.speed_kph),
+        _ => None,
+    });
     match ramps {
-        Ok(t) => ramp_metrics(&t, &setup.metric_options),
+        Ok(t) => ramp_metrics(&t, &setup.metric_options, speed_kph),
         Err(e) => all_err(&["T9", "T10", "T11", "S1", "S2", "S3"], e),
     }
 }
 
-fn sweep_part<'a>(trace_of: &TraceOf<'a>, all_err: &AllErr<'a>) -> Vec<Extracted> {
+fn sweep_part<'a>(setup: &Setup, trace_of: &TraceOf<'a>, all_err: &AllErr<'a>) -> Vec<Extracted> {
+    let speed_kph = setup.test_plan.groups.iter().find_map(|g| match g {
+        CaseGroup::FrequencySweep(s) if s.id == NOMINAL_SWEEP => Some(s.speed_kph),
+        _ => None,
+    });
     match trace_of(NOMINAL_SWEEP) {
-        Ok(t) => sweep_metrics(t),
+        // The simulated record is noise-free and bounded by rest: the ETFE is exact for it.
+        Ok(t) => sweep_metrics(t, SweepEstimator::Etfe, speed_kph),
         Err(e) => all_err(&["T12", "R8", "R9", "R10", "R11", "S4", "S5"], e),
     }
 }
@@ -346,7 +359,8 @@ fn fmvss_part<'a>(
     put(vec![(
         "R5",
         trace_of(LINEARITY_HIGH)
-            .and_then(|hi| trace_of(LINEARITY_LOW).and_then(|lo| gain_linearity(hi, lo, freq))),
+            .and_then(|hi| trace_of(LINEARITY_LOW).and_then(|lo| gain_linearity(hi, lo, freq)))
+            .map(MetricValue::from),
     )]);
 
     // FMVSS 126: "A" and the SWD series. "A" is read from the reference ramps while the plan
@@ -363,7 +377,7 @@ fn fmvss_part<'a>(
             .fmvss_a_deg
             .iter()
             .find(|(g, _)| g == REFERENCE_RAMP)
-            .map(|(_, a)| a.clone().map_err(Refusal::new))
+            .map(|(_, a)| a.clone().map(MetricValue::from).map_err(Refusal::new))
             .unwrap_or_else(|| {
                 Err(Refusal::new(format!(
                     "the plan has no ramp {REFERENCE_RAMP}"
@@ -409,9 +423,10 @@ fn fmvss_part<'a>(
     out
 }
 
-/// The report rows in catalogue order, with targets and within flags.
+/// The report rows in catalogue order, with targets and within flags (a censored value claims
+/// only what its bound decides, see [`decide_within`]).
 pub fn report_metrics(
-    extracted: &BTreeMap<&'static str, Result<f64, Refusal>>,
+    extracted: &ExtractedMap,
     targets: &BTreeMap<String, Target>,
 ) -> Vec<MetricResult> {
     CATALOGUE
@@ -422,10 +437,10 @@ pub fn report_metrics(
                 .cloned()
                 .unwrap_or_else(|| Err(Refusal::new("not extracted")));
             let r = r.and_then(|v| {
-                if v.is_finite() {
+                if v.value.is_finite() {
                     Ok(v)
                 } else {
-                    Err(Refusal::new(format!("non-finite value {v}")))
+                    Err(Refusal::new(format!("non-finite value {}", v.value)))
                 }
             });
             let target = targets.get(def.id);
@@ -437,13 +452,22 @@ pub fn report_metrics(
                 id: def.id.to_string(),
                 name: def.name.to_string(),
                 unit: def.unit.to_string(),
-                value,
+                value: value.as_ref().map(|v| v.value),
+                censored: value.as_ref().and_then(|v| v.censored),
                 refused,
                 target: target.map(TargetRange::from),
-                within: match (value, target) {
-                    (Some(v), Some(t)) => Some(t.contains(v)),
+                within: match (&value, target) {
+                    (Some(v), Some(t)) => decide_within(v.value, v.censored, t.min, t.max),
                     _ => None,
                 },
+                details: value
+                    .map(|v| {
+                        v.details
+                            .into_iter()
+                            .map(|(k, x)| (k.to_string(), x))
+                            .collect()
+                    })
+                    .unwrap_or_default(),
             }
         })
         .collect()
@@ -514,8 +538,12 @@ mod tests {
         ])
     }
 
-    fn extracted(t1: f64, e2: f64, e4: f64) -> BTreeMap<&'static str, Result<f64, Refusal>> {
-        BTreeMap::from([("T1", Ok(t1)), ("E2", Ok(e2)), ("E4", Ok(e4))])
+    fn extracted(t1: f64, e2: f64, e4: f64) -> ExtractedMap {
+        BTreeMap::from([
+            ("T1", Ok(t1.into())),
+            ("E2", Ok(e2.into())),
+            ("E4", Ok(e4.into())),
+        ])
     }
 
     #[test]

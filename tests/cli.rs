@@ -256,10 +256,25 @@ fn evaluate_json_follows_the_contract() {
     let metrics = v["metrics"].as_array().expect("metrics is an array");
     let ids: Vec<&str> = metrics.iter().map(|m| m["id"].as_str().unwrap()).collect();
     assert_eq!(ids, METRIC_IDS);
-    let metric_keys = set(&["id", "name", "unit", "value", "refused", "target", "within"]);
+    let metric_keys = set(&[
+        "id", "name", "unit", "value", "censored", "refused", "target", "within",
+    ]);
     for m in metrics {
         let id = m["id"].as_str().unwrap();
-        assert_eq!(keys(m), metric_keys, "{id}");
+        // `details` (extra named figures) appears only where a metric has some.
+        let mut present = keys(m);
+        if present.remove("details") {
+            assert!(
+                m["details"].as_object().is_some_and(|d| !d.is_empty()),
+                "{id}: {m}"
+            );
+        }
+        assert_eq!(present, metric_keys, "{id}");
+        // Only a bandwidth beyond the analysed band is censored, and then only "above".
+        assert!(
+            m["censored"].is_null() || (id == "R10" && m["censored"] == "above"),
+            "{id}: {m}"
+        );
         assert!(m["name"].as_str().is_some_and(|s| !s.is_empty()), "{id}");
         assert!(m["unit"].is_string(), "{id}");
         assert!(m["value"].is_number() || m["value"].is_null(), "{id}");
@@ -290,7 +305,10 @@ fn evaluate_json_follows_the_contract() {
 
     // The realism count over the 30 counted metrics (E2, E3 are informational).
     let r = &v["realism"];
-    assert_eq!(keys(r), set(&["inside", "counted", "outside", "refused"]));
+    assert_eq!(
+        keys(r),
+        set(&["inside", "counted", "outside", "undecided", "refused"])
+    );
     assert_eq!(r["counted"], 30);
     let outside = r["outside"].as_array().expect("outside is an array");
     for o in outside {
@@ -299,10 +317,11 @@ fn evaluate_json_follows_the_contract() {
         assert!(v < lo || v > hi, "{o}");
     }
     let refused = r["refused"].as_array().expect("refused is an array");
+    let undecided = r["undecided"].as_array().expect("undecided is an array");
     assert_eq!(
         r["inside"]
             .as_u64()
-            .map(|n| n as usize + outside.len() + refused.len()),
+            .map(|n| n as usize + outside.len() + undecided.len() + refused.len()),
         Some(30)
     );
 

@@ -448,7 +448,7 @@ fn a_rippling_weave_refuses_the_on_centre_metrics_with_its_figure() {
     // At ay = 0 the phase is 0.2 rad past the SWA's (rising) or π + 0.2 (falling), so the
     // half-width is sin 0.2 + 0.1·tanh(cos 0.2 / 0.5).
     let clean = extract(0.0);
-    let t1 = clean["T1"].clone().expect("T1 from the clean loop");
+    let t1 = clean["T1"].clone().expect("T1 from the clean loop").value;
     let expected = 0.2_f64.sin() + 0.1 * (0.2_f64.cos() / 0.5).tanh();
     assert!(rel(t1, expected) < 1e-3, "T1 = {t1}, expected {expected}");
 
@@ -524,12 +524,15 @@ fn swd_trace(spinning: bool, ripple_nm: f64) -> Trace {
                 }
         })
         .collect();
+    // 80 km/h throughout: the series refuses a run not at 80 ± 2 km/h at steer start.
+    let speed = vec![80.0; t.len()];
     Trace::from_columns(vec![
         (ch::T_S.into(), t),
         (ch::SWA_DEG.into(), swa),
         (ch::SWT_NM.into(), swt),
         (ch::AY_G.into(), ay),
         (ch::YAW_RATE_DPS.into(), yaw),
+        (ch::SPEED_KPH.into(), speed),
     ])
 }
 
@@ -609,6 +612,6 @@ fn a_rippling_stable_swd_run_refuses_e2_to_e4_and_a_spinning_one_does_not() {
         swd_run("SWD-L-01", swd_trace(false, 0.0)),
         swd_run("SWD-L-02", swd_trace(true, 0.2)),
     ]);
-    let e3 = m["E3"].clone().expect("E3 from the series");
+    let e3 = m["E3"].clone().expect("E3 from the series").value;
     assert!(e3 > 20.0, "the spinning run is the worst: E3 = {e3} %");
 }

@@ -112,12 +112,14 @@ fn evaluate(
             name: name.into(),
             unit: unit.into(),
             value,
+            censored: None,
             refused: value.is_none().then(|| "its case did not run".to_string()),
             within: match (value, target) {
                 (Some(v), Some(t)) => Some(v >= t.min && v <= t.max),
                 _ => None,
             },
             target,
+            details: Default::default(),
         }
     };
     let metrics = vec![

@@ -3,10 +3,14 @@
 //! manoeuvre type, so `measure` runs the same code on a measured CSV.
 
 use super::refusal::{BlockResult, Refusal};
+use super::report::MetricValue;
 use super::{
-    Bandwidth, EtfeOptions, SteerDirection, branch_crossings, branch_gradient,
-    branch_gradient_symmetric, cycle_window, etfe, etfe_with, first_harmonic, fmvss_swd,
-    freq::default_grid_hz, ramp::ols, range_gradient,
+    Bandwidth, BranchRule, EtfeOptions, FreqResponse, MIN_COHERENCE_MEASURED, SteerDirection,
+    WelchOptions, branch_crossings, branch_gradient, branch_gradient_symmetric,
+    branch_slopes_selected, cycle_window, etfe, etfe_with, first_harmonic, fmvss_swd,
+    freq::{F_MAX_HZ, F_REF_HZ, PRE_REST_S, default_grid_hz},
+    ramp::{ols, value_at_time},
+    range_gradient, welch_h1,
 };
 use rayon::prelude::*;
 
@@ -224,8 +228,48 @@ pub fn definition(id: &str) -> Option<&'static MetricDef> {
     CATALOGUE.iter().find(|d| d.id == id)
 }
 
-/// One extracted metric: its id and a value or a refusal.
-pub type Extracted = (&'static str, BlockResult<f64>);
+/// One extracted metric: its id and a value (possibly censored, with details) or a refusal.
+pub type Extracted = (&'static str, BlockResult<MetricValue>);
+
+/// A metric whose value is a plain number.
+fn plain(id: &'static str, r: BlockResult<f64>) -> Extracted {
+    (id, r.map(MetricValue::from))
+}
+
+/// Speed band of the ramp and sweep analysis windows (A8): V_target ± 1 km/h.
+pub const SPEED_TOLERANCE_KPH: f64 = 1.0;
+/// FMVSS 126 S7.9.1: the SWD starts while coasting at 80 ± 2 km/h.
+pub const SWD_START_SPEED_KPH: f64 = 80.0;
+/// Tolerance of [`SWD_START_SPEED_KPH`].
+pub const SWD_START_SPEED_TOLERANCE_KPH: f64 = 2.0;
+/// Peak |ay| a frequency sweep may reach (METRICS.md §3.2): above it the tyres leave the
+/// linear range the transfer functions assume.
+pub const SWEEP_MAX_AY_G: f64 = 0.45;
+
+/// A8: refuses when a sample of `speed_kph` leaves `target ± tolerance` (names the worst one).
+fn require_speed_band(
+    speed_kph: &[f64],
+    target_kph: f64,
+    tolerance_kph: f64,
+    window: &str,
+) -> BlockResult<()> {
+    let worst = speed_kph
+        .iter()
+        .copied()
+        .max_by(|a, b| (a - target_kph).abs().total_cmp(&(b - target_kph).abs()));
+    match worst {
+        Some(v) if (v - target_kph).abs() > tolerance_kph => Err(Refusal::new(format!(
+            "speed {v:.2} km/h leaves {target_kph} ± {tolerance_kph} km/h in {window}"
+        ))),
+        _ => Ok(()),
+    }
+}
+
+/// The mean of `values[range]`, for the speed held before a manoeuvre starts.
+fn mean_over(values: &[f64], range: std::ops::Range<usize>) -> f64 {
+    let part = values.get(range).unwrap_or(&[]);
+    part.iter().sum::<f64>() / part.len().max(1) as f64
+}
 
 /// On-centre validity ceiling (A8).
 pub const OC_MAX_AY_G: f64 = 0.35;
@@ -279,12 +323,8 @@ pub fn weave_window(
     let cut =
         |name: &str| -> BlockResult<Vec<f64>> { Ok(w.slice(channel(trace, name)?)?.to_vec()) };
     let speed = cut(ch::SPEED_KPH)?;
-    if let Some(v) = speed_kph
-        && let Some(bad) = speed.iter().find(|s| (**s - v).abs() > 1.0)
-    {
-        return Err(Refusal::new(format!(
-            "speed {bad:.2} km/h leaves {v} ± 1 km/h in the analysis window"
-        )));
+    if let Some(v) = speed_kph {
+        require_speed_band(&speed, v, SPEED_TOLERANCE_KPH, "the analysis window")?;
     }
     let ay = cut(ch::AY_G)?;
     let peak_ay_g = ay.iter().fold(0.0_f64, |m, a| m.max(a.abs()));
@@ -328,7 +368,9 @@ pub fn weave_metrics(
         Ok(w) => w,
         Err(e) => return IDS.iter().map(|id| (*id, Err(e.clone()))).collect(),
     };
-    let f = freq_hz;
+    // The harmonics are read at the frequency A1 measured from the SWA crossings: a weave that
+    // ran off its nominal frequency would otherwise leak into a DFT bin beside its own.
+    let f = w.freq_hz;
     let t1 = branch_crossings(&w.ay, &w.swt, 0.0).map(|c| c.half_width);
     let t2 = branch_gradient(&w.ay, &w.swt, 0.0, 0.02);
     let needs_015 = || -> BlockResult<()> {
@@ -353,35 +395,44 @@ pub fn weave_metrics(
     let t7 = branch_crossings(&w.swa, &w.swt, 0.0).map(|c| c.width);
     let t8 = branch_crossings(&w.swt, &w.swa, 0.0).map(|c| c.width.abs());
     let r1 = branch_crossings(&w.ay, &w.swa, 0.0).map(|c| c.width.abs());
-    // R2: the A4 fit is made of SWA against ay (branches by the sign of ȧy, samples selected in
-    // ay), then inverted; the two differ from an ay-on-SWA fit only by the fit's noise.
-    let r2 = needs_015().and_then(|_| {
-        let g = branch_gradient_symmetric(&w.ay, &w.swa, 0.1, 0.02)?;
-        if g.mean.abs() < f64::EPSILON {
-            return Err(Refusal::new("SWA does not change with ay near 0.1 g"));
-        }
-        Ok(100.0 / g.mean)
-    });
+    let r2 = needs_015().and_then(|_| steering_sensitivity(&w));
     let r3 = first_harmonic(&w.t, &w.swa, &w.yaw, f).map(|h| h.gain);
     let r4 = r2.clone().and_then(|s_ay| sensitivity_ratio(&w, s_ay));
     let r6 = first_harmonic(&w.t, &w.swa, &w.yaw, f).map(|h| h.lag_s);
     let r7 = first_harmonic(&w.t, &w.swa, &w.ay, f).map(|h| h.lag_s);
     vec![
-        ("T1", t1),
-        ("T2", t2),
-        ("T3", t3),
-        ("T4", t4),
-        ("T5", t5),
-        ("T6", t6),
-        ("T7", t7),
-        ("T8", t8),
-        ("R1", r1),
-        ("R2", r2),
-        ("R3", r3),
-        ("R4", r4),
-        ("R6", r6),
-        ("R7", r7),
+        plain("T1", t1),
+        plain("T2", t2),
+        plain("T3", t3),
+        plain("T4", t4),
+        plain("T5", t5),
+        plain("T6", t6),
+        plain("T7", t7),
+        plain("T8", t8),
+        plain("R1", r1),
+        plain("R2", r2),
+        plain("R3", r3),
+        plain("R4", r4),
+        plain("R6", r6),
+        plain("R7", r7),
     ]
+}
+
+/// Level and half-window of the R2 fit: samples with |ay ∓ 0.1 g| ≤ 0.02 g.
+const R2_LEVEL_G: f64 = 0.1;
+const R2_HALF_WINDOW_G: f64 = 0.02;
+
+/// R2 as its card says: per side (ay ≈ +0.1 g and −0.1 g) and per branch (the sign of δ̇H), an
+/// OLS fit of ay on δH over the samples near the level; the mean of the four slopes, in g/100°.
+fn steering_sensitivity(w: &WeaveWindow) -> BlockResult<f64> {
+    let rule = BranchRule::default();
+    let mut sum = 0.0;
+    for level in [R2_LEVEL_G, -R2_LEVEL_G] {
+        let slopes = branch_slopes_selected(&w.swa, &w.ay, &w.ay, level, R2_HALF_WINDOW_G, rule)
+            .map_err(|r| r.context(&format!("R2 fit of ay on SWA near {level} g")))?;
+        sum += slopes.rising + slopes.falling;
+    }
+    Ok(100.0 * sum / 4.0)
 }
 
 /// R4: minimum local slope of the loop midline ay(δH) within |ay| ≤ 0.1 g, over S_ay.
@@ -424,7 +475,10 @@ struct RampPart<'a> {
     end: usize,
 }
 
-fn ramp_part(trace: &Trace) -> BlockResult<RampPart<'_>> {
+/// The loading ramp of `trace`, refused (A8) when its speed leaves `speed_kph` ± 1 km/h between
+/// the start and the end of loading. Without a target speed (measured data), the speed held in
+/// the second before the ramp is the target.
+fn ramp_part(trace: &Trace, speed_kph: Option<f64>) -> BlockResult<RampPart<'_>> {
     let t = channel(trace, ch::T_S)?;
     let swa = channel(trace, ch::SWA_DEG)?;
     let (peak_i, peak) = swa
@@ -448,6 +502,16 @@ fn ramp_part(trace: &Trace) -> BlockResult<RampPart<'_>> {
             "fewer than 1 s at rest before the ramp starts",
         ));
     }
+    let end = peak_i + 1;
+    let speed = channel(trace, ch::SPEED_KPH)?;
+    let pre_start = t.partition_point(|&ti| ti < t[start] - 1.0);
+    let target = speed_kph.unwrap_or_else(|| mean_over(speed, pre_start..start));
+    require_speed_band(
+        speed.get(start..end).unwrap_or(&[]),
+        target,
+        SPEED_TOLERANCE_KPH,
+        "the loading ramp",
+    )?;
     Ok(RampPart {
         sign,
         t,
@@ -455,51 +519,117 @@ fn ramp_part(trace: &Trace) -> BlockResult<RampPart<'_>> {
         swt: channel(trace, ch::SWT_NM)?,
         ay: channel(trace, ch::AY_G)?,
         start,
-        end: peak_i + 1,
+        end,
     })
 }
 
-/// T9 and T10 of one ramp.
-fn deadband_and_buildup(trace: &Trace, opts: &MetricOptions) -> BlockResult<(f64, f64)> {
-    let threshold = opts.deadband_torque_nm;
-    let end_ay = opts.buildup_end_ay_g;
-    let r = ramp_part(trace)?;
-    let pre: Vec<usize> = (0..r.start)
-        .filter(|&i| r.t[i] >= r.t[r.start] - 1.0)
-        .collect();
-    let th0 = pre.iter().map(|&i| r.swt[i]).sum::<f64>() / pre.len().max(1) as f64;
-    let d0 = r.swa[r.start.saturating_sub(1)];
-    let y = |i: usize| r.sign * (r.swt[i] - th0);
-    let mut t_star = None;
-    for i in r.start.max(1)..r.end {
-        if y(i) >= threshold && y(i - 1) < threshold {
-            let f = (threshold - y(i - 1)) / (y(i) - y(i - 1));
-            t_star = Some((i, (r.swa[i - 1] + f * (r.swa[i] - r.swa[i - 1]) - d0).abs()));
-            break;
-        }
+impl RampPart<'_> {
+    /// TH0 (mean SWT in the second before the start) and δ0 (SWA at the start).
+    fn origin(&self) -> (f64, f64) {
+        let pre_start = self.t.partition_point(|&ti| ti < self.t[self.start] - 1.0);
+        let th0 = mean_over(self.swt, pre_start..self.start);
+        (th0, self.swa[self.start.saturating_sub(1)])
     }
-    let (i_star, deadband) = t_star.ok_or_else(|| {
-        Refusal::new(format!(
-            "SWT never rises {threshold} N·m above its start on the ramp"
-        ))
-    })?;
+
+    /// `s·(TH − TH0)`: the torque rise in the direction of the ramp.
+    fn torque_rise(&self, i: usize, th0: f64) -> f64 {
+        self.sign * (self.swt[i] - th0)
+    }
+
+    /// A5 of T9: the first sample where the torque rise reaches `threshold_nm` and the SWA
+    /// travelled until then, `|δH(t*) − δ0|` (interpolated).
+    fn deadband(&self, threshold_nm: f64) -> BlockResult<(usize, f64)> {
+        let (th0, d0) = self.origin();
+        let y = |i: usize| self.torque_rise(i, th0);
+        for i in self.start.max(1)..self.end {
+            if y(i) >= threshold_nm && y(i - 1) < threshold_nm {
+                let f = (threshold_nm - y(i - 1)) / (y(i) - y(i - 1));
+                let swa = self.swa[i - 1] + f * (self.swa[i] - self.swa[i - 1]);
+                return Ok((i, (swa - d0).abs()));
+            }
+        }
+        Err(Refusal::new(format!(
+            "SWT never rises {threshold_nm} N·m above its start on the ramp"
+        )))
+    }
+}
+
+/// T9 and T10 of one ramp, and the ramp's direction.
+fn deadband_and_buildup(
+    trace: &Trace,
+    opts: &MetricOptions,
+    speed_kph: Option<f64>,
+) -> BlockResult<(f64, f64, f64)> {
+    let end_ay = opts.buildup_end_ay_g;
+    let r = ramp_part(trace, speed_kph)?;
+    let (i_star, deadband) = r.deadband(opts.deadband_torque_nm)?;
+    let (th0, d0) = r.origin();
     let i_end = (i_star..r.end)
         .find(|&i| r.ay[i].abs() >= end_ay)
         .ok_or_else(|| Refusal::new(format!("the ramp never reaches {end_ay} g")))?;
-    let fit = ols((i_star..=i_end).map(|i| ((r.swa[i] - d0).abs(), y(i))))?;
-    Ok((deadband, fit.slope))
+    let fit = ols((i_star..=i_end).map(|i| ((r.swa[i] - d0).abs(), r.torque_rise(i, th0))))?;
+    Ok((deadband, fit.slope, r.sign))
+}
+
+/// The two thresholds T9 is reported at besides the preset's own (METRICS.md T9 card, §5.4).
+pub const DEADBAND_THRESHOLDS_NM: [f64; 2] = [0.5, 1.0];
+
+/// T9 with its extra figures: the runs to the left and right, their difference, and the mean
+/// at both card thresholds (a threshold a run never reaches is left out).
+fn torque_deadband(
+    traces: &[&Trace],
+    per_run: &[BlockResult<(f64, f64, f64)>],
+    speed_kph: Option<f64>,
+) -> BlockResult<MetricValue> {
+    let mean = mean_of(per_run.iter().map(|r| r.clone().map(|v| v.0)).collect())?;
+    let mut value = MetricValue::from(mean);
+    let side = |wanted: f64| {
+        per_run
+            .iter()
+            .filter_map(|r| r.as_ref().ok())
+            .find(|v| v.2 == wanted)
+            .map(|v| v.0)
+    };
+    let (left, right) = (side(1.0), side(-1.0));
+    if let Some(l) = left {
+        value = value.with_detail("left_deg", l);
+    }
+    if let Some(r) = right {
+        value = value.with_detail("right_deg", r);
+    }
+    if let (Some(l), Some(r)) = (left, right) {
+        value = value.with_detail("abs_left_minus_right_deg", (l - r).abs());
+    }
+    for (threshold, name) in DEADBAND_THRESHOLDS_NM
+        .iter()
+        .zip(["mean_at_0_5_nm_deg", "mean_at_1_0_nm_deg"])
+    {
+        let at = mean_of(
+            traces
+                .iter()
+                .map(|t| {
+                    ramp_part(t, speed_kph)
+                        .and_then(|r| r.deadband(*threshold))
+                        .map(|d| d.1)
+                })
+                .collect(),
+        );
+        if let Ok(v) = at {
+            value = value.with_detail(name, v);
+        }
+    }
+    Ok(value)
 }
 
 /// A7 range gradient of `f(channel)` against |ay| over [lo, hi] g on the loading ramp.
 fn ramp_gradient(
+    r: &RampPart<'_>,
     trace: &Trace,
     name: &str,
     signed: bool,
     abs: bool,
-    lo: f64,
-    hi: f64,
+    (lo, hi): (f64, f64),
 ) -> BlockResult<f64> {
-    let r = ramp_part(trace)?;
     let y_all = channel(trace, name)?;
     let ay: Vec<f64> = r.ay[r.start..r.end].iter().map(|a| a.abs()).collect();
     let y: Vec<f64> = y_all[r.start..r.end]
@@ -535,118 +665,184 @@ fn mean_of(values: Vec<BlockResult<f64>>) -> BlockResult<f64> {
     Ok(sum / n as f64)
 }
 
-/// Ramp metrics T9–T11, S1–S3 as the mean over the given runs (both directions).
-pub fn ramp_metrics(traces: &[&Trace], opts: &MetricOptions) -> Vec<Extracted> {
-    let db: Vec<BlockResult<(f64, f64)>> = traces
+/// Ramp metrics T9–T11, S1–S3 as the mean over the given runs (both directions). `speed_kph`
+/// is the plan's speed; `None` (measured data) takes the speed held before each ramp.
+pub fn ramp_metrics(
+    traces: &[&Trace],
+    opts: &MetricOptions,
+    speed_kph: Option<f64>,
+) -> Vec<Extracted> {
+    let db: Vec<BlockResult<(f64, f64, f64)>> = traces
         .iter()
-        .map(|t| deadband_and_buildup(t, opts))
+        .map(|t| deadband_and_buildup(t, opts, speed_kph))
         .collect();
-    let each =
-        |f: &dyn Fn(&Trace) -> BlockResult<f64>| mean_of(traces.iter().map(|t| f(t)).collect());
+    let each = |name: &str, signed: bool, abs: bool, band: (f64, f64)| {
+        mean_of(
+            traces
+                .iter()
+                .map(|t| {
+                    ramp_part(t, speed_kph)
+                        .and_then(|r| ramp_gradient(&r, t, name, signed, abs, band))
+                })
+                .collect(),
+        )
+    };
     vec![
-        (
-            "T9",
-            mean_of(db.iter().map(|r| r.clone().map(|v| v.0)).collect()),
-        ),
-        (
+        ("T9", torque_deadband(traces, &db, speed_kph)),
+        plain(
             "T10",
             mean_of(db.iter().map(|r| r.clone().map(|v| v.1)).collect()),
         ),
-        (
-            "T11",
-            each(&|t| ramp_gradient(t, ch::SWT_NM, true, false, 0.1, 0.4)),
-        ),
-        (
-            "S1",
-            each(&|t| ramp_gradient(t, ch::SWA_DEG, false, true, 0.1, 0.3)),
-        ),
-        (
-            "S2",
-            each(&|t| ramp_gradient(t, ch::SIDESLIP_DEG, true, false, 0.1, 0.3)),
-        ),
-        (
-            "S3",
-            each(&|t| ramp_gradient(t, ch::ROLL_DEG, false, true, 0.1, 0.4)),
-        ),
+        plain("T11", each(ch::SWT_NM, true, false, (0.1, 0.4))),
+        plain("S1", each(ch::SWA_DEG, false, true, (0.1, 0.3))),
+        plain("S2", each(ch::SIDESLIP_DEG, true, false, (0.1, 0.3))),
+        plain("S3", each(ch::ROLL_DEG, false, true, (0.1, 0.4))),
     ]
 }
 
 /// E1: FMVSS 126 "A" from the 80 km/h ramps.
 pub fn reference_angle_metric(traces: &[&Trace]) -> Extracted {
-    ("E1", super::fmvss::fmvss_a_deg(traces))
+    plain("E1", super::fmvss::fmvss_a_deg(traces))
 }
 
-/// Frequency-sweep metrics T12, R8–R11, S4, S5.
-pub fn sweep_metrics(trace: &Trace) -> Vec<Extracted> {
+/// How the sweep's frequency responses are estimated (METRICS.md A6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SweepEstimator {
+    /// Full-record ETFE: exact for a noise-free record that starts and ends at rest, as the
+    /// simulation's are (A6 primary).
+    Etfe,
+    /// H1 (Welch, 20 s Hann segments, 75 % overlap) with bins of coherence γ² < 0.8 left out:
+    /// the A6 method for measured data, where noise and a record that does not end at rest
+    /// would bias the ETFE.
+    WelchH1,
+}
+
+/// Frequency where T12 is read and its coherence is required.
+pub const T12_FREQ_HZ: f64 = 1.0;
+
+/// Frequency-sweep metrics T12, R8–R11, S4, S5. `speed_kph` is the plan's speed; `None`
+/// (measured data) takes the speed held in the first second of the record.
+pub fn sweep_metrics(
+    trace: &Trace,
+    estimator: SweepEstimator,
+    speed_kph: Option<f64>,
+) -> Vec<Extracted> {
     const IDS: [&str; 7] = ["T12", "R8", "R9", "R10", "R11", "S4", "S5"];
-    type Channels<'a> = (
-        &'a [f64],
-        &'a [f64],
-        &'a [f64],
-        &'a [f64],
-        &'a [f64],
-        &'a [f64],
-    );
-    let fetch = || -> BlockResult<Channels<'_>> {
-        Ok((
-            channel(trace, ch::T_S)?,
-            channel(trace, ch::SWA_DEG)?,
-            channel(trace, ch::SWT_NM)?,
-            channel(trace, ch::YAW_RATE_DPS)?,
-            channel(trace, ch::AY_G)?,
-            channel(trace, ch::ROLL_DEG)?,
-        ))
+    let checked = || -> BlockResult<SweepChannels<'_>> {
+        let c = SweepChannels::of(trace)?;
+        // A8: the whole record is analysed, so the speed band and the ay ceiling hold over all of it.
+        let dt = super::sample_interval_s(c.t)?;
+        let n_pre = ((PRE_REST_S / dt).round() as usize).clamp(1, c.speed.len());
+        let target = speed_kph.unwrap_or_else(|| mean_over(c.speed, 0..n_pre));
+        require_speed_band(c.speed, target, SPEED_TOLERANCE_KPH, "the sweep")?;
+        let peak_ay_g = c.ay.iter().fold(0.0_f64, |m, a| m.max(a.abs()));
+        if peak_ay_g > SWEEP_MAX_AY_G {
+            return Err(Refusal::new(format!(
+                "peak |ay| {peak_ay_g:.3} g exceeds the sweep's {SWEEP_MAX_AY_G} g ceiling"
+            )));
+        }
+        Ok(c)
     };
-    let (t, swa, swt, yaw, ay, roll) = match fetch() {
-        Ok(v) => v,
+    let c = match checked() {
+        Ok(c) => c,
         Err(e) => return IDS.iter().map(|id| (*id, Err(e.clone()))).collect(),
     };
-    let grid = default_grid_hz();
-    let yaw_h = etfe(t, swa, yaw, &grid);
-    let ay_h = etfe(t, swa, ay, &grid);
-    let torque_h = etfe(t, swa, swt, &grid);
+    let response = |x: &[f64], y: &[f64], excitation_fraction: f64| match estimator {
+        SweepEstimator::Etfe => etfe_with(
+            c.t,
+            x,
+            y,
+            &default_grid_hz(),
+            EtfeOptions {
+                excitation_fraction,
+                ..EtfeOptions::default()
+            },
+        ),
+        SweepEstimator::WelchH1 => welch_h1(c.t, x, y, WelchOptions::default())
+            .and_then(|w| w.to_freq_response(MIN_COHERENCE_MEASURED, F_REF_HZ)),
+    };
+    let default_fraction = EtfeOptions::default().excitation_fraction;
+    let yaw_h = response(c.swa, c.yaw, default_fraction);
+    let ay_h = response(c.swa, c.ay, default_fraction);
     // ISO 8855: the body rolls outward, φ > 0 in a left turn, in phase with ay > 0. The ay
     // input falls off with frequency, so its bins are accepted down to 1 % of the peak.
-    let roll_h = etfe_with(
-        t,
-        ay,
-        roll,
-        &grid,
-        EtfeOptions {
-            excitation_fraction: 0.01,
-            ..EtfeOptions::default()
-        },
-    );
-    let with = |h: &BlockResult<super::FreqResponse>,
-                f: &dyn Fn(&super::FreqResponse) -> BlockResult<f64>|
-     -> BlockResult<f64> {
-        match h {
-            Ok(h) => f(h),
-            Err(e) => Err(e.clone()),
-        }
+    let roll_h = response(c.ay, c.roll, 0.01);
+    let with = |h: &BlockResult<FreqResponse>, f: &dyn Fn(&FreqResponse) -> BlockResult<f64>| {
+        h.as_ref().map_err(Clone::clone).and_then(f)
     };
     vec![
-        ("T12", with(&torque_h, &|h| h.phase_at(1.0))),
-        ("R8", with(&yaw_h, &|h| h.delay_at(1.0))),
-        ("R9", with(&ay_h, &|h| h.delay_at(1.0))),
+        ("T12", torque_phase(&c, estimator)),
+        plain("R8", with(&yaw_h, &|h| h.delay_at(1.0))),
+        plain("R9", with(&ay_h, &|h| h.delay_at(1.0))),
         (
             "R10",
+            yaw_h
+                .as_ref()
+                .map_err(Clone::clone)
+                .and_then(|h| h.bandwidth(F_REF_HZ, F_MAX_HZ))
+                .map(|b| match b {
+                    Bandwidth::Found(f) => MetricValue::from(f),
+                    Bandwidth::Censored(f) => MetricValue::censored_above(f),
+                }),
+        ),
+        plain(
+            "R11",
             with(&yaw_h, &|h| {
-                h.bandwidth(0.3, 3.0).map(|b| match b {
-                    Bandwidth::Found(f) | Bandwidth::Censored(f) => f,
-                })
+                h.resonance_ratio(F_REF_HZ, F_MAX_HZ).map(|r| r.ratio)
             }),
         ),
-        (
-            "R11",
-            with(&yaw_h, &|h| h.resonance_ratio(0.3, 3.0).map(|r| r.ratio)),
-        ),
-        ("S4", with(&roll_h, &|h| h.delay_at(1.0))),
-        (
+        plain("S4", with(&roll_h, &|h| h.delay_at(1.0))),
+        plain(
             "S5",
-            with(&roll_h, &|h| h.resonance_ratio(0.3, 3.0).map(|r| r.ratio)),
+            with(&roll_h, &|h| {
+                h.resonance_ratio(F_REF_HZ, F_MAX_HZ).map(|r| r.ratio)
+            }),
         ),
     ]
+}
+
+/// The channels a sweep is read from.
+struct SweepChannels<'a> {
+    t: &'a [f64],
+    swa: &'a [f64],
+    swt: &'a [f64],
+    yaw: &'a [f64],
+    ay: &'a [f64],
+    roll: &'a [f64],
+    speed: &'a [f64],
+}
+
+impl<'a> SweepChannels<'a> {
+    fn of(trace: &'a Trace) -> BlockResult<Self> {
+        Ok(Self {
+            t: channel(trace, ch::T_S)?,
+            swa: channel(trace, ch::SWA_DEG)?,
+            swt: channel(trace, ch::SWT_NM)?,
+            yaw: channel(trace, ch::YAW_RATE_DPS)?,
+            ay: channel(trace, ch::AY_G)?,
+            roll: channel(trace, ch::ROLL_DEG)?,
+            speed: channel(trace, ch::SPEED_KPH)?,
+        })
+    }
+}
+
+/// T12: the SWT-over-SWA phase at 1 Hz, refused unless the H1 coherence there reaches 0.8 (its
+/// card: friction makes SWT the least linear channel, and a phase read through a bin that
+/// noise or nonlinearity dominates means nothing). The coherence is reported beside the value.
+fn torque_phase(c: &SweepChannels<'_>, estimator: SweepEstimator) -> BlockResult<MetricValue> {
+    let welch = welch_h1(c.t, c.swa, c.swt, WelchOptions::default())?;
+    let coherence = welch.coherence_at(T12_FREQ_HZ)?;
+    if coherence.is_nan() || coherence < MIN_COHERENCE_MEASURED {
+        return Err(Refusal::new(format!(
+            "SWT/SWA coherence γ² = {coherence:.3} at {T12_FREQ_HZ} Hz is below {MIN_COHERENCE_MEASURED}"
+        )));
+    }
+    let phase = match estimator {
+        SweepEstimator::Etfe => etfe(c.t, c.swa, c.swt, &default_grid_hz())?,
+        SweepEstimator::WelchH1 => welch.to_freq_response(MIN_COHERENCE_MEASURED, F_REF_HZ)?,
+    }
+    .phase_at(T12_FREQ_HZ)?;
+    Ok(MetricValue::from(phase).with_detail("coherence_at_1_hz", coherence))
 }
 
 /// One SWD run's FMVSS 126 result, with its multiplier of "A".
@@ -669,13 +865,25 @@ pub fn swd_metrics(runs: &[SwdRun<'_>]) -> Vec<Extracted> {
                 SteerDirection::Right
             };
             let r = (|| {
-                fmvss_swd(
-                    channel(run.trace, ch::T_S)?,
+                let t = channel(run.trace, ch::T_S)?;
+                let result = fmvss_swd(
+                    t,
                     channel(run.trace, ch::SWA_DEG)?,
                     channel(run.trace, ch::YAW_RATE_DPS)?,
                     channel(run.trace, ch::AY_G)?,
                     dir,
-                )
+                )?;
+                // A8 / FMVSS S7.9.1: 80 ± 2 km/h when the steer starts (the sustained
+                // 75 deg/s instant that ends the zeroing range).
+                let steer_start_s = result.t_zero_range_s.1;
+                let v = value_at_time(t, channel(run.trace, ch::SPEED_KPH)?, steer_start_s)?;
+                if (v - SWD_START_SPEED_KPH).abs() > SWD_START_SPEED_TOLERANCE_KPH {
+                    return Err(Refusal::new(format!(
+                        "speed {v:.2} km/h at steer start ({steer_start_s:.3} s) leaves \
+                         {SWD_START_SPEED_KPH} ± {SWD_START_SPEED_TOLERANCE_KPH} km/h"
+                    )));
+                }
+                Ok(result)
             })();
             (run.multiplier, r)
         })
@@ -699,9 +907,9 @@ pub fn swd_metrics(runs: &[SwdRun<'_>]) -> Vec<Extracted> {
         acc.ok_or_else(|| Refusal::new("no SWD run qualifies"))
     };
     vec![
-        ("E2", fold(&|r| r.yrr_1_0_pct, true, &|_| true)),
-        ("E3", fold(&|r| r.yrr_1_75_pct, true, &|_| true)),
-        (
+        plain("E2", fold(&|r| r.yrr_1_0_pct, true, &|_| true)),
+        plain("E3", fold(&|r| r.yrr_1_75_pct, true, &|_| true)),
+        plain(
             "E4",
             fold(&|r| r.lateral_displacement_1_07_m, false, &|m| {
                 m.is_none_or(|m| m >= 5.0 - 1e-9)
@@ -714,7 +922,8 @@ pub fn swd_metrics(runs: &[SwdRun<'_>]) -> Vec<Extracted> {
 pub fn gain_linearity(high: &Trace, low: &Trace, freq_hz: f64) -> BlockResult<f64> {
     let gain = |t: &Trace| -> BlockResult<f64> {
         let w = weave_window(t, freq_hz, None, None)?;
-        first_harmonic(&w.t, &w.swa, &w.ay, freq_hz).map(|h| h.gain)
+        // At the measured frequency, as for the other weave metrics.
+        first_harmonic(&w.t, &w.swa, &w.ay, w.freq_hz).map(|h| h.gain)
     };
     let (hi, lo) = (gain(high)?, gain(low)?);
     if lo <= 0.0 {

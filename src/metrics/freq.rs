@@ -59,7 +59,22 @@ pub struct FreqResponse {
     /// Unwrapped phase of `h` in degrees, continuous from `f_ref_hz` (where it is in (−180, 180]).
     pub phase_deg: Vec<Option<f64>>,
     pub f_ref_hz: f64,
+    /// Why a bin of `h` is `None`, for the refusal that names it.
+    pub mask: Mask,
 }
+
+/// The rule that left bins of a [`FreqResponse`] unestimated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Mask {
+    /// ETFE: `|X| <` this fraction of `max|X|` (the input did not excite the bin).
+    Excitation(f64),
+    /// H1 (Welch): coherence `γ² <` this threshold (noise or nonlinearity dominates the bin).
+    Coherence(f64),
+}
+
+/// Coherence H1 bins of measured data must reach to be used (A6: ≥ 0.8 for test data), and
+/// the figure T12 requires at 1 Hz in simulation too (its card: friction lowers it).
+pub const MIN_COHERENCE_MEASURED: f64 = 0.8;
 
 /// Outcome of the −3 dB bandwidth search.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -105,11 +120,15 @@ impl FreqResponse {
         Ok((i, j, (f_hz - self.f_hz[i]) / (self.f_hz[j] - self.f_hz[i])))
     }
 
-    fn not_excited(f_hz: f64) -> Refusal {
-        Refusal::new(format!(
-            "no estimate at {f_hz:.3} Hz: the input does not excite it (|X| < {} max|X|)",
-            EXCITATION_FRACTION
-        ))
+    fn not_excited(&self, f_hz: f64) -> Refusal {
+        Refusal::new(match self.mask {
+            Mask::Excitation(fraction) => format!(
+                "no estimate at {f_hz:.3} Hz: the input does not excite it (|X| < {fraction} max|X|)"
+            ),
+            Mask::Coherence(min) => {
+                format!("no estimate at {f_hz:.3} Hz: coherence γ² is below {min}")
+            }
+        })
     }
 
     /// `|H|` at `f_hz`, interpolated linearly between grid points.
@@ -117,7 +136,7 @@ impl FreqResponse {
         let (i, j, w) = self.bracket(f_hz)?;
         match (self.h[i], self.h[j]) {
             (Some(a), Some(b)) => Ok(a.norm() + w * (b.norm() - a.norm())),
-            _ => Err(Self::not_excited(f_hz)),
+            _ => Err(self.not_excited(f_hz)),
         }
     }
 
@@ -126,7 +145,7 @@ impl FreqResponse {
         let (i, j, w) = self.bracket(f_hz)?;
         match (self.phase_deg[i], self.phase_deg[j]) {
             (Some(a), Some(b)) => Ok(a + w * (b - a)),
-            _ => Err(Self::not_excited(f_hz)),
+            _ => Err(self.not_excited(f_hz)),
         }
     }
 
@@ -150,7 +169,7 @@ impl FreqResponse {
         out.push((f_ref_hz, self.gain_at(f_ref_hz)?));
         for (f, h) in self.f_hz.iter().zip(&self.h) {
             if *f > f_ref_hz && *f < f_max_hz {
-                let h = h.ok_or_else(|| Self::not_excited(*f))?;
+                let h = h.ok_or_else(|| self.not_excited(*f))?;
                 out.push((*f, h.norm()));
             }
         }
@@ -347,6 +366,7 @@ pub fn etfe_with(
         h,
         phase_deg,
         f_ref_hz: opts.f_ref_hz,
+        mask: Mask::Excitation(opts.excitation_fraction),
     })
 }
 
@@ -439,6 +459,40 @@ impl WelchResponse {
             (self.f_hz[a] - f_hz)
                 .abs()
                 .total_cmp(&(self.f_hz[b] - f_hz).abs())
+        })
+    }
+
+    /// Coherence γ² at the bin nearest `f_hz`; refuses when the bin is more than half a bin
+    /// spacing away (the frequency lies outside the analysed band).
+    pub fn coherence_at(&self, f_hz: f64) -> BlockResult<f64> {
+        let spacing = match self.f_hz.as_slice() {
+            [a, b, ..] => b - a,
+            _ => f64::INFINITY,
+        };
+        self.nearest_bin(f_hz)
+            .filter(|&i| (self.f_hz[i] - f_hz).abs() <= 0.5 * spacing + 1e-9)
+            .map(|i| self.coherence[i])
+            .ok_or_else(|| Refusal::new(format!("{f_hz} Hz lies outside the Welch bins")))
+    }
+
+    /// The H1 estimate as a [`FreqResponse`] for the same phase, delay, bandwidth and resonance
+    /// readings as the ETFE: bins with `γ² < min_coherence` are left out (A8 refuses what reads
+    /// them), and the phase is unwrapped from `f_ref_hz`. No extra smoothing: the segment
+    /// average already is one.
+    pub fn to_freq_response(&self, min_coherence: f64, f_ref_hz: f64) -> BlockResult<FreqResponse> {
+        let h: Vec<Option<Complex<f64>>> = self
+            .h
+            .iter()
+            .zip(&self.coherence)
+            .map(|(h, g2)| h.filter(|_| *g2 >= min_coherence))
+            .collect();
+        let phase_deg = unwrap_from(&self.f_hz, &h, f_ref_hz)?;
+        Ok(FreqResponse {
+            f_hz: self.f_hz.clone(),
+            h,
+            phase_deg,
+            f_ref_hz,
+            mask: Mask::Coherence(min_coherence),
         })
     }
 }

@@ -291,9 +291,25 @@ pub fn branch_slopes(
     dx: f64,
     rule: BranchRule,
 ) -> BlockResult<BranchSlopes> {
+    branch_slopes_selected(x, y, x, x0, dx, rule)
+}
+
+/// A4 with the samples chosen on another channel: OLS `y = a + k·x` per branch of `x` (the sign
+/// of `ẋ`, with the rate rule) over the samples with `|select − s0| ≤ ds`. R2 needs it: its
+/// card fits ay on δH per δ̇H branch over the samples near ay = ±0.1 g.
+pub fn branch_slopes_selected(
+    x: &[f64],
+    y: &[f64],
+    select: &[f64],
+    s0: f64,
+    ds: f64,
+    rule: BranchRule,
+) -> BlockResult<BranchSlopes> {
     let rate_max = check_loop_inputs(x, y)?;
-    if !(dx.is_finite() && dx > 0.0) {
-        return Err(Refusal::new(format!("half-window {dx} is not positive")));
+    require_same_len("x", x, "select", select)?;
+    require_finite("select", select)?;
+    if !(ds.is_finite() && ds > 0.0) {
+        return Err(Refusal::new(format!("half-window {ds} is not positive")));
     }
     let min_rate = rule.min_rate_fraction * rate_max;
     let mut slopes = [0.0; 2];
@@ -301,18 +317,18 @@ pub fn branch_slopes(
     for (k, sign) in [1.0_f64, -1.0].into_iter().enumerate() {
         let selected = |i: &usize| {
             let r = rate_at(x, *i);
-            (x[*i] - x0).abs() <= dx && r * sign > 0.0 && r.abs() >= min_rate
+            (select[*i] - s0).abs() <= ds && r * sign > 0.0 && r.abs() >= min_rate
         };
         let n = (0..x.len()).filter(selected).count();
         let name = if sign > 0.0 { "rising" } else { "falling" };
         if n < rule.min_samples {
             return Err(Refusal::new(format!(
-                "fewer than {} samples within x = {x0} ± {dx} on the {name} branch (found {n})",
+                "fewer than {} samples within {s0} ± {ds} on the {name} branch (found {n})",
                 rule.min_samples
             )));
         }
         let fit = ols((0..x.len()).filter(selected).map(|i| (x[i], y[i])))
-            .map_err(|r| r.context(&format!("{name} branch at x = {x0}")))?;
+            .map_err(|r| r.context(&format!("{name} branch at {s0}")))?;
         slopes[k] = fit.slope;
         counts[k] = n;
     }

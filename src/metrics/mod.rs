@@ -35,19 +35,21 @@ pub mod swd_profile;
 pub use filter::{Biquad, Butterworth, central_diff, moving_average_centered};
 pub use fmvss::{SwdResult, double_integral, fmvss_swd};
 pub use freq::{
-    Bandwidth, EtfeOptions, FreqResponse, Resonance, WelchOptions, WelchResponse, default_grid_hz,
-    etfe, etfe_with, welch_h1,
+    Bandwidth, EtfeOptions, FreqResponse, MIN_COHERENCE_MEASURED, Mask, Resonance, WelchOptions,
+    WelchResponse, default_grid_hz, etfe, etfe_with, welch_h1,
 };
 pub use harmonic::{Harmonic, first_harmonic, single_bin};
 pub use loops::{
     BranchRule, BranchSlopes, Crossings, SymmetricGradient, Window, branch_crossings,
-    branch_crossings_with, branch_gradient, branch_gradient_symmetric, branch_slopes, cycle_window,
+    branch_crossings_with, branch_gradient, branch_gradient_symmetric, branch_slopes,
+    branch_slopes_selected, cycle_window,
 };
 pub use ramp::{
     LinearFit, Passage, first_passage, local_gradient, ols, ols_slices, range_fit, range_gradient,
     value_at_time,
 };
 pub use refusal::{BlockResult, Refusal, sample_interval_s};
+pub use report::{Censored, MetricResult, MetricValue, TargetRange, decide_within};
 pub use smoothness::{
     Check, CheckFigure, ExtremaCount, Residual, Smoothness, SmoothnessSpec, Status, check_case,
     extrema_per_cycle, extrema_per_cycle_in, harmonic_residual, lowpass_residual,

@@ -10,7 +10,7 @@
 
 use serde::Serialize;
 
-use super::report::MetricResult;
+use super::report::{MetricResult, decide_within};
 
 /// One metric's realism range.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -124,7 +124,7 @@ pub struct RealismOutside {
 }
 
 /// How many of the counted metrics lie inside their realism ranges. Always
-/// `inside + outside.len() + refused.len() == counted`.
+/// `inside + outside.len() + undecided.len() + refused.len() == counted`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RealismReport {
     /// Counted metrics inside their range.
@@ -133,6 +133,9 @@ pub struct RealismReport {
     pub counted: usize,
     /// Counted metrics with a value outside their range, in catalogue order.
     pub outside: Vec<RealismOutside>,
+    /// Counted metrics with a censored value whose bound cannot place it (R10 "≥ 3 Hz" against
+    /// 1.5–4 Hz): neither in nor out, and never counted as inside.
+    pub undecided: Vec<String>,
     /// Counted metrics without a value (refused, or absent from the list): neither in nor out.
     pub refused: Vec<String>,
 }
@@ -143,6 +146,7 @@ pub fn realism_report(metrics: &[MetricResult]) -> RealismReport {
         inside: 0,
         counted: 0,
         outside: Vec::new(),
+        undecided: Vec::new(),
         refused: Vec::new(),
     };
     for entry in &REALISM_RANGES {
@@ -151,16 +155,20 @@ pub fn realism_report(metrics: &[MetricResult]) -> RealismReport {
         };
         report.counted += 1;
         let metric = metrics.iter().find(|m| m.id == entry.id);
-        match metric.and_then(|m| m.value.map(|v| (m, v))) {
-            Some((_, v)) if v >= min && v <= max => report.inside += 1,
-            Some((m, v)) => report.outside.push(RealismOutside {
+        let Some((m, v)) = metric.and_then(|m| m.value.map(|v| (m, v))) else {
+            report.refused.push(entry.id.to_string());
+            continue;
+        };
+        match decide_within(v, m.censored, min, max) {
+            Some(true) => report.inside += 1,
+            Some(false) => report.outside.push(RealismOutside {
                 id: entry.id.to_string(),
                 value: v,
                 unit: m.unit.clone(),
                 min,
                 max,
             }),
-            None => report.refused.push(entry.id.to_string()),
+            None => report.undecided.push(entry.id.to_string()),
         }
     }
     report
@@ -173,14 +181,33 @@ mod tests {
 
     fn metric(id: &str, unit: &str, value: Option<f64>) -> MetricResult {
         MetricResult {
-            id: id.into(),
-            name: String::new(),
             unit: unit.into(),
             value,
             refused: value.is_none().then(|| "its case did not run".to_string()),
-            target: None,
-            within: None,
+            ..MetricResult::without_value(id, "", None)
         }
+    }
+
+    #[test]
+    fn a_censored_value_is_inside_only_where_its_bound_decides() {
+        use crate::metrics::report::Censored;
+        let censored = |id: &str, v: f64| MetricResult {
+            censored: Some(Censored::Above),
+            ..metric(id, "Hz", Some(v))
+        };
+        // R10 "≥ 3 Hz" against 1.5–4 Hz: the true value may lie above 4 Hz.
+        let r = realism_report(&[censored("R10", 3.0)]);
+        assert_eq!(
+            (r.inside, r.undecided.clone()),
+            (0, vec!["R10".to_string()])
+        );
+        // "≥ 5 Hz" is already above the 4 Hz top: outside for certain.
+        let r = realism_report(&[censored("R10", 5.0)]);
+        assert_eq!(r.outside.len(), 1);
+        assert_eq!(
+            r.inside + r.outside.len() + r.undecided.len() + r.refused.len(),
+            r.counted
+        );
     }
 
     #[test]
@@ -244,6 +271,10 @@ mod tests {
         assert_eq!(r.refused.len(), 25);
         assert!(r.refused.contains(&"E4".to_string()));
         assert!(!r.refused.contains(&"E2".to_string()));
-        assert_eq!(r.inside + r.outside.len() + r.refused.len(), r.counted);
+        assert!(r.undecided.is_empty());
+        assert_eq!(
+            r.inside + r.outside.len() + r.undecided.len() + r.refused.len(),
+            r.counted
+        );
     }
 }

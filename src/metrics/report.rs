@@ -3,9 +3,71 @@
 //! because the realism check (also a metrics concern) reads them, and a lower layer must not
 //! import an upper one.
 
+use std::collections::BTreeMap;
+
 use serde::Serialize;
 
 use crate::setup::Target;
+
+/// Which side of a reported value the true one lies on when the analysis could not see it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Censored {
+    /// The true value is at or above the reported one, e.g. a bandwidth beyond the analysed
+    /// band: the report holds the band's top, "≥ 3 Hz".
+    Above,
+}
+
+/// What a catalogue function extracts for one metric: the value, whether it is only a bound,
+/// and extra named figures a report shows beside it (T9's left and right runs, say).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MetricValue {
+    pub value: f64,
+    pub censored: Option<Censored>,
+    /// `(name with unit, value)`, e.g. `("left_deg", 3.2)`; in report order.
+    pub details: Vec<(&'static str, f64)>,
+}
+
+impl MetricValue {
+    /// A value the true one may lie above (see [`Censored::Above`]).
+    pub fn censored_above(bound: f64) -> Self {
+        Self {
+            value: bound,
+            censored: Some(Censored::Above),
+            details: Vec::new(),
+        }
+    }
+
+    /// The same value with one more named figure.
+    #[must_use]
+    pub fn with_detail(mut self, name: &'static str, value: f64) -> Self {
+        self.details.push((name, value));
+        self
+    }
+}
+
+impl From<f64> for MetricValue {
+    fn from(value: f64) -> Self {
+        Self {
+            value,
+            censored: None,
+            details: Vec::new(),
+        }
+    }
+}
+
+/// Whether `value` lies in `[min, max]`, claimed only where the evidence decides it. A value
+/// censored above is a lower bound of the true one: it is within when it reaches `min` and
+/// nothing caps the range, outside when it already exceeds `max`, and undecided (`None`)
+/// otherwise, because the true value could lie on either side of a bound.
+pub fn decide_within(value: f64, censored: Option<Censored>, min: f64, max: f64) -> Option<bool> {
+    match censored {
+        None => Some(min <= value && value <= max),
+        Some(Censored::Above) if value > max => Some(false),
+        Some(Censored::Above) if value >= min && max == f64::INFINITY => Some(true),
+        Some(Censored::Above) => None,
+    }
+}
 
 /// A metric's outcome: a value, or a refusal with its reason (never a silent zero).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -16,9 +78,44 @@ pub struct MetricResult {
     pub name: String,
     pub unit: String,
     pub value: Option<f64>,
+    /// `"above"` when `value` is only a lower bound of the true value (R10 beyond the analysed
+    /// band); `null` for an ordinary value. `within` then claims only what the bound decides.
+    pub censored: Option<Censored>,
     pub refused: Option<String>,
     pub target: Option<TargetRange>,
     pub within: Option<bool>,
+    /// Extra named figures (unit in the name), e.g. T9's `left_deg`; absent from JSON when empty.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub details: BTreeMap<String, f64>,
+}
+
+impl MetricResult {
+    /// The mark a table prints before the value: "≥" for a value censored above, else "".
+    pub fn bound_mark(&self) -> &'static str {
+        match self.censored {
+            Some(Censored::Above) => "≥",
+            None => "",
+        }
+    }
+
+    /// A row without a value, e.g. for a metric not evaluated yet.
+    pub fn without_value(
+        id: impl Into<String>,
+        reason: impl Into<String>,
+        target: Option<TargetRange>,
+    ) -> Self {
+        Self {
+            id: id.into(),
+            name: String::new(),
+            unit: String::new(),
+            value: None,
+            censored: None,
+            refused: Some(reason.into()),
+            target,
+            within: None,
+            details: BTreeMap::new(),
+        }
+    }
 }
 
 /// A target range as reported. An open side is ±∞ here (so `min <= v && v <= max` is the

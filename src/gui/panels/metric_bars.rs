@@ -64,15 +64,11 @@ pub fn metric_bars_ui(
         targets
             .iter()
             .map(|(id, t)| ShownMetric {
-                result: MetricResult {
-                    id: id.clone(),
-                    name: String::new(),
-                    unit: String::new(),
-                    value: None,
-                    refused: Some("not evaluated yet".into()),
-                    target: Some(t.into()),
-                    within: None,
-                },
+                result: MetricResult::without_value(
+                    id.clone(),
+                    "not evaluated yet",
+                    Some(t.into()),
+                ),
                 stale: false,
             })
             .collect()
@@ -213,7 +209,15 @@ fn metric_row_ui(
             } else {
                 colour
             };
-            painter.circle_filled(egui::pos2(x_of(v), rect.center().y), 5.0, colour);
+            let centre = egui::pos2(x_of(v), rect.center().y);
+            if m.censored.is_some() {
+                // Censored above: the true value lies somewhere right of the marker.
+                painter.line_segment(
+                    [centre, egui::pos2(rect.right() - 1.0, centre.y)],
+                    egui::Stroke::new(2.0, colour),
+                );
+            }
+            painter.circle_filled(centre, 5.0, colour);
         }
     }
     let target_text = match target {
@@ -233,13 +237,20 @@ fn metric_row_ui(
 
     let value_text = match (m.value, &m.refused) {
         (Some(v), _) => {
-            let status = match m.within {
-                Some(true) => " (in range)",
-                Some(false) => " (out of range)",
-                None => "",
+            let status = match (m.within, m.censored) {
+                (Some(true), _) => " (in range)",
+                (Some(false), _) => " (out of range)",
+                // A bound the target cannot place: say so rather than leave it looking in range.
+                (None, Some(_)) => " (beyond the analysed band: range undecided)",
+                (None, None) => "",
             };
             let stale = if shown.stale { " (previous run)" } else { "" };
-            format!("{} {}{status}{stale}", format_value(v), m.unit)
+            format!(
+                "{}{} {}{status}{stale}",
+                m.bound_mark(),
+                format_value(v),
+                m.unit
+            )
         }
         (None, Some(reason)) => format!("– ({reason})"),
         (None, None) => "–".to_string(),

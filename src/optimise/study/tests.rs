@@ -19,7 +19,7 @@ use std::collections::BTreeMap;
 use std::sync::Mutex;
 
 use super::*;
-use crate::evaluation::{Timing, cost_j, report_metrics};
+use crate::evaluation::{MetricValue, Timing, cost_j, report_metrics};
 use crate::metrics::realism::realism_report;
 use crate::metrics::refusal::Refusal;
 use crate::setup::load::default_setup;
@@ -66,21 +66,21 @@ fn toy_evaluate(
             .as_ref()
             .is_none_or(|g| g.iter().any(|x| x == group))
     };
-    let mut values: BTreeMap<&'static str, Result<f64, Refusal>> = BTreeMap::new();
+    let mut values: crate::evaluation::ExtractedMap = BTreeMap::new();
     if ran("OC-100-ay3") {
-        values.insert("T1", Ok(1.0 + d));
-        values.insert("T2", Ok(1.0 + r));
-        values.insert("T3", Ok(10.0 - 4.0 * r));
+        values.insert("T1", Ok(MetricValue::from(1.0 + d)));
+        values.insert("T2", Ok(MetricValue::from(1.0 + r)));
+        values.insert("T3", Ok(MetricValue::from(10.0 - 4.0 * r)));
     }
     if ran("RS-100") {
-        values.insert("T9", Ok(1.0 + d));
-        values.insert("T10", Ok(0.5 + r));
+        values.insert("T9", Ok(MetricValue::from(1.0 + d)));
+        values.insert("T10", Ok(MetricValue::from(0.5 + r)));
     }
     if ran("FS-100-ay3") {
         values.insert("R8", Err(Refusal::new("toy: no coherence")));
     }
     if ran("SWD-L") && ran("SWD-R") {
-        values.insert("E4", Ok(3.0));
+        values.insert("E4", Ok(MetricValue::from(3.0)));
     }
     let metrics = report_metrics(&values, &setup.targets);
     Ok(Evaluation {
