@@ -295,6 +295,7 @@ mod tests {
     fn a_point_whose_evaluation_failed_is_named_not_counted_as_a_refusal() {
         use crate::evaluation::{EvalError, Evaluation, Progress, Timing, cost_j, report_metrics};
         use crate::metrics::realism::realism_report;
+        use crate::metrics::report::MetricValue;
         use std::collections::BTreeMap;
         // T1 = 1 + gain, except that the evaluation at gain 1.0 fails outright.
         let evaluator = |s: &Setup, _: &EvalOptions, _: &(dyn Fn(Progress) + Sync)| {
@@ -302,7 +303,7 @@ mod tests {
             if (gain - 1.0).abs() < 1e-9 {
                 return Err(EvalError::Plan("the model diverged".into()));
             }
-            let values = BTreeMap::from([("T1", Ok(1.0 + gain))]);
+            let values = BTreeMap::from([("T1", Ok(MetricValue::from(1.0 + gain)))]);
             let metrics = report_metrics(&values, &s.targets);
             Ok(Evaluation {
                 preset: "toy".into(),
