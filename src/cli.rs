@@ -417,6 +417,12 @@ fn realism_line(r: &RealismReport) -> String {
             .collect();
         notes.push(format!("outside: {}", list.join(", ")));
     }
+    if !r.undecided.is_empty() {
+        notes.push(format!(
+            "undecided (censored beyond the analysed band): {}",
+            r.undecided.join(", ")
+        ));
+    }
     if !r.refused.is_empty() {
         notes.push(format!("refused: {}", r.refused.join(", ")));
     }
@@ -442,7 +448,11 @@ fn print_table(metrics: &[MetricResult]) -> CliResult {
         "within"
     );
     for m in metrics {
-        let value = m.value.map_or_else(|| "refused".to_string(), fmt_value);
+        // "≥ 3.000" for a value censored at the analysed band's edge (R10).
+        let value = m.value.map_or_else(
+            || "refused".to_string(),
+            |v| format!("{}{}", m.bound_mark(), fmt_value(v)),
+        );
         let target = m
             .target
             .map_or_else(String::new, |t| fmt_target(t.min, t.max));
@@ -1017,4 +1027,25 @@ fn optimise_cmd(preset: Option<&Path>, study: Option<&Path>, out: &Path, json: b
         history_path.display()
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_realism_line_names_an_undecided_censored_metric() {
+        let report = RealismReport {
+            inside: 28,
+            counted: 30,
+            outside: Vec::new(),
+            undecided: vec!["R10".to_string()],
+            refused: vec!["E4".to_string()],
+        };
+        let line = realism_line(&report);
+        assert!(
+            line.contains("undecided (censored beyond the analysed band): R10; refused: E4"),
+            "{line}"
+        );
+    }
 }
