@@ -7,7 +7,8 @@ use super::limits::{self, MAX_SWD_RUNS};
 use super::load::{Problem, SetupError};
 use super::params::*;
 use super::plan::{AmplitudeSpec, CaseGroup, Direction, TestPlan};
-use super::tyre::{MfCoefficients, TyreSource};
+use super::tyre::{MfCoefficients, TyreSource, tir_name};
+use crate::model::tyre::{MfTyre, TyreError};
 
 /// Checks a setup; on failure the error holds every problem (file label "setup").
 pub fn validate(setup: &Setup) -> Result<(), SetupError> {
@@ -313,6 +314,7 @@ fn check_tyre(c: &mut Checker, prefix: &str, source: &TyreSource) {
 }
 
 fn check_mf(c: &mut Checker, p: &str, mf: &MfCoefficients) {
+    let before = c.problems.len();
     for key in MfCoefficients::KEYS {
         if let Some(v) = mf.get(key) {
             c.finite(&at(p, key), v);
@@ -335,6 +337,25 @@ fn check_mf(c: &mut Checker, p: &str, mf: &MfCoefficients) {
         if let Some(v) = mf.get(key) {
             c.non_negative(&at(p, key), v);
         }
+    }
+    // The tyre model's own conditions (the signs and factors its formulas divide by, the
+    // relaxation inputs of the version), so that a preset that validates also builds a model:
+    // a PKY1 > 0 used to pass here and fail only when a run started. Only when the checks above
+    // found nothing, so that one field is not reported twice.
+    if c.problems.len() == before
+        && let Err(TyreError::Invalid {
+            key, value, why, ..
+        }) = MfTyre::new(mf)
+    {
+        let field = MfCoefficients::KEYS
+            .iter()
+            .find(|k| tir_name(k) == key)
+            .map_or(key, |k| *k);
+        c.push(
+            &at(p, field),
+            format!("a value the tyre model accepts ({why})"),
+            value.to_string(),
+        );
     }
 }
 
