@@ -268,6 +268,11 @@ pub fn save_setup_atomic(setup: &Setup, path: &Path) -> Result<(), SetupError> {
     save_with_hook(setup, path, |_| Ok(()))
 }
 
+/// Numbers the temporary files of [`save_setup_atomic`] within a process.
+static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
+/// Temporary names a save tries before it gives up (each taken one is a killed earlier save).
+const MAX_TEMP_ATTEMPTS: usize = 1000;
+
 /// [`save_setup_atomic`] with a hook between the synced temporary file and the rename, so a
 /// test can make that step fail.
 fn save_with_hook(
@@ -303,20 +308,43 @@ fn save_with_hook(
         _ => PathBuf::from("."),
     };
     // Unique per process and call, so concurrent saves never share a temporary file.
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}-{}",
-        file_name.to_string_lossy(),
-        std::process::id(),
-        COUNTER.fetch_add(1, Ordering::Relaxed)
-    ));
-
-    let result = (|| {
-        let mut file = fs::OpenOptions::new()
+    let temp_name = |n: u64| {
+        dir.join(format!(
+            ".{}.tmp-{}-{n}",
+            file_name.to_string_lossy(),
+            std::process::id()
+        ))
+    };
+    let mut tmp = temp_name(TEMP_COUNTER.fetch_add(1, Ordering::Relaxed));
+    let mut created = None;
+    // A process killed while saving leaves its temporary file behind, and a later process may
+    // get the same id (a container's entry process always does): that name is taken, so the
+    // save moves on to the next free one instead of failing every time until someone deletes
+    // a hidden file.
+    for _ in 0..MAX_TEMP_ATTEMPTS {
+        match fs::OpenOptions::new()
             .write(true)
             .create_new(true)
             .open(&tmp)
-            .map_err(|e| io_error("create the temporary file", e))?;
+        {
+            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => {
+                tmp = temp_name(TEMP_COUNTER.fetch_add(1, Ordering::Relaxed));
+            }
+            other => {
+                created = Some(other);
+                break;
+            }
+        }
+    }
+    let created = created.unwrap_or_else(|| {
+        Err(io::Error::new(
+            io::ErrorKind::AlreadyExists,
+            format!("{MAX_TEMP_ATTEMPTS} temporary file names are all taken"),
+        ))
+    });
+
+    let result = (|| {
+        let mut file = created.map_err(|e| io_error("create the temporary file", e))?;
         // Keep the old file's permissions (best effort: there may be no old file).
         if let Ok(meta) = fs::metadata(path) {
             let _ = file.set_permissions(meta.permissions());
@@ -373,6 +401,35 @@ mod tests {
         assert!(err.to_string().contains("simulated crash"), "{err}");
         assert_eq!(fs::read_to_string(&target).unwrap(), "old contents");
         assert!(!seen_tmp.unwrap().exists(), "the temporary file is removed");
+        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_temporary_file_left_by_a_killed_save_with_the_same_process_id_does_not_block_saving() {
+        // A save killed after creating its temporary file leaves `.p.json.tmp-PID-N`; a later
+        // process with the same id (PID 1 in a container) used to fail every save on it with
+        // "File exists".
+        let dir = std::env::temp_dir().join(format!("epas-setup-stale-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        let target = dir.join("p.json");
+        let next = TEMP_COUNTER.load(Ordering::Relaxed);
+        let stale: Vec<PathBuf> = (next..next + 8)
+            .map(|n| dir.join(format!(".p.json.tmp-{}-{n}", std::process::id())))
+            .collect();
+        for s in &stale {
+            fs::write(s, "{\"half\": ").unwrap();
+        }
+        let setup = default_setup().unwrap();
+        save_setup_atomic(&setup, &target).expect("the save takes the next free name");
+        let saved = fs::read_to_string(&target).unwrap();
+        assert_eq!(parse_setup(&saved, "p.json").unwrap(), setup);
+        for s in &stale {
+            assert_eq!(
+                fs::read_to_string(s).unwrap(),
+                "{\"half\": ",
+                "not ours to touch"
+            );
+        }
         fs::remove_dir_all(&dir).unwrap();
     }
 
