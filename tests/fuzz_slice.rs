@@ -94,12 +94,13 @@ fn mutated_csvs_are_refused_or_measured_without_non_finite_metrics() {
         "{:?}",
         stats.classes
     );
+    // Every extraction `measure` runs gets data it accepts, not only refusals.
     for m in ["weave", "ramp", "sweep", "swd"] {
-        assert!(
-            count(&stats, m) > 0,
-            "no {m} extraction: {:?}",
-            stats.classes
-        );
+        let with_values = stats
+            .classes
+            .keys()
+            .any(|c| c.starts_with(&format!("{m}: ")) && !c.starts_with(&format!("{m}: 0/")));
+        assert!(with_values, "no {m} values: {:?}", stats.classes);
     }
 }
 

@@ -971,8 +971,64 @@ enum Shape {
     Constant,
 }
 
+/// Column names and rows of a run.
+type Table = (Vec<String>, Vec<Vec<f64>>);
+
+/// Real runs of the default car (simulated once per process): an on-centre
+/// weave like OC-100-ay3 (100 Hz) and a sine with dwell (200 Hz), so that the weave and SWD extractions get data
+/// they accept and the mutations start from there, not only from the synthetic shapes.
+fn simulated_bases() -> &'static [Table] {
+    use epas_tuner::manoeuvre::inputs::SineWithDwell;
+    use epas_tuner::setup::load::default_setup;
+    static BASES: std::sync::OnceLock<Vec<Table>> = std::sync::OnceLock::new();
+    BASES.get_or_init(|| {
+        let setup = default_setup().expect("the default preset loads");
+        let model = Model::new(&setup, None).expect("the default car builds");
+        let mut inputs: Vec<Box<dyn SteerInput>> = vec![
+            Box::new(Weave {
+                amplitude_deg: 15.0,
+                freq_hz: 0.2,
+                cycles: 6,
+                fade_in_cycles: 1,
+                settle_s: 3.0,
+            }),
+            Box::new(SineWithDwell {
+                amplitude_deg: 40.0,
+                sign: 1.0,
+                freq_hz: SWD_FREQ_HZ,
+                dwell_s: 0.5,
+                // The FMVSS zeroing range needs 1 s before the steer starts.
+                settle_s: 1.5,
+                after_s: 3.0,
+            }),
+        ];
+        inputs
+            .iter_mut()
+            // The SWD block needs at least 200 Hz.
+            .zip([(100.0, 0.01), (80.0, 0.005)])
+            .filter_map(|(input, (speed, interval))| {
+                let mut spec = RunSpec::at_speed(speed);
+                spec.record_interval_s = Some(interval);
+                let trace = simulate(&model, &spec, input.as_mut()).ok()?;
+                let names = trace.channels().iter().map(|c| c.name.clone()).collect();
+                let rows = (0..trace.len())
+                    .map(|i| trace.channels().iter().map(|c| c.data[i]).collect())
+                    .collect();
+                Some((names, rows))
+            })
+            .collect()
+    })
+}
+
 /// A measured-looking run of one manoeuvre, then mutated as text.
 pub fn mutated_csv(rng: &mut Rng) -> String {
+    mutated_csv_hinted(rng).0
+}
+
+/// [`mutated_csv`] and, for a real simulated run, the manoeuvre it is (0 weave, 3 SWD), so
+/// that the extraction is mostly the one that fits.
+fn mutated_csv_hinted(rng: &mut Rng) -> (String, Option<usize>) {
+    let mut hint = None;
     let shape = *rng.pick(&[
         Shape::Weave,
         Shape::Ramp,
@@ -992,7 +1048,19 @@ pub fn mutated_csv(rng: &mut Rng) -> String {
         names.push(ch::RIM_TORQUE_NM.to_owned());
     }
     let mut data: Vec<Vec<f64>> = Vec::with_capacity(rows);
-    for i in 0..rows {
+    let real = simulated_bases();
+    let synthetic_rows = if !real.is_empty() && rng.chance(0.5) {
+        let which = rng.below(real.len());
+        let (n, d) = &real[which];
+        hint = Some(if which == 0 { 0 } else { 3 });
+        names = n.clone();
+        let keep = *rng.pick(&[d.len(), d.len(), d.len() / 2, 500, 10]);
+        data.extend(d.iter().take(keep).cloned());
+        0
+    } else {
+        rows
+    };
+    for i in 0..synthetic_rows {
         let t = t0 + i as f64 * dt;
         let tau = i as f64 * dt;
         let (swa, rate) = match shape {
@@ -1046,7 +1114,11 @@ pub fn mutated_csv(rng: &mut Rng) -> String {
         data.push(row);
     }
     // Structural mutations on the numbers.
-    let n = rng.below(3);
+    let n = if hint.is_some() && rng.chance(0.6) {
+        0
+    } else {
+        rng.below(3)
+    };
     for _ in 0..n {
         if data.is_empty() {
             break;
@@ -1120,18 +1192,28 @@ pub fn mutated_csv(rng: &mut Rng) -> String {
     if rng.chance(0.02) {
         text.clear();
     }
-    text
+    (text, hint)
 }
 
 /// Parses a CSV as `measure` does and runs the metric extraction `measure` runs on it.
-fn run_csv(text: &str, rng: &mut Rng, stats: &mut Stats, cfg: &Config, index: u64) {
+fn run_csv(
+    text: &str,
+    hint: Option<usize>,
+    rng: &mut Rng,
+    stats: &mut Stats,
+    cfg: &Config,
+    index: u64,
+) {
     const LABEL: &str = "fuzz.csv";
     // One in 16 goes through the file reader itself; the rest through the same parser in
     // memory, which keeps the run fast.
     let via_file = index.is_multiple_of(16);
-    let manoeuvre = rng.below(4);
+    let manoeuvre = match hint {
+        Some(m) if rng.chance(0.8) => m,
+        _ => rng.below(4),
+    };
     let any_freq = rng.range(0.01, 20.0);
-    let freq_hz = *rng.pick(&[0.2, 0.5, 1.0, 0.01, 20.0, any_freq]);
+    let freq_hz = *rng.pick(&[0.2, 0.2, 0.2, 0.5, 1.0, 0.01, 20.0, any_freq]);
     let sweep_end_hz = *rng.pick(&[4.0, 0.01, 20.0]);
     let speed_kph = *rng.pick(&[None, Some(100.0), Some(80.0), Some(250.0), Some(1e-9)]);
     let deadband = *rng.pick(&[1.0, 0.5, 1e-9, 20.0]);
@@ -1865,8 +1947,8 @@ pub fn run_target(target: Target, cfg: &Config, inputs: u64, replay: Option<u64>
                 run_tir(&text, &mut stats, cfg, index);
             }
             Target::Csv => {
-                let text = mutated_csv(&mut rng);
-                run_csv(&text, &mut rng, &mut stats, cfg, index);
+                let (text, hint) = mutated_csv_hinted(&mut rng);
+                run_csv(&text, hint, &mut rng, &mut stats, cfg, index);
             }
             Target::Sim => run_sim(&base, &mut rng, &mut stats, cfg, index),
             Target::Cli => {
