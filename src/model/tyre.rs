@@ -136,94 +136,36 @@ pub struct MfTyre {
 impl MfTyre {
     /// Validates the coefficients and precomputes the load-independent products.
     pub fn new(c: &MfCoefficients) -> Result<Self, TyreError> {
-        for &key in MfCoefficients::KEYS {
-            if let Some(value) = c.get(key)
-                && !value.is_finite()
-            {
-                return Err(TyreError::NotFinite {
+        // The checks live with the coefficients (setup layer), so preset validation refuses
+        // what this model would refuse without importing the model.
+        if let Some(p) = c.model_problem() {
+            return Err(if p.not_finite {
+                TyreError::NotFinite {
                     tyre: c.source.clone(),
-                    key,
-                    value,
-                });
-            }
-        }
-        let check = |key: &'static str, value: f64, ok: bool, why: &'static str| {
-            if ok {
-                Ok(())
+                    key: p.key,
+                    value: p.value,
+                }
             } else {
-                Err(TyreError::Invalid {
+                TyreError::Invalid {
                     tyre: c.source.clone(),
-                    key,
-                    value,
-                    why,
-                })
-            }
-        };
-        check("FNOMIN", c.fnomin, c.fnomin > 0.0, "must be > 0")?;
-        check(
-            "UNLOADED_RADIUS",
-            c.unloaded_radius,
-            c.unloaded_radius > 0.0,
-            "must be > 0",
-        )?;
-        check("LFZO", c.lfzo, c.lfzo > 0.0, "must be > 0")?;
-        check("PCY1", c.pcy1, c.pcy1 > 0.0, "shape factor Cy must be > 0")?;
-        check("LCY", c.lcy, c.lcy > 0.0, "must be > 0")?;
-        check("PDY1", c.pdy1, c.pdy1 > 0.0, "friction μy must be > 0")?;
-        // Bt and Br divide by LMUY.
-        check("LMUY", c.lmuy, c.lmuy > 0.0, "must be > 0")?;
-        check(
-            "PKY1",
-            c.pky1,
-            c.pky1 < 0.0,
-            "must be < 0 (ISO-W: the force opposes the slip); is this an SAE-sign file?",
-        )?;
-        check("PKY2", c.pky2, c.pky2 > 0.0, "must be > 0")?;
-        check(
-            "QCZ1",
-            c.qcz1,
-            c.qcz1 > 0.0,
-            "trail shape factor Ct must be > 0",
-        )?;
-        if c.version == MfVersion::Mf61 {
-            check("PKY4", c.pky4, c.pky4 > 0.0, "must be > 0")?;
+                    key: p.key,
+                    value: p.value,
+                    why: p.why,
+                }
+            });
         }
-
         let fz0 = c.fnomin * c.lfzo;
         let r0 = c.unloaded_radius;
         let relaxation = match c.version {
-            MfVersion::Pac2002 => {
-                check(
-                    "PTY1",
-                    c.pty1,
-                    c.pty1 > 0.0,
-                    "PAC2002 relaxation needs PTY1 > 0",
-                )?;
-                check(
-                    "PTY2",
-                    c.pty2,
-                    c.pty2 > 0.0,
-                    "PAC2002 relaxation needs PTY2 > 0",
-                )?;
-                check("LSGAL", c.lsgal, c.lsgal > 0.0, "must be > 0")?;
-                Relaxation::Pac2002 {
-                    scale_m: c.pty1 * r0 * c.lfzo * c.lsgal,
-                    inv_den: 1.0 / (c.pty2 * fz0),
-                }
-            }
-            MfVersion::Mf61 => {
-                check(
-                    "LATERAL_STIFFNESS",
-                    c.lateral_stiffness,
-                    c.lateral_stiffness > 0.0,
-                    "MF 6.x relaxation needs LATERAL_STIFFNESS > 0",
-                )?;
-                Relaxation::Mf6 {
-                    cfy_n_per_m: c.lateral_stiffness,
-                    pcfy1: c.pcfy1,
-                    pcfy2: c.pcfy2,
-                }
-            }
+            MfVersion::Pac2002 => Relaxation::Pac2002 {
+                scale_m: c.pty1 * r0 * c.lfzo * c.lsgal,
+                inv_den: 1.0 / (c.pty2 * fz0),
+            },
+            MfVersion::Mf61 => Relaxation::Mf6 {
+                cfy_n_per_m: c.lateral_stiffness,
+                pcfy1: c.pcfy1,
+                pcfy2: c.pcfy2,
+            },
         };
         let kya_exp = match c.version {
             MfVersion::Pac2002 => 2.0,

@@ -204,3 +204,98 @@ impl MfCoefficients {
         }
     }
 }
+
+/// A coefficient the Magic Formula tyre model cannot use (see [`MfCoefficients::model_problem`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CoefficientProblem {
+    /// The `.tir` name of the coefficient, e.g. `PKY1`.
+    pub key: &'static str,
+    pub value: f64,
+    pub why: &'static str,
+    /// The value is NaN or infinite (rather than out of its range).
+    pub not_finite: bool,
+}
+
+impl MfCoefficients {
+    /// The first coefficient the tyre model would refuse, if any: non-finite values, then the
+    /// signs and ranges its formulas need (ISO-W signs, positive shape factors and loads, the
+    /// relaxation inputs of the version).
+    pub fn model_problem(&self) -> Option<CoefficientProblem> {
+        let c = self;
+        for &key in MfCoefficients::KEYS {
+            if let Some(value) = c.get(key)
+                && !value.is_finite()
+            {
+                return Some(CoefficientProblem {
+                    key,
+                    value,
+                    why: "must be finite",
+                    not_finite: true,
+                });
+            }
+        }
+        let mut checks: Vec<(&'static str, f64, bool, &'static str)> = vec![
+            ("FNOMIN", c.fnomin, c.fnomin > 0.0, "must be > 0"),
+            (
+                "UNLOADED_RADIUS",
+                c.unloaded_radius,
+                c.unloaded_radius > 0.0,
+                "must be > 0",
+            ),
+            ("LFZO", c.lfzo, c.lfzo > 0.0, "must be > 0"),
+            ("PCY1", c.pcy1, c.pcy1 > 0.0, "shape factor Cy must be > 0"),
+            ("LCY", c.lcy, c.lcy > 0.0, "must be > 0"),
+            ("PDY1", c.pdy1, c.pdy1 > 0.0, "friction μy must be > 0"),
+            // Bt and Br divide by LMUY.
+            ("LMUY", c.lmuy, c.lmuy > 0.0, "must be > 0"),
+            (
+                "PKY1",
+                c.pky1,
+                c.pky1 < 0.0,
+                "must be < 0 (ISO-W: the force opposes the slip); is this an SAE-sign file?",
+            ),
+            ("PKY2", c.pky2, c.pky2 > 0.0, "must be > 0"),
+            (
+                "QCZ1",
+                c.qcz1,
+                c.qcz1 > 0.0,
+                "trail shape factor Ct must be > 0",
+            ),
+        ];
+        match c.version {
+            MfVersion::Mf61 => {
+                checks.push(("PKY4", c.pky4, c.pky4 > 0.0, "must be > 0"));
+                checks.push((
+                    "LATERAL_STIFFNESS",
+                    c.lateral_stiffness,
+                    c.lateral_stiffness > 0.0,
+                    "MF 6.x relaxation needs LATERAL_STIFFNESS > 0",
+                ));
+            }
+            MfVersion::Pac2002 => {
+                checks.push((
+                    "PTY1",
+                    c.pty1,
+                    c.pty1 > 0.0,
+                    "PAC2002 relaxation needs PTY1 > 0",
+                ));
+                checks.push((
+                    "PTY2",
+                    c.pty2,
+                    c.pty2 > 0.0,
+                    "PAC2002 relaxation needs PTY2 > 0",
+                ));
+                checks.push(("LSGAL", c.lsgal, c.lsgal > 0.0, "must be > 0"));
+            }
+        }
+        checks
+            .into_iter()
+            .find(|(_, _, ok, _)| !ok)
+            .map(|(key, value, _, why)| CoefficientProblem {
+                key,
+                value,
+                why,
+                not_finite: false,
+            })
+    }
+}

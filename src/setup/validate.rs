@@ -8,7 +8,6 @@ use super::load::{Problem, SetupError};
 use super::params::*;
 use super::plan::{AmplitudeSpec, CaseGroup, Direction, TestPlan};
 use super::tyre::{MfCoefficients, TyreSource, tir_name};
-use crate::model::tyre::{MfTyre, TyreError};
 
 /// Checks a setup; on failure the error holds every problem (file label "setup").
 pub fn validate(setup: &Setup) -> Result<(), SetupError> {
@@ -343,9 +342,12 @@ fn check_mf(c: &mut Checker, p: &str, mf: &MfCoefficients) {
     // a PKY1 > 0 used to pass here and fail only when a run started. Only when the checks above
     // found nothing, so that one field is not reported twice.
     if c.problems.len() == before
-        && let Err(TyreError::Invalid {
-            key, value, why, ..
-        }) = MfTyre::new(mf)
+        && let Some(super::tyre::CoefficientProblem {
+            key,
+            value,
+            why,
+            not_finite: false,
+        }) = mf.model_problem()
     {
         let field = MfCoefficients::KEYS
             .iter()
