@@ -984,3 +984,17 @@ fn a_parameter_that_does_not_exist_or_that_the_model_ignores_is_bad_input() {
     );
     assert!(!tuned.exists(), "nothing written for bad input");
 }
+
+#[test]
+fn a_plant_step_too_small_to_finish_is_refused() {
+    let dir = TempDir::new("tiny-step");
+    let mut preset = default_preset();
+    preset["options"]["step_s"] = Value::from(1e-9);
+    let path = write_preset(&dir, "p.json", &preset);
+    let out = epas(&["cases", "--preset", path.to_str().unwrap()]);
+    assert_bad_input(
+        &out,
+        "step_s = 1e-9",
+        &["options.step_s", "0.00001 ≤ value ≤ 0.001 s", "p.json"],
+    );
+}

@@ -18,6 +18,8 @@ pub const MIN_FREQ_HZ: f64 = 0.01;
 pub const MAX_FREQ_HZ: f64 = 20.0;
 /// Simulated length of one run [s], and of any duration field in a preset.
 pub const MAX_RUN_S: f64 = 600.0;
+/// Smallest plant step [s]: 100 steps per 1 ms ECU tick.
+pub const MIN_STEP_S: f64 = 1e-5;
 /// Counts (cycles, steps, points) [-].
 pub const MAX_COUNT: usize = 1_000_000;
 /// Lateral acceleration targets and stops [g]: no road tyre reaches more.

@@ -658,7 +658,16 @@ fn check_bst_table(c: &mut Checker, cp: &str, curve: &BstCurve) {
 
 fn check_options(c: &mut Checker, o: &ModelOptions) {
     let p = "options";
-    let step_ok = c.positive(&at(p, "step_s"), o.step_s);
+    // At most 100 plant steps per 1 ms ECU tick: a 1e-9 s step would be a million per tick and
+    // a run of days.
+    let step_ok = c.range(
+        &at(p, "step_s"),
+        o.step_s,
+        limits::MIN_STEP_S,
+        false,
+        0.001,
+        "s",
+    );
     if step_ok {
         // The ECU runs at 1 kHz on the plant's clock.
         let ratio = 0.001 / o.step_s;
