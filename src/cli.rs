@@ -649,13 +649,12 @@ fn simulate_cmd(
 /// `lo ≤ v ≤ hi` (or `lo < v` when `lo_open`), else bad input naming the option, the value,
 /// the allowed range and its unit.
 fn check_range(name: &str, v: f64, lo: f64, lo_open: bool, hi: f64, unit: &str) -> CliResult {
-    let above_lo = if lo_open { v > lo } else { v >= lo };
-    if v.is_finite() && above_lo && v <= hi {
+    if limits::in_range(v, lo, lo_open, hi) {
         return Ok(());
     }
-    let op = if lo_open { "<" } else { "≤" };
     Err(bad(anyhow!(
-        "{name} = {v}: expected {lo} {op} value ≤ {hi} {unit}"
+        "{name} = {v}: expected {}",
+        limits::range_text(lo, lo_open, hi, unit)
     )))
 }
 

@@ -31,7 +31,19 @@ pub const MAX_SWD_RUNS: usize = 200;
 /// Memory one recorded trace may take [bytes]: checked before it is allocated.
 pub const MAX_TRACE_BYTES: u64 = 2 << 30;
 
+/// `lo ≤ v ≤ hi` (or `lo < v ≤ hi` when `lo_open`) for a finite `v`.
+pub fn in_range(v: f64, lo: f64, lo_open: bool, hi: f64) -> bool {
+    let above_lo = if lo_open { v > lo } else { v >= lo };
+    v.is_finite() && above_lo && v <= hi
+}
+
+/// How a range reads in an error message: `0 < value ≤ 250 km/h`.
+pub fn range_text(lo: f64, lo_open: bool, hi: f64, unit: &str) -> String {
+    let op = if lo_open { "<" } else { "≤" };
+    format!("{lo} {op} value ≤ {hi} {unit}")
+}
+
 /// `lo ≤ v ≤ hi` for a finite `v` (a NaN is never within).
 pub fn within(v: f64, lo: f64, hi: f64) -> bool {
-    v.is_finite() && (lo..=hi).contains(&v)
+    in_range(v, lo, false, hi)
 }

@@ -124,12 +124,10 @@ impl Checker {
 
     /// `lo ≤ v ≤ hi` (or `lo < v` when `lo_open`) for a finite `v`, with the unit in the message.
     fn range(&mut self, path: &str, v: f64, lo: f64, lo_open: bool, hi: f64, unit: &str) -> bool {
-        let above_lo = if lo_open { v > lo } else { v >= lo };
-        let op = if lo_open { "<" } else { "≤" };
         self.require(
-            v.is_finite() && above_lo && v <= hi,
+            limits::in_range(v, lo, lo_open, hi),
             path,
-            format!("{lo} {op} value ≤ {hi} {unit}"),
+            limits::range_text(lo, lo_open, hi, unit),
             v,
         )
     }
