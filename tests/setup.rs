@@ -143,12 +143,12 @@ fn negative_mass_is_rejected_with_its_path() {
     let err = parse_value(&v).unwrap_err();
     let p = first_problem(&err);
     assert_eq!(p.path, "vehicle.mass_kg");
-    assert_eq!(p.expected, "a finite number > 0");
+    assert_eq!(p.expected, "0 < value ≤ 10000 kg");
     assert_eq!(p.found, "-5");
     assert_message(
         &err,
         "vehicle.mass_kg",
-        &["expected a finite number > 0", "found -5"],
+        &["expected 0 < value ≤ 10000 kg", "found -5"],
     );
 }
 
@@ -410,7 +410,7 @@ fn other_physics_checks() {
             &["steering", "torsion_bar_stiffness_nm_per_deg"],
             0.0.into(),
             "steering.torsion_bar_stiffness_nm_per_deg",
-            "> 0",
+            "0 < value ≤ 100 N·m/deg",
         ),
         (
             &["steering", "friction", "static_n"],

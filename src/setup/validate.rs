@@ -110,16 +110,34 @@ impl Checker {
         ok
     }
 
+    /// A finite number, within ± its [`limits::param_max`] where the field has one.
     fn finite(&mut self, path: &str, v: f64) -> bool {
+        match limits::param_max(path) {
+            Some((hi, unit)) => self.range(path, v, -hi, false, hi, unit),
+            None => self.finite_unbounded(path, v),
+        }
+    }
+
+    /// A finite number with no upper bound (the numbers of a BST form not in use, which only
+    /// need to load).
+    fn finite_unbounded(&mut self, path: &str, v: f64) -> bool {
         self.require(v.is_finite(), path, "a finite number", v)
     }
 
+    /// A number > 0, at most its [`limits::param_max`] where the field has one.
     fn positive(&mut self, path: &str, v: f64) -> bool {
-        self.require(v.is_finite() && v > 0.0, path, "a finite number > 0", v)
+        match limits::param_max(path) {
+            Some((hi, unit)) => self.range(path, v, 0.0, true, hi, unit),
+            None => self.require(v.is_finite() && v > 0.0, path, "a finite number > 0", v),
+        }
     }
 
+    /// A number ≥ 0, at most its [`limits::param_max`] where the field has one.
     fn non_negative(&mut self, path: &str, v: f64) -> bool {
-        self.require(v.is_finite() && v >= 0.0, path, "a finite number >= 0", v)
+        match limits::param_max(path) {
+            Some((hi, unit)) => self.range(path, v, 0.0, false, hi, unit),
+            None => self.require(v.is_finite() && v >= 0.0, path, "a finite number >= 0", v),
+        }
     }
 
     /// `lo ≤ v ≤ hi` (or `lo < v` when `lo_open`) for a finite `v`, with the unit in the message.
@@ -314,7 +332,8 @@ fn check_mf(c: &mut Checker, p: &str, mf: &MfCoefficients) {
     let before = c.problems.len();
     for key in MfCoefficients::KEYS {
         if let Some(v) = mf.get(key) {
-            c.finite(&at(p, key), v);
+            // Bounded fields get their range from the checks below, once.
+            c.finite_unbounded(&at(p, key), v);
         }
     }
     c.positive(&at(p, "fnomin_n"), mf.fnomin);
@@ -567,8 +586,8 @@ fn check_bst(c: &mut Checker, bst: &BstParams) {
                 finite_all(c, &at(&cp, "assist_nm"), &curve.assist_nm);
             }
             BstForm::Table => {
-                c.finite(&at(&cp, "a"), curve.a);
-                c.finite(&at(&cp, "b"), curve.b);
+                c.finite_unbounded(&at(&cp, "a"), curve.a);
+                c.finite_unbounded(&at(&cp, "b"), curve.b);
                 check_bst_table(c, &cp, curve);
             }
             BstForm::Boost => {
@@ -587,9 +606,11 @@ fn check_bst(c: &mut Checker, bst: &BstParams) {
     }
 }
 
+/// The tables of a power-law or boost preset: not in use, so finite is enough (a power law
+/// sampled at 8 N·m may ask for more assist than any table would).
 fn finite_all(c: &mut Checker, path: &str, xs: &[f64]) {
     for (i, &x) in xs.iter().enumerate() {
-        c.finite(&format!("{path}[{i}]"), x);
+        c.finite_unbounded(&format!("{path}[{i}]"), x);
     }
 }
 
@@ -967,6 +988,125 @@ mod tests {
                 .map(|p| (p.path.clone(), p.expected.clone()))
                 .collect(),
         }
+    }
+
+    /// Every numeric leaf of `tree` under `prefix` with its path (`a.b[2].c`).
+    fn numeric_leaves(prefix: &str, tree: &serde_json::Value, out: &mut Vec<(String, f64)>) {
+        match tree {
+            serde_json::Value::Object(map) => {
+                for (k, v) in map {
+                    numeric_leaves(&format!("{prefix}.{k}"), v, out);
+                }
+            }
+            serde_json::Value::Array(xs) => {
+                for (i, v) in xs.iter().enumerate() {
+                    numeric_leaves(&format!("{prefix}[{i}]"), v, out);
+                }
+            }
+            serde_json::Value::Number(n) => out.push((prefix.to_owned(), n.as_f64().unwrap())),
+            _ => {}
+        }
+    }
+
+    /// The node at a leaf path of [`numeric_leaves`].
+    fn node_at<'a>(tree: &'a mut serde_json::Value, path: &str) -> &'a mut serde_json::Value {
+        let mut node = tree;
+        for part in path.split('.') {
+            let (key, indices) = part.split_once('[').map_or((part, ""), |(k, r)| (k, r));
+            node = &mut node[key];
+            for index in indices.split('[').filter(|s| !s.is_empty()) {
+                node = &mut node[index.trim_end_matches(']').parse::<usize>().unwrap()];
+            }
+        }
+        node
+    }
+
+    fn default_tree() -> serde_json::Value {
+        serde_json::from_str(DEFAULT_PRESET_JSON).expect("the default preset is JSON")
+    }
+
+    /// Fields whose upper bound is part of their own check rather than the table.
+    const OWN_RANGE: &[&str] = &["steering.assist_efficiency", "ecu.bst.curves[].b"];
+
+    #[test]
+    fn every_vehicle_steering_and_ecu_number_has_an_upper_bound() {
+        let tree = default_tree();
+        let mut leaves = Vec::new();
+        for section in ["vehicle", "steering", "ecu"] {
+            numeric_leaves(section, &tree[section], &mut leaves);
+        }
+        assert!(leaves.len() > 80, "{} leaves", leaves.len());
+        let unbounded: Vec<&str> = leaves
+            .iter()
+            .map(|(p, _)| p.as_str())
+            .filter(|p| limits::param_max(p).is_none())
+            .filter(|p| {
+                !OWN_RANGE
+                    .iter()
+                    .any(|own| limits::param_max(own).is_none() && same_field(p, own))
+            })
+            .collect();
+        assert!(unbounded.is_empty(), "no upper bound for {unbounded:?}");
+        // And the default car is within every bound it documents.
+        for (p, v) in &leaves {
+            if let Some((hi, _)) = limits::param_max(p) {
+                assert!(v.abs() <= hi, "{p} = {v} above its bound {hi}");
+            }
+        }
+    }
+
+    /// `ecu.bst.curves[3].b` is the field `ecu.bst.curves[].b`.
+    fn same_field(path: &str, pattern: &str) -> bool {
+        let mut stripped = String::new();
+        let mut in_index = false;
+        for ch in path.chars() {
+            match ch {
+                '[' => in_index = true,
+                ']' => {
+                    in_index = false;
+                    stripped.push_str("[]");
+                }
+                _ if !in_index => stripped.push(ch),
+                _ => {}
+            }
+        }
+        stripped == pattern
+    }
+
+    #[test]
+    fn a_parameter_beyond_its_bound_is_refused_at_its_path_with_the_range() {
+        let base = default_tree();
+        let mut leaves = Vec::new();
+        for section in ["vehicle", "steering", "ecu", "tyres"] {
+            numeric_leaves(section, &base[section], &mut leaves);
+        }
+        let mut checked = 0;
+        for (path, _) in &leaves {
+            let Some((hi, unit)) = limits::param_max(path) else {
+                continue;
+            };
+            for beyond in [2.0 * hi, -2.0 * hi] {
+                let mut tree = base.clone();
+                if path.starts_with("ecu.bst.curves") && path.contains("_nm[") {
+                    // The tables are checked strictly only when they are the form in use.
+                    tree["ecu"]["bst"]["form"] = "table".into();
+                }
+                *node_at(&mut tree, path) = beyond.into();
+                let problems = match parse_setup(&tree.to_string(), "test") {
+                    Ok(_) => panic!("{path} = {beyond} was accepted (bound {hi} {unit})"),
+                    Err(e) => e.problems().to_vec(),
+                };
+                let at_path: Vec<&Problem> = problems.iter().filter(|p| p.path == *path).collect();
+                assert!(
+                    at_path
+                        .iter()
+                        .any(|p| p.expected.contains(&format!("≤ {hi} {unit}"))),
+                    "{path} = {beyond}: {problems:?}"
+                );
+            }
+            checked += 1;
+        }
+        assert!(checked > 80, "{checked} bounded fields checked");
     }
 
     #[test]
