@@ -940,18 +940,16 @@ fn optimise_cmd(preset: Option<&Path>, study: Option<&Path>, out: &Path, json: b
         StudyError::Invalid(_) | StudyError::Param(_) => bad(e),
         _ => runtime(e),
     })?;
-    save_setup_atomic(&result.tuned, out).map_err(runtime)?;
+    // Two files cannot be renamed as one, so the order decides what a kill between the two
+    // renames leaves: the history first. It holds the tuned setup in full, so a new history
+    // beside the old preset loses nothing and shows as stale (its `tuned` differs from the
+    // preset); a new preset is only ever seen with its own history.
+    let history_text = serde_json::to_string_pretty(&result).map_err(runtime)?;
     let history_path = out.with_extension("history.json");
-    write_atomic(
-        &history_path,
-        &serde_json::to_string_pretty(&result).map_err(runtime)?,
-    )
-    .map_err(runtime)?;
+    write_atomic(&history_path, &history_text).map_err(runtime)?;
+    save_setup_atomic(&result.tuned, out).map_err(runtime)?;
     if json {
-        outln!(
-            "{}",
-            serde_json::to_string_pretty(&result).map_err(runtime)?
-        );
+        outln!("{history_text}");
         return Ok(());
     }
     outln!();

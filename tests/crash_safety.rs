@@ -221,10 +221,12 @@ fn a_killed_optimise_leaves_the_old_or_the_new_preset_and_history_never_a_partia
     );
     println!(
         "optimise: {KILLS} kills ({killed} while running; run {full_run:?}): preset/history \
-         old/old {oo}, new/old {no}, new/new {nn}; {temps} temporary files left"
+         old/old {oo}, old/new {on}, new/new {nn}; {temps} temporary files left"
     );
-    // The preset is saved before the history, so a new history never sits beside an old preset.
-    assert_eq!(on, 0, "old preset with a new history");
+    // The history is saved before the preset, so a new preset never sits beside an old history
+    // (which would describe another run); a new history beside the old preset holds the tuned
+    // setup in full.
+    assert_eq!(no, 0, "new preset with an old history");
     assert!(killed >= KILLS / 2, "most kills hit a running process");
     assert!(oo > 0, "some kills came before the save");
     // A later run in the same folder, leftovers included, writes the complete new files.
