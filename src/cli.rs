@@ -8,22 +8,20 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use anyhow::{Context as _, anyhow};
 use clap::{Parser, Subcommand, ValueEnum};
 
+use epas_tuner::correlation::{RunParams, run_metrics};
 use epas_tuner::evaluation::{
     EvalOptions, Evaluation, MetricResult, Progress, evaluate, report_metrics,
 };
 use epas_tuner::manoeuvre::inputs::{Hold, Ramp, Weave};
+use epas_tuner::manoeuvre::plan::ManoeuvreKind;
 use epas_tuner::manoeuvre::plan::{expand, run_plan};
-use epas_tuner::metrics::catalogue::{
-    SwdRun, SweepEstimator, ramp_metrics, reference_angle_metric, swd_metrics, sweep_metrics,
-    weave_metrics,
-};
 use epas_tuner::metrics::realism::RealismReport;
 use epas_tuner::metrics::smoothness::{Smoothness, SmoothnessSpec, Status, check_case};
 use epas_tuner::metrics::swd_profile::{SWD_FREQ_HZ, SteerDirection};
 use epas_tuner::setup::load::{default_setup, load_setup};
 use epas_tuner::setup::{Setup, limits};
+use epas_tuner::sim::ch;
 use epas_tuner::sim::engine::{Model, RunSpec, SteerInput, simulate};
-use epas_tuner::sim::{Trace, ch};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -81,13 +79,36 @@ enum Command {
         rate_dps: f64,
         #[arg(long, allow_negative_numbers = true)]
         duration_s: Option<f64>,
+        /// Write the time series as CSV.
+        #[arg(long, required_unless_present = "mf4")]
+        csv: Option<PathBuf>,
+        /// Write the time series as ASAM MDF4 (one channel group, `t_s` its master), for the
+        /// measurement tools tuners use.
         #[arg(long)]
-        csv: PathBuf,
+        mf4: Option<PathBuf>,
     },
-    /// Extract the metrics of one manoeuvre from an external (measured) CSV time series.
+    /// Extract the metrics of one manoeuvre from a measured run (CSV or MDF4).
+    ///
+    /// Example: epas-tuner measure --mdf run.mf4 --manoeuvre weave --freq-hz 0.2 --speed-kph 100
+    /// --channel swa_deg=SteerWhlAg*57.29578 --channel swt_nm=SteerWhlTq
+    #[command(group = clap::ArgGroup::new("input").required(true).args(["csv", "mdf"]))]
     Measure {
+        /// A CSV with a header row (our channel names, or any mapped with --channel).
         #[arg(long)]
-        csv: PathBuf,
+        csv: Option<PathBuf>,
+        /// An ASAM MDF4 file (.mf4): each channel on its group's master time, channels of
+        /// different rates resampled onto the fastest common grid.
+        #[arg(long)]
+        mdf: Option<PathBuf>,
+        /// Map a channel of the file onto ours: `target=source[*scale[+offset]]`, e.g.
+        /// `swa_deg=SteerWhlAg*57.29578` for a logger in radians. Repeatable; unmapped channels
+        /// are taken by their own names. Needed: t_s (CSV only), swa_deg, swt_nm.
+        #[arg(long = "channel")]
+        channels: Vec<String>,
+        /// A JSON file of mappings, `{"swa_deg": "SteerWhlAg*57.29578", ...}`; --channel
+        /// options override it.
+        #[arg(long)]
+        channel_map: Option<PathBuf>,
         #[arg(long, value_enum)]
         manoeuvre: MeasureManoeuvre,
         /// Nominal speed: the speed band check of METRICS.md A8 uses it.
@@ -103,6 +124,26 @@ enum Command {
         /// Torque deadband threshold (ramp); default: the embedded preset's.
         #[arg(long)]
         deadband_torque_nm: Option<f64>,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Set measured runs beside their simulated plan cases: per metric simulated, measured,
+    /// difference and relative difference, and an RMS summary.
+    ///
+    /// Example: epas-tuner correlate --measured oc100.mf4 --measured ramp_L.csv=RS-100-L
+    /// --channel-map logger_map.json
+    Correlate {
+        #[arg(long)]
+        preset: Option<PathBuf>,
+        /// A measured run (CSV or MDF4 by extension), matched to the plan case with the same
+        /// manoeuvre, speed and direction; `FILE=CASE` names the case. Repeatable.
+        #[arg(long, required = true)]
+        measured: Vec<String>,
+        /// Channel mapping, as for `measure`.
+        #[arg(long = "channel")]
+        channels: Vec<String>,
+        #[arg(long)]
+        channel_map: Option<PathBuf>,
         #[arg(long)]
         json: bool,
     },
@@ -190,6 +231,8 @@ macro_rules! out {
 
 type CliResult = Result<(), Failure>;
 
+mod measured;
+
 fn bad(e: impl Into<anyhow::Error>) -> Failure {
     Failure::BadInput(e.into())
 }
@@ -237,6 +280,7 @@ pub fn run() -> i32 {
             rate_dps,
             duration_s,
             csv,
+            mf4,
         }) => simulate_cmd(
             preset.as_deref(),
             case,
@@ -246,10 +290,27 @@ pub fn run() -> i32 {
             freq_hz,
             rate_dps,
             duration_s,
-            &csv,
+            csv.as_deref(),
+            mf4.as_deref(),
+        ),
+        Some(Command::Correlate {
+            preset,
+            measured,
+            channels,
+            channel_map,
+            json,
+        }) => measured::correlate_cmd(
+            preset.as_deref(),
+            &measured,
+            &channels,
+            channel_map.as_deref(),
+            json,
         ),
         Some(Command::Measure {
             csv,
+            mdf,
+            channels,
+            channel_map,
             manoeuvre,
             speed_kph,
             freq_hz,
@@ -257,7 +318,10 @@ pub fn run() -> i32 {
             deadband_torque_nm,
             json,
         }) => measure_cmd(
-            &csv,
+            csv.as_deref(),
+            mdf.as_deref(),
+            &channels,
+            channel_map.as_deref(),
             manoeuvre,
             speed_kph,
             freq_hz,
@@ -544,7 +608,8 @@ fn simulate_cmd(
     freq_hz: f64,
     rate_dps: f64,
     duration_s: Option<f64>,
-    csv: &Path,
+    csv: Option<&Path>,
+    mf4: Option<&Path>,
 ) -> CliResult {
     let setup = load(preset)?;
     let model = Model::new(&setup, base_dir(preset).as_deref()).map_err(bad)?;
@@ -641,8 +706,14 @@ fn simulate_cmd(
         }
         simulate(&model, &RunSpec::at_speed(speed), input.as_mut()).map_err(runtime)?
     };
-    write_atomic(csv, &trace.to_csv()).map_err(runtime)?;
-    eprintln!("wrote {} samples to {}", trace.len(), csv.display());
+    if let Some(csv) = csv {
+        write_atomic(csv, &trace.to_csv()).map_err(runtime)?;
+        eprintln!("wrote {} samples to {}", trace.len(), csv.display());
+    }
+    if let Some(mf4) = mf4 {
+        epas_tuner::measured::mdf::write_trace(&trace, mf4).map_err(runtime)?;
+        eprintln!("wrote {} samples to {}", trace.len(), mf4.display());
+    }
     Ok(())
 }
 
@@ -673,8 +744,12 @@ fn check_freq(name: &str, v: f64) -> CliResult {
     )
 }
 
+#[allow(clippy::too_many_arguments)]
 fn measure_cmd(
-    csv: &Path,
+    csv: Option<&Path>,
+    mdf: Option<&Path>,
+    channels: &[String],
+    channel_map: Option<&Path>,
     manoeuvre: MeasureManoeuvre,
     speed_kph: Option<f64>,
     freq_hz: f64,
@@ -690,14 +765,12 @@ fn measure_cmd(
         check_range("--deadband-torque-nm", t, 0.0, true, 20.0, "N·m")?;
         metric_options.deadband_torque_nm = t;
     }
-    let trace = Trace::read_csv(csv, &ch::REQUIRED).map_err(bad)?;
-    if trace.len() < 10 {
-        return Err(bad(anyhow!(
-            "{}: needs at least 10 rows of data, found {}",
-            csv.display(),
-            trace.len()
-        )));
-    }
+    let map = measured::channel_map(channels, channel_map)?;
+    let (file, trace) = match (csv, mdf) {
+        (Some(path), _) => (path, measured::read_measured_csv(path, &map)?),
+        (None, Some(path)) => (path, measured::read_measured_mdf(path, &map)?),
+        (None, None) => return Err(bad(anyhow!("one of --csv or --mdf is required"))),
+    };
     let swd_sign = || {
         trace
             .get(ch::SWA_DEG)
@@ -728,23 +801,19 @@ fn measure_cmd(
         },
     };
     let smoothness = check_case(smoothness_spec, &trace);
-    let extracted = match manoeuvre {
-        MeasureManoeuvre::Weave => weave_metrics(&trace, freq_hz, speed_kph, None),
-        MeasureManoeuvre::Ramp => {
-            let mut v = ramp_metrics(&[&trace], &metric_options, speed_kph);
-            if speed_kph.is_some_and(|s| (s - 80.0).abs() < 1.0) {
-                v.push(reference_angle_metric(&[&trace]));
-            }
-            v
-        }
-        MeasureManoeuvre::Sweep => sweep_metrics(&trace, SweepEstimator::WelchH1, speed_kph),
-        MeasureManoeuvre::Swd => swd_metrics(&[SwdRun {
-            trace: &trace,
-            sign: swd_sign(),
-            multiplier: None,
-        }]),
+    let params = RunParams {
+        kind: match manoeuvre {
+            MeasureManoeuvre::Weave => ManoeuvreKind::Weave,
+            MeasureManoeuvre::Ramp => ManoeuvreKind::RampSteer,
+            MeasureManoeuvre::Sweep => ManoeuvreKind::FrequencySweep,
+            MeasureManoeuvre::Swd => ManoeuvreKind::SineWithDwell,
+        },
+        speed_kph,
+        freq_hz,
+        sweep_end_hz,
+        sign: swd_sign(),
     };
-    let map = extracted.into_iter().collect();
+    let map = run_metrics(&trace, &params, &metric_options);
     let rows: Vec<MetricResult> = report_metrics(&map, &Default::default())
         .into_iter()
         .filter(|m| map.contains_key(m.id.as_str()))
@@ -753,7 +822,8 @@ fn measure_cmd(
         outln!(
             "{}",
             serde_json::to_string_pretty(&serde_json::json!({
-                "csv": csv.display().to_string(),
+                "file": file.display().to_string(),
+                "format": if mdf.is_some() { "mdf4" } else { "csv" },
                 "metrics": rows,
                 "smoothness": smoothness,
             }))

@@ -18,14 +18,17 @@
 //! metrics::extract ──▶ 32 × (value | refusal with reason) ──▶ Evaluation { metrics, cost J }
 //! ```
 //!
-//! Dependency direction: `gui`, `main` → `optimise` → `evaluation` → `manoeuvre` → `metrics` →
-//! `sim` → `model` → `setup` (checked by `tests/layers.rs`). The core never prints and never
+//! Dependency direction: `gui`, `main` → `optimise` → `correlation` → `evaluation` →
+//! `manoeuvre` → `metrics` → `sim` → `model` → `setup`, and `measured` (files into traces) →
+//! `sim` (checked by `tests/layers.rs`). The core never prints and never
 //! blocks on I/O.
 
+pub mod correlation;
 pub mod evaluation;
 #[cfg(feature = "gui")]
 pub mod gui;
 pub mod manoeuvre;
+pub mod measured;
 pub mod metrics;
 pub mod model;
 pub mod optimise;

@@ -671,9 +671,10 @@ fn a_missing_preset_file_is_bad_input_said_once() {
 #[test]
 fn measure_names_a_missing_column() {
     let dir = TempDir::new("missing-column");
-    let file = dir.path("no-ay.csv");
+    // A required channel (the torque) missing: bad input naming it, the header and the fix.
+    let file = dir.path("no-swt.csv");
     let mut lines = oc_100_csv().lines();
-    let header = lines.next().unwrap().replace("ay_g,", "lat_acc_g,");
+    let header = lines.next().unwrap().replace("swt_nm,", "steer_tq,");
     let body: Vec<&str> = lines.take(200).collect();
     fs::write(&file, format!("{header}\n{}\n", body.join("\n"))).unwrap();
     let out = epas(&[
@@ -684,7 +685,39 @@ fn measure_names_a_missing_column() {
         "weave".as_ref(),
     ]);
     let name = file.display().to_string();
-    assert_bad_input(&out, "missing column", &[&name, "missing column `ay_g`"]);
+    assert_bad_input(
+        &out,
+        "missing column",
+        &[
+            &name,
+            "no channel `swt_nm`",
+            "steer_tq",
+            "--channel swt_nm=NAME",
+        ],
+    );
+    // An optional one (ay) missing: the run is measured and the metrics that need ay are
+    // refused, naming it.
+    let file = dir.path("no-ay.csv");
+    let mut lines = oc_100_csv().lines();
+    let header = lines.next().unwrap().replace("ay_g,", "lat_acc_g,");
+    let body: Vec<&str> = lines.collect();
+    fs::write(&file, format!("{header}\n{}\n", body.join("\n"))).unwrap();
+    let out = epas(&[
+        "measure".as_ref(),
+        "--csv".as_ref(),
+        file.as_os_str(),
+        "--manoeuvre".as_ref(),
+        "weave".as_ref(),
+        "--json".as_ref(),
+    ]);
+    assert_ok(&out, "optional column missing");
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let t1 = &v["metrics"][0];
+    assert_eq!(t1["id"], "T1");
+    assert!(
+        t1["refused"].as_str().unwrap_or("").contains("`ay_g`"),
+        "{t1}"
+    );
 }
 
 #[test]

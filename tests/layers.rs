@@ -31,10 +31,34 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
     ),
     (
         "sim",
-        &["metrics", "manoeuvre", "evaluation", "optimise", "gui"],
+        &[
+            "metrics",
+            "manoeuvre",
+            "evaluation",
+            "optimise",
+            "gui",
+            "measured",
+            "correlation",
+        ],
     ),
     ("metrics", &["manoeuvre", "evaluation", "optimise", "gui"]),
-    ("manoeuvre", &["evaluation", "optimise", "gui"]),
+    (
+        "manoeuvre",
+        &["evaluation", "optimise", "gui", "correlation"],
+    ),
+    (
+        "measured",
+        &[
+            "metrics",
+            "manoeuvre",
+            "evaluation",
+            "optimise",
+            "gui",
+            "correlation",
+        ],
+    ),
+    ("evaluation", &["optimise", "gui", "correlation"]),
+    ("correlation", &["optimise", "gui"]),
 ];
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
@@ -56,7 +80,13 @@ fn no_lower_layer_imports_an_upper_one() {
     let mut checked = 0;
     for (layer, upper) in FORBIDDEN {
         let mut files = Vec::new();
-        rust_files(&src.join(layer), &mut files);
+        // A layer is a folder or, for a one-file module, `src/{layer}.rs`.
+        let file = src.join(format!("{layer}.rs"));
+        if file.is_file() {
+            files.push(file);
+        } else {
+            rust_files(&src.join(layer), &mut files);
+        }
         assert!(!files.is_empty(), "no sources found for layer {layer}");
         for file in files {
             let text = std::fs::read_to_string(&file).expect("readable source");

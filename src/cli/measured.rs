@@ -1,0 +1,190 @@
+//! The CLI of measured data: reading a measured run (CSV or MDF4, through a channel mapping)
+//! for `measure`, and `correlate`, which sets measured runs beside their simulated plan cases.
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::anyhow;
+use epas_tuner::correlation::{
+    RunCorrelation, case_params, choose_case, compare, find_cases, overall_rms, simulate_cases,
+};
+use epas_tuner::measured::mapping::{ChannelMap, ChannelSpec};
+use epas_tuner::measured::{self, MeasuredError};
+use epas_tuner::sim::Trace;
+use epas_tuner::sim::engine::Model;
+
+use super::{CliResult, Failure, bad, base_dir, load, runtime, stdout_failure};
+
+/// The mapping of `--channel` options over an optional `--channel-map` file.
+pub(super) fn channel_map(
+    channels: &[String],
+    map_file: Option<&Path>,
+) -> Result<ChannelMap, Failure> {
+    let mut specs = Vec::new();
+    if let Some(path) = map_file {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            bad(anyhow!(
+                "{}: cannot read the channel map: {e}",
+                path.display()
+            ))
+        })?;
+        specs.extend(ChannelMap::parse_file_text(&text, &path.display().to_string()).map_err(bad)?);
+    }
+    for c in channels {
+        specs.push(ChannelSpec::parse(c, "--channel").map_err(bad)?);
+    }
+    ChannelMap::new(specs).map_err(bad)
+}
+
+/// True for the extensions of MDF4 files.
+pub(super) fn is_mdf(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("mf4") || e.eq_ignore_ascii_case("mdf"))
+}
+
+/// A measured run: MDF4 by its extension, else CSV. A file that cannot be read or mapped is
+/// the user's input (exit 2).
+pub(super) fn read_measured(path: &Path, map: &ChannelMap) -> Result<Trace, Failure> {
+    if is_mdf(path) {
+        read_measured_mdf(path, map)
+    } else {
+        read_measured_csv(path, map)
+    }
+}
+
+pub(super) fn read_measured_csv(path: &Path, map: &ChannelMap) -> Result<Trace, Failure> {
+    measured::read_csv(path, map).map_err(|e: MeasuredError| bad(e))
+}
+
+pub(super) fn read_measured_mdf(path: &Path, map: &ChannelMap) -> Result<Trace, Failure> {
+    measured::read_mdf(path, map).map_err(|e: MeasuredError| bad(e))
+}
+
+/// `FILE` or `FILE=CASE`: the case after the last `=` when the whole text is not a file.
+fn split_measured(arg: &str) -> (PathBuf, Option<String>) {
+    if !Path::new(arg).exists()
+        && let Some((file, case)) = arg.rsplit_once('=')
+        && !case.is_empty()
+    {
+        return (PathBuf::from(file), Some(case.to_owned()));
+    }
+    (PathBuf::from(arg), None)
+}
+
+#[allow(clippy::too_many_arguments)]
+pub(super) fn correlate_cmd(
+    preset: Option<&Path>,
+    measured_args: &[String],
+    channels: &[String],
+    map_file: Option<&Path>,
+    json: bool,
+) -> CliResult {
+    let setup = load(preset)?;
+    let model = Model::new(&setup, base_dir(preset).as_deref()).map_err(bad)?;
+    let map = channel_map(channels, map_file)?;
+    // Read and match every file first, so a bad file is reported before minutes of simulation.
+    let mut runs = Vec::new();
+    for arg in measured_args {
+        let (path, named) = split_measured(arg);
+        let label = path.display().to_string();
+        let trace = read_measured(&path, &map)?;
+        let candidates =
+            find_cases(&setup.test_plan, &trace, named.as_deref(), &label).map_err(bad)?;
+        runs.push((label, candidates, trace));
+    }
+    let cases: Vec<_> = runs
+        .iter()
+        .flat_map(|(_, c, _)| c.iter().cloned())
+        .collect();
+    let simulated = simulate_cases(&model, &setup, &cases, &Default::default());
+    let mut results: Vec<RunCorrelation> = Vec::new();
+    for (label, candidates, trace) in &runs {
+        let case = choose_case(trace, candidates, &simulated);
+        let sim = match simulated.get(&case.id) {
+            Some(Ok(t)) => t,
+            Some(Err(why)) => {
+                return Err(runtime(anyhow!(
+                    "{label}: the simulated case {} failed: {why}",
+                    case.id
+                )));
+            }
+            None => return Err(runtime(anyhow!("{label}: case {} did not run", case.id))),
+        };
+        let params = case_params(&setup.test_plan, case);
+        results.push(compare(
+            label,
+            case,
+            &params,
+            sim,
+            trace,
+            &setup.metric_options,
+        ));
+    }
+    let overall = overall_rms(&results);
+    if json {
+        outln!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({
+                "preset": preset.map_or("(default)".to_owned(), |p| p.display().to_string()),
+                "runs": results,
+                "rms_relative": overall,
+            }))
+            .map_err(runtime)?
+        );
+        return Ok(());
+    }
+    for run in &results {
+        outln!(
+            "{} → case {} ({}, {:.0} km/h)",
+            run.measured,
+            run.case,
+            run.manoeuvre,
+            run.speed_kph
+        );
+        outln!(
+            "  {:<4} {:<44} {:>11} {:>11} {:>11} {:>8}  {}",
+            "id",
+            "metric",
+            "simulated",
+            "measured",
+            "sim − meas",
+            "rel.",
+            "unit"
+        );
+        for m in &run.metrics {
+            let num = |v: Option<f64>| v.map_or("—".to_owned(), |v| format!("{v:.4}"));
+            let name: String = m.name.chars().take(44).collect();
+            out!(
+                "  {:<4} {:<44} {:>11} {:>11} {:>11} {:>8}  {}",
+                m.id,
+                name,
+                num(m.simulated),
+                num(m.measured),
+                num(m.difference),
+                m.relative
+                    .map_or("—".to_owned(), |r| format!("{:+.1} %", 100.0 * r)),
+                m.unit
+            );
+            if let Some(why) = &m.refused {
+                out!("  ({why})");
+            }
+            outln!();
+        }
+        outln!(
+            "  RMS of the relative differences: {}",
+            run.rms_relative
+                .map_or("— (no metric on both sides)".to_owned(), |r| format!(
+                    "{:.2} %",
+                    100.0 * r
+                ))
+        );
+        outln!();
+    }
+    outln!(
+        "overall RMS of the relative differences ({} runs): {}",
+        results.len(),
+        overall.map_or("—".to_owned(), |r| format!("{:.2} %", 100.0 * r))
+    );
+    Ok(())
+}
