@@ -37,6 +37,105 @@ pub struct Setup {
     /// The configurable constants of the metric definitions.
     #[serde(default)]
     pub metric_options: MetricOptions,
+    /// The names of the ECU characteristics in calibration files (DCM). Absent: the defaults.
+    #[serde(default)]
+    pub calibration: CalibrationNames,
+}
+
+/// The names under which the ECU tables and gains appear in a calibration file (DCM), and
+/// the ECU functions they belong to. They must match the ECU project's names for a file to
+/// load in INCA or CANape; the defaults are made up for this tool, not taken from an ECU.
+/// Every key is optional: a missing one keeps its default.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CalibrationNames {
+    /// `ecu.bst.curves` as one map: assist over SWT × speed (without `ecu.bst.gain`).
+    pub bst_map: String,
+    /// `ecu.bst.gain`.
+    pub bst_gain: String,
+    /// `ecu.active_return.stiffness_nm_per_deg` over `speeds_kph`.
+    pub active_return_curve: String,
+    /// `ecu.active_return.gain`.
+    pub active_return_gain: String,
+    /// `ecu.active_damping.damping_nms_per_rad` over `speeds_kph`.
+    pub active_damping_curve: String,
+    /// `ecu.active_damping.gain`.
+    pub active_damping_gain: String,
+    /// `ecu.friction_compensation.torque_nm` over `speeds_kph`.
+    pub friction_compensation_curve: String,
+    /// `ecu.friction_compensation.gain`.
+    pub friction_compensation_gain: String,
+    /// `ecu.inertia_compensation.inertia_kgm2` over `speeds_kph`.
+    pub inertia_compensation_curve: String,
+    /// `ecu.inertia_compensation.gain`.
+    pub inertia_compensation_gain: String,
+    /// ECU function of the BST map and gain.
+    pub assist_function: String,
+    /// ECU function of active return.
+    pub return_function: String,
+    /// ECU function of active damping.
+    pub damping_function: String,
+    /// ECU function of friction and inertia compensation.
+    pub compensation_function: String,
+}
+
+impl CalibrationNames {
+    /// The characteristic names with their JSON keys, in file order (each must be unique).
+    pub fn characteristics(&self) -> [(&'static str, &str); 10] {
+        [
+            ("bst_map", &self.bst_map),
+            ("bst_gain", &self.bst_gain),
+            ("active_return_curve", &self.active_return_curve),
+            ("active_return_gain", &self.active_return_gain),
+            ("active_damping_curve", &self.active_damping_curve),
+            ("active_damping_gain", &self.active_damping_gain),
+            (
+                "friction_compensation_curve",
+                &self.friction_compensation_curve,
+            ),
+            (
+                "friction_compensation_gain",
+                &self.friction_compensation_gain,
+            ),
+            (
+                "inertia_compensation_curve",
+                &self.inertia_compensation_curve,
+            ),
+            ("inertia_compensation_gain", &self.inertia_compensation_gain),
+        ]
+    }
+
+    /// The function names with their JSON keys (several groups may share one function).
+    pub fn functions(&self) -> [(&'static str, &str); 4] {
+        [
+            ("assist_function", &self.assist_function),
+            ("return_function", &self.return_function),
+            ("damping_function", &self.damping_function),
+            ("compensation_function", &self.compensation_function),
+        ]
+    }
+}
+
+impl Default for CalibrationNames {
+    fn default() -> Self {
+        let s = |name: &str| name.to_owned();
+        Self {
+            bst_map: s("EPAS_Bst_MAP"),
+            bst_gain: s("EPAS_Bst_Gain_C"),
+            active_return_curve: s("EPAS_ActRet_CUR"),
+            active_return_gain: s("EPAS_ActRet_Gain_C"),
+            active_damping_curve: s("EPAS_ActDamp_CUR"),
+            active_damping_gain: s("EPAS_ActDamp_Gain_C"),
+            friction_compensation_curve: s("EPAS_FricComp_CUR"),
+            friction_compensation_gain: s("EPAS_FricComp_Gain_C"),
+            inertia_compensation_curve: s("EPAS_InertComp_CUR"),
+            inertia_compensation_gain: s("EPAS_InertComp_Gain_C"),
+            assist_function: s("EPAS_Assist"),
+            return_function: s("EPAS_Return"),
+            damping_function: s("EPAS_Damping"),
+            compensation_function: s("EPAS_Compensation"),
+        }
+    }
 }
 
 /// Constants of the metric definitions that METRICS.md leaves configurable. Keep them fixed

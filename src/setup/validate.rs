@@ -46,7 +46,48 @@ pub fn validation_problems(setup: &Setup) -> Vec<Problem> {
         }
         check_target(&mut c, &p, t);
     }
+    check_calibration(&mut c, &setup.calibration);
     c.problems
+}
+
+/// True for a name a DCM file can carry: `[A-Za-z_][A-Za-z0-9_.\[\]]*` (ASAM identifiers,
+/// with the dots and indices of structured names). A space or a quote would split the name
+/// in the file, and INCA/CANape match names exactly.
+pub fn is_dcm_identifier(name: &str) -> bool {
+    let mut chars = name.chars();
+    chars
+        .next()
+        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+        && chars.all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '[' | ']'))
+}
+
+/// Calibration names: each a DCM identifier, and the characteristic names unique, since an
+/// import maps a name in the file back to one table. Functions may be shared.
+fn check_calibration(c: &mut Checker, names: &CalibrationNames) {
+    let identifier = "a DCM name: a letter or `_`, then letters, digits, `_`, `.`, `[`, `]`";
+    let mut seen: Vec<(&str, &str)> = Vec::new();
+    for (key, name) in names.characteristics() {
+        let p = format!("calibration.{key}");
+        if !is_dcm_identifier(name) {
+            c.push(&p, identifier, format!("{name:?}"));
+        } else if let Some((other, _)) = seen.iter().find(|(_, n)| *n == name) {
+            c.push(
+                &p,
+                format!("a name not used by `calibration.{other}`"),
+                format!("{name:?} (used twice)"),
+            );
+        }
+        seen.push((key, name));
+    }
+    for (key, name) in names.functions() {
+        if !is_dcm_identifier(name) {
+            c.push(
+                &format!("calibration.{key}"),
+                identifier,
+                format!("{name:?}"),
+            );
+        }
+    }
 }
 
 /// A target: at least one bound (an open one is −∞/+∞), min < max, and both bounds when it is
@@ -1041,6 +1082,59 @@ mod tests {
             .map(|p| p.path)
             .collect();
         assert_eq!(paths, ["targets.E4.min", "targets.E4.max"]);
+    }
+
+    #[test]
+    fn calibration_names_are_dcm_identifiers_and_unique() {
+        let mut tree: serde_json::Value =
+            serde_json::from_str(DEFAULT_PRESET_JSON).expect("the default preset is JSON");
+        // A partial section keeps the defaults of the keys it leaves out.
+        tree["calibration"] = serde_json::json!({"bst_map": "Veh.Assist[0]"});
+        let s = parse_setup(&tree.to_string(), "test").expect("valid");
+        assert_eq!(s.calibration.bst_map, "Veh.Assist[0]");
+        assert_eq!(s.calibration.bst_gain, "EPAS_Bst_Gain_C");
+        let paths = |calibration: serde_json::Value| -> Vec<(String, String)> {
+            let mut t = tree.clone();
+            t["calibration"] = calibration;
+            match parse_setup(&t.to_string(), "test") {
+                Ok(_) => Vec::new(),
+                Err(e) => e
+                    .problems()
+                    .iter()
+                    .map(|p| (p.path.clone(), p.found.clone()))
+                    .collect(),
+            }
+        };
+        assert_eq!(
+            paths(serde_json::json!({"bst_map": "", "bst_gain": "1x", "assist_function": "a b"})),
+            [
+                ("calibration.bst_map".to_string(), "\"\"".to_string()),
+                ("calibration.bst_gain".to_string(), "\"1x\"".to_string()),
+                (
+                    "calibration.assist_function".to_string(),
+                    "\"a b\"".to_string()
+                ),
+            ]
+        );
+        assert_eq!(
+            paths(serde_json::json!({"active_damping_gain": "EPAS_Bst_MAP"})),
+            [(
+                "calibration.active_damping_gain".to_string(),
+                "\"EPAS_Bst_MAP\" (used twice)".to_string()
+            )]
+        );
+        // Groups may share one ECU function.
+        assert!(
+            paths(serde_json::json!({"return_function": "EPAS", "damping_function": "EPAS"}))
+                .is_empty()
+        );
+        let mut t = tree.clone();
+        t["calibration"] = serde_json::json!({"bst_mapp": "X"});
+        let e = parse_setup(&t.to_string(), "test").unwrap_err().to_string();
+        assert!(e.contains("unknown field `bst_mapp`"), "{e}");
+        assert!(
+            is_dcm_identifier("_a.b[3]") && !is_dcm_identifier("ä") && !is_dcm_identifier("a\"b")
+        );
     }
 
     #[test]
