@@ -19,9 +19,11 @@
 //! ```
 //!
 //! Dependency direction: `gui`, `main` → `optimise` → `evaluation` → `manoeuvre` → `metrics` →
-//! `sim` → `model` → `setup` (checked by `tests/layers.rs`). The core never prints and never
-//! blocks on I/O.
+//! `sim` → `model` → `setup`, and `main` → `calibration` (DCM files for INCA/CANape) →
+//! `model` → `setup` (checked by `tests/layers.rs`). The core never prints and never blocks
+//! on I/O.
 
+pub mod calibration;
 pub mod evaluation;
 #[cfg(feature = "gui")]
 pub mod gui;

@@ -1,6 +1,7 @@
 //! The dependency arrows of DESIGN.md §2 point down: `evaluation` → `manoeuvre` → `metrics` →
-//! `sim` → `model` → `setup`. A lower layer that names an upper one in a `crate::` path (or a
-//! `use`) breaks the layering; this test reads the sources and fails on any such reference.
+//! `sim` → `model` → `setup`, and `calibration` → `model` → `setup`. A lower layer that names
+//! an upper one in a `crate::` path (or a `use`) breaks the layering; this test reads the
+//! sources and fails on any such reference.
 
 use std::path::{Path, PathBuf};
 
@@ -35,6 +36,17 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
     ),
     ("metrics", &["manoeuvre", "evaluation", "optimise", "gui"]),
     ("manoeuvre", &["evaluation", "optimise", "gui"]),
+    (
+        "calibration",
+        &[
+            "sim",
+            "metrics",
+            "manoeuvre",
+            "evaluation",
+            "optimise",
+            "gui",
+        ],
+    ),
 ];
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
