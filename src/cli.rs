@@ -135,6 +135,13 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Calibration files for INCA / CANape: export the ECU tables and gains as DCM 2.0, or
+    /// apply a DCM file to a preset.
+    #[command(
+        subcommand,
+        after_help = "Examples:\n  epas-tuner dcm export --preset presets/sedan.json --out sedan.dcm\n  epas-tuner dcm import --preset presets/sedan.json --dcm tuned.dcm --out tuned.json"
+    )]
+    Dcm(dcm::DcmCommand),
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -190,6 +197,9 @@ macro_rules! out {
 
 type CliResult = Result<(), Failure>;
 
+// After the output macros, which it uses.
+mod dcm;
+
 fn bad(e: impl Into<anyhow::Error>) -> Failure {
     Failure::BadInput(e.into())
 }
@@ -221,6 +231,7 @@ pub fn run() -> i32 {
             out,
             json,
         }) => optimise_cmd(preset.as_deref(), study.as_deref(), &out, json),
+        Some(Command::Dcm(command)) => dcm::dcm_cmd(command),
         None => gui(None),
         Some(Command::Gui { preset }) => gui(preset),
         Some(Command::Evaluate { preset, json, out }) => {
