@@ -495,7 +495,8 @@ impl<'a> Parser<'a> {
             })
     }
 
-    fn numbers(&self, line: Line<'_>) -> Result<Vec<f64>, CalibrationError> {
+    /// The numbers after a value keyword; `block` ("KENNLINIE NAME") names the block.
+    fn numbers(&self, line: Line<'_>, block: &str) -> Result<Vec<f64>, CalibrationError> {
         line.rest
             .split_whitespace()
             .map(|t| {
@@ -506,7 +507,7 @@ impl<'a> Parser<'a> {
                         self.error(
                             line.number,
                             format!(
-                                "expected a finite number after `{}`, found `{}`",
+                                "expected a finite number after `{}` in {block}, found `{}`",
                                 line.keyword,
                                 shorten(t)
                             ),
@@ -559,6 +560,7 @@ impl<'a> Parser<'a> {
             line: start.number,
             text_line: None,
         };
+        let what = format!("{} {}", start.keyword, b.name);
         let mut x: Vec<f64> = Vec::new();
         let mut x_line = 0;
         let mut w: Vec<f64> = Vec::new();
@@ -602,7 +604,7 @@ impl<'a> Parser<'a> {
                     b.text_line.get_or_insert(l.number);
                 }
                 "WERT" => {
-                    let values = self.numbers(l)?;
+                    let values = self.numbers(l, &what)?;
                     if kind == BlockKind::Kennfeld {
                         let Some(row) = rows.last_mut() else {
                             return Err(self.error(
@@ -620,10 +622,10 @@ impl<'a> Parser<'a> {
                     if x_line == 0 {
                         x_line = l.number;
                     }
-                    x.extend(self.numbers(l)?);
+                    x.extend(self.numbers(l, &what)?);
                 }
                 "ST/Y" if kind == BlockKind::Kennfeld => {
-                    let values = self.numbers(l)?;
+                    let values = self.numbers(l, &what)?;
                     if values.len() != 1 {
                         return Err(self.error(
                             l.number,
@@ -931,7 +933,7 @@ mod tests {
         );
         let e = err("FESTWERT G\n WERT 1,5\nEND\n");
         assert!(
-            e.contains("line 2: expected a finite number after `WERT`, found `1,5`"),
+            e.contains("line 2: expected a finite number after `WERT` in FESTWERT G, found `1,5`"),
             "{e}"
         );
         let e = err("FESTWERT G\n WERT nan\nEND\n");

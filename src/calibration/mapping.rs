@@ -62,15 +62,15 @@ impl Quantity {
         }
     }
 
-    /// Spellings accepted on import, for the error message.
-    fn spellings(self) -> &'static str {
+    /// Other spellings accepted on import, for the error message.
+    fn other_spellings(self) -> &'static str {
         match self {
-            Quantity::Torque => "\"Nm\", \"N·m\", \"N m\", \"N*m\"",
-            Quantity::Speed => "\"km/h\", \"kph\"",
-            Quantity::StiffnessPerDeg => "\"Nm/deg\", \"N·m/°\", \"N m/deg\"",
-            Quantity::DampingPerRad => "\"Nms/rad\", \"N·m·s/rad\", \"N m s/rad\"",
-            Quantity::Inertia => "\"kgm^2\", \"kg·m²\", \"kg m^2\", \"kgm2\"",
-            Quantity::Factor => "\"-\", \"1\", \"\"",
+            Quantity::Torque => "\"N·m\", \"N m\", \"N*m\"",
+            Quantity::Speed => "\"kph\"",
+            Quantity::StiffnessPerDeg => "\"N·m/°\", \"N m/deg\"",
+            Quantity::DampingPerRad => "\"N·m·s/rad\", \"N m s/rad\"",
+            Quantity::Inertia => "\"kg·m²\", \"kg m^2\", \"kgm2\"",
+            Quantity::Factor => "\"1\", \"\"",
         }
     }
 
@@ -115,8 +115,22 @@ struct CurveSpec {
     long_name: &'static str,
     gain_long_name: &'static str,
     names: fn(&CalibrationNames) -> (&str, &str, &str),
-    get: fn(&EcuParams) -> (&[f64], &[f64], f64),
-    set: fn(&mut EcuParams) -> (&mut Vec<f64>, &mut Vec<f64>, &mut f64),
+    get: fn(&EcuParams) -> SpeedTable<'_>,
+    set: fn(&mut EcuParams) -> SpeedTableMut<'_>,
+}
+
+/// A speed table of the ECU as the file sees it: the axis, the values, the gain.
+struct SpeedTable<'a> {
+    speeds_kph: &'a [f64],
+    values: &'a [f64],
+    gain: f64,
+}
+
+/// [`SpeedTable`] to write into.
+struct SpeedTableMut<'a> {
+    speeds_kph: &'a mut Vec<f64>,
+    values: &'a mut Vec<f64>,
+    gain: &'a mut f64,
 }
 
 const CURVES: [CurveSpec; 4] = [
@@ -137,11 +151,19 @@ const CURVES: [CurveSpec; 4] = [
         },
         get: |e| {
             let t = &e.active_return;
-            (&t.speeds_kph, &t.stiffness_nm_per_deg, t.gain)
+            SpeedTable {
+                speeds_kph: &t.speeds_kph,
+                values: &t.stiffness_nm_per_deg,
+                gain: t.gain,
+            }
         },
         set: |e| {
             let t = &mut e.active_return;
-            (&mut t.speeds_kph, &mut t.stiffness_nm_per_deg, &mut t.gain)
+            SpeedTableMut {
+                speeds_kph: &mut t.speeds_kph,
+                values: &mut t.stiffness_nm_per_deg,
+                gain: &mut t.gain,
+            }
         },
     },
     CurveSpec {
@@ -161,11 +183,19 @@ const CURVES: [CurveSpec; 4] = [
         },
         get: |e| {
             let t = &e.active_damping;
-            (&t.speeds_kph, &t.damping_nms_per_rad, t.gain)
+            SpeedTable {
+                speeds_kph: &t.speeds_kph,
+                values: &t.damping_nms_per_rad,
+                gain: t.gain,
+            }
         },
         set: |e| {
             let t = &mut e.active_damping;
-            (&mut t.speeds_kph, &mut t.damping_nms_per_rad, &mut t.gain)
+            SpeedTableMut {
+                speeds_kph: &mut t.speeds_kph,
+                values: &mut t.damping_nms_per_rad,
+                gain: &mut t.gain,
+            }
         },
     },
     CurveSpec {
@@ -185,11 +215,19 @@ const CURVES: [CurveSpec; 4] = [
         },
         get: |e| {
             let t = &e.friction_compensation;
-            (&t.speeds_kph, &t.torque_nm, t.gain)
+            SpeedTable {
+                speeds_kph: &t.speeds_kph,
+                values: &t.torque_nm,
+                gain: t.gain,
+            }
         },
         set: |e| {
             let t = &mut e.friction_compensation;
-            (&mut t.speeds_kph, &mut t.torque_nm, &mut t.gain)
+            SpeedTableMut {
+                speeds_kph: &mut t.speeds_kph,
+                values: &mut t.torque_nm,
+                gain: &mut t.gain,
+            }
         },
     },
     CurveSpec {
@@ -209,11 +247,19 @@ const CURVES: [CurveSpec; 4] = [
         },
         get: |e| {
             let t = &e.inertia_compensation;
-            (&t.speeds_kph, &t.inertia_kgm2, t.gain)
+            SpeedTable {
+                speeds_kph: &t.speeds_kph,
+                values: &t.inertia_kgm2,
+                gain: t.gain,
+            }
         },
         set: |e| {
             let t = &mut e.inertia_compensation;
-            (&mut t.speeds_kph, &mut t.inertia_kgm2, &mut t.gain)
+            SpeedTableMut {
+                speeds_kph: &mut t.speeds_kph,
+                values: &mut t.inertia_kgm2,
+                gain: &mut t.gain,
+            }
         },
     },
 ];
@@ -282,15 +328,15 @@ pub fn export_setup(setup: &Setup) -> Result<DcmFile, CalibrationError> {
     ];
     for spec in &CURVES {
         let (curve_name, gain_name, function) = (spec.names)(names);
-        let (speeds, values, gain) = (spec.get)(&setup.ecu);
+        let table = (spec.get)(&setup.ecu);
         blocks.push(block(
             curve_name,
             spec.long_name,
             function,
             [Some(Quantity::Speed), None, Some(spec.quantity)],
             Values::Curve {
-                x: speeds.to_vec(),
-                w: values.to_vec(),
+                x: table.speeds_kph.to_vec(),
+                w: table.values.to_vec(),
             },
         ));
         blocks.push(block(
@@ -298,7 +344,7 @@ pub fn export_setup(setup: &Setup) -> Result<DcmFile, CalibrationError> {
             spec.gain_long_name,
             function,
             [None, None, Some(Quantity::Factor)],
-            Values::Scalar(gain),
+            Values::Scalar(table.gain),
         ));
     }
     let mut functions: Vec<Function> = Vec::new();
@@ -610,10 +656,10 @@ pub fn import_into(setup: &Setup, dcm: &DcmFile, file: &str) -> Result<Import, C
                 return Err(syntax(
                     u.line,
                     format!(
-                        "{}: expected {axis} \"{}\" (or {}), found \"{}\"",
+                        "{}: expected {axis} \"{}\" (also accepted: {}), found \"{}\"",
                         b.name,
                         q.unit(),
-                        q.spellings(),
+                        q.other_spellings(),
                         u.text
                     ),
                 ));
@@ -701,9 +747,9 @@ fn apply(setup: &mut Setup, slot: Slot, values: &Values) -> String {
             format!("ecu.bst.gain = {v}")
         }
         (Slot::Curve(i), Values::Curve { x, w }) => {
-            let (speeds, table, _) = (CURVES[i].set)(&mut setup.ecu);
-            *speeds = x.clone();
-            *table = w.clone();
+            let table = (CURVES[i].set)(&mut setup.ecu);
+            *table.speeds_kph = x.clone();
+            *table.values = w.clone();
             format!(
                 "{}.speeds_kph and .{}: {} speeds",
                 CURVES[i].path,
@@ -712,8 +758,7 @@ fn apply(setup: &mut Setup, slot: Slot, values: &Values) -> String {
             )
         }
         (Slot::Gain(i), Values::Scalar(v)) => {
-            let (_, _, gain) = (CURVES[i].set)(&mut setup.ecu);
-            *gain = *v;
+            *(CURVES[i].set)(&mut setup.ecu).gain = *v;
             format!("{}.gain = {v}", CURVES[i].path)
         }
         // `import_into` checked the kind against the slot before calling.
