@@ -604,3 +604,107 @@ fn the_export_parses_as_the_values_it_was_written_from() {
     assert_eq!(x, &setup.ecu.active_return.speeds_kph);
     assert_eq!(w, &setup.ecu.active_return.stiffness_nm_per_deg);
 }
+
+/// A deterministic xorshift generator, so a failing input can be rebuilt from its index.
+struct Rng(u64);
+
+impl Rng {
+    fn below(&mut self, n: usize) -> usize {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 % n as u64) as usize
+    }
+}
+
+#[test]
+fn mutated_files_are_read_or_refused_with_the_file_never_a_panic() {
+    const TOKENS: &[&str] = &[
+        "",
+        "nan",
+        "inf",
+        "1e999",
+        "-1",
+        "-0",
+        "5e-324",
+        "1e308",
+        "END",
+        "KENNFELD",
+        "\"",
+        "ST/Y",
+        "ST/X",
+        "WERT",
+        "99999999999999999999",
+        "0,5",
+        "KENNLINIE X 0",
+        "FESTWERT",
+        "EINHEIT_W \"N\"",
+        "TEXT \"a\"",
+        "ST_TX/X a b",
+        "FUNKTIONEN",
+        "*",
+        "\u{feff}",
+        "°",
+    ];
+    let base = default_setup().unwrap();
+    let exported = write_dcm(&export_setup(&table_car()).unwrap());
+    let hand = fs::read(HAND_WRITTEN).unwrap();
+    let hand: String = hand.iter().map(|&b| char::from(b)).collect();
+    let (mut ok, mut refused) = (0, 0);
+    for index in 0..3000u64 {
+        let mut rng = Rng(0x9E37_79B9_7F4A_7C15 ^ index.wrapping_mul(0x2545_F491_4F6C_DD1D) | 1);
+        let source = if index % 2 == 0 { &exported } else { &hand };
+        let mut lines: Vec<String> = source.lines().map(str::to_owned).collect();
+        for _ in 0..1 + rng.below(3) {
+            let i = rng.below(lines.len());
+            match rng.below(5) {
+                0 => {
+                    lines.remove(i);
+                }
+                1 => {
+                    let l = lines[i].clone();
+                    lines.insert(i, l);
+                }
+                2 => {
+                    let j = rng.below(lines.len());
+                    lines.swap(i, j);
+                }
+                3 => {
+                    let mut words: Vec<String> = lines[i].split(' ').map(str::to_owned).collect();
+                    let w = rng.below(words.len());
+                    words[w] = TOKENS[rng.below(TOKENS.len())].to_owned();
+                    lines[i] = words.join(" ");
+                }
+                _ => lines.truncate(i),
+            }
+            if lines.is_empty() {
+                break;
+            }
+        }
+        let mut bytes = lines.join("\r\n").into_bytes();
+        if rng.below(4) == 0 && !bytes.is_empty() {
+            let at = rng.below(bytes.len());
+            bytes.insert(at, [0xB0, 0xFF, b'"', 0][rng.below(4)]);
+        }
+        let result = std::panic::catch_unwind(|| {
+            let file = parse_dcm(&bytes, "m.dcm")?;
+            import_into(&base, &file, "m.dcm")
+        });
+        match result {
+            Err(_) => panic!(
+                "input {index} panicked:\n{}",
+                String::from_utf8_lossy(&bytes)
+            ),
+            Ok(Ok(import)) => {
+                ok += 1;
+                assert!(epas_tuner::setup::validate::validate(&import.setup).is_ok());
+            }
+            Ok(Err(e)) => {
+                refused += 1;
+                assert!(e.to_string().starts_with("m.dcm: "), "input {index}: {e}");
+            }
+        }
+    }
+    // The mutations reach both outcomes.
+    assert!(ok > 100 && refused > 100, "{ok} read, {refused} refused");
+}

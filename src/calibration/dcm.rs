@@ -368,7 +368,7 @@ impl<'a> Parser<'a> {
                             line.number,
                             format!(
                                 "expected `KONSERVIERUNG_FORMAT 2.0` (the DCM version this tool reads), found `KONSERVIERUNG_FORMAT {}`",
-                                line.rest
+                                shorten(line.rest)
                             ),
                         ));
                     }

@@ -696,9 +696,10 @@ pub fn import_into(setup: &Setup, dcm: &DcmFile, file: &str) -> Result<Import, C
                     || first.path.starts_with(&format!("{p}."))
             })
         });
-        let what = culprit.map_or_else(String::new, |(_, line, name)| {
-            format!("{name} (line {line}) ")
-        });
+        let what = culprit.map_or_else(
+            || "the file".to_owned(),
+            |(_, line, name)| format!("{name} (line {line})"),
+        );
         return Err(CalibrationError::Invalid {
             file: file.to_owned(),
             what,

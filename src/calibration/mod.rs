@@ -37,10 +37,10 @@ pub enum CalibrationError {
     },
     /// The file parsed, but the setup it gives does not validate; `what` names the
     /// characteristic (and its line) that wrote the first offending field, when one did.
-    #[error("{file}: {what}gives an invalid setup: {}", mapping::problems_text(.problems))]
+    #[error("{file}: {what} gives an invalid setup: {}", mapping::problems_text(.problems))]
     Invalid {
         file: String,
-        /// "EPAS_ActRet_CUR (line 40) ", or empty when no characteristic is to blame.
+        /// "EPAS_ActRet_CUR (line 40)", or "the file" when no one characteristic is to blame.
         what: String,
         problems: Vec<Problem>,
     },
