@@ -19,10 +19,11 @@
 //! ```
 //!
 //! Dependency direction: `gui`, `main` → `optimise` → `correlation` → `evaluation` →
-//! `manoeuvre` → `metrics` → `sim` → `model` → `setup`, and `measured` (files into traces) →
-//! `sim` (checked by `tests/layers.rs`). The core never prints and never
-//! blocks on I/O.
+//! `manoeuvre` → `metrics` → `sim` → `model` → `setup`; `measured` (files into traces) →
+//! `sim`; and `main` → `calibration` (DCM files for INCA/CANape) → `model` → `setup` (checked
+//! by `tests/layers.rs`). The core never prints and never blocks on I/O.
 
+pub mod calibration;
 pub mod correlation;
 pub mod evaluation;
 #[cfg(feature = "gui")]
