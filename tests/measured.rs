@@ -325,3 +325,86 @@ fn correlate_recognises_a_decimated_logger_run_and_refuses_a_run_without_a_case(
     );
     assert_eq!(v["runs"][0]["case"], "OC-080-ay3");
 }
+
+/// SplitMix64: a deterministic stream for the mutations.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n as u64) as usize
+    }
+}
+
+#[test]
+fn mutated_mdf_files_are_read_or_refused_never_a_panic() {
+    let original = std::fs::read(data("oc100_logger.mf4")).unwrap();
+    let dir = TempDir::new("mutated");
+    let path = dir.0.join("m.mf4");
+    use epas_tuner::measured::mapping::ChannelMap;
+    let map_path = data("logger_map.json");
+    let specs =
+        ChannelMap::parse_file_text(&std::fs::read_to_string(&map_path).unwrap(), &map_path)
+            .unwrap();
+    let map = ChannelMap::new(specs).unwrap();
+    assert!(epas_tuner::measured::read_mdf(Path::new(&data("oc100_logger.mf4")), &map).is_ok());
+    let mut rng = Rng(0x5EED_0011);
+    let (mut read, mut refused) = (0, 0);
+    for k in 0..400 {
+        let mut bytes = original.clone();
+        match k % 4 {
+            // A few random bytes anywhere (links, lengths, counts, data).
+            0 | 1 => {
+                for _ in 0..1 + rng.below(8) {
+                    let i = rng.below(bytes.len());
+                    bytes[i] = rng.next() as u8;
+                }
+            }
+            // Truncated.
+            2 => bytes.truncate(rng.below(bytes.len())),
+            // An 8-byte field in the first 4 KiB (the block headers and links) set to extremes.
+            _ => {
+                let i = rng.below(4096.min(bytes.len() - 8)) & !7;
+                let v = [0u64, u64::MAX, 1 << 40, rng.next()][rng.below(4)];
+                bytes[i..i + 8].copy_from_slice(&v.to_le_bytes());
+            }
+        }
+        std::fs::write(&path, &bytes).unwrap();
+        let result = std::panic::catch_unwind(|| epas_tuner::measured::read_mdf(&path, &map));
+        match result {
+            Ok(Ok(_)) => read += 1,
+            Ok(Err(e)) => {
+                assert!(e.to_string().contains("m.mf4"), "{e}");
+                refused += 1
+            }
+            Err(_) => panic!("mutation {k} panicked the MDF4 reader"),
+        }
+    }
+    // Regression: a record count far beyond the file (found by hand after the random runs
+    // passed) made the reader allocate 8 TB and abort, or overflow and panic.
+    let cg = original
+        .windows(4)
+        .position(|w| w == b"##CG")
+        .expect("a CG block");
+    for count in [1u64 << 40, 1 << 62, u64::MAX] {
+        let mut bytes = original.clone();
+        bytes[cg + 80..cg + 88].copy_from_slice(&count.to_le_bytes());
+        std::fs::write(&path, &bytes).unwrap();
+        let e = epas_tuner::measured::read_mdf(&path, &map)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("claims") && e.contains("corrupt"),
+            "{count}: {e}"
+        );
+        refused += 1;
+    }
+    println!("mutated MDF4: {read} read, {refused} refused, 0 panics");
+    assert!(read > 0 && refused > 0, "{read} read, {refused} refused");
+}

@@ -10,6 +10,7 @@ use mf4_rs::blocks::text_block::TextBlock;
 use mf4_rs::writer::MdfWriter;
 
 use super::{MeasuredError, Signal};
+use crate::setup::limits::MAX_TRACE_BYTES;
 use crate::sim::trace::{Trace, ch};
 
 /// Offset of the unit link in a CN block (MDF 4.1 §6.10: after the header and six links).
@@ -48,6 +49,31 @@ pub fn read_signals(path: &Path) -> Result<Vec<Signal>, MeasuredError> {
         return Err(err("no such file".to_owned()));
     }
     let mdf = MDF::from_file(&path_text(path, &label)?).map_err(|e| err(explain(e)))?;
+    let file_bytes = std::fs::metadata(path).map_or(0, |m| m.len());
+    // The reader sizes its sample buffers from each group's record count before it reads
+    // any data, so a corrupt count (2⁴⁰ records in a 150 kB file) would abort the process on
+    // the allocation. No group can hold more records than the file has bytes for.
+    for (index, group) in mdf.channel_groups().iter().enumerate() {
+        let cg = &group.raw_channel_group().block;
+        let record_bytes = u64::from(group.raw_data_group().block.record_id_len)
+            + u64::from(cg.samples_byte_nr)
+            + u64::from(cg.invalidation_bytes_nr);
+        let claimed = cg.cycles_nr.saturating_mul(record_bytes.max(1));
+        if claimed > file_bytes || claimed > MAX_TRACE_BYTES {
+            let name = group
+                .name()
+                .ok()
+                .flatten()
+                .map_or(String::new(), |n| format!(" `{n}`"));
+            return Err(err(format!(
+                "channel group {}{name} claims {} records of {record_bytes} bytes ({claimed} \
+                 bytes), more than the file's {file_bytes} bytes: the file is corrupt or \
+                 truncated",
+                index + 1,
+                cg.cycles_nr
+            )));
+        }
+    }
     let mut signals = Vec::new();
     let mut unmastered = Vec::new();
     for group in mdf.channel_groups() {
