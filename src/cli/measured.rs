@@ -37,20 +37,10 @@ pub(super) fn channel_map(
 }
 
 /// True for the extensions of MDF4 files.
-pub(super) fn is_mdf(path: &Path) -> bool {
-    path.extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("mf4") || e.eq_ignore_ascii_case("mdf"))
-}
-
-/// A measured run: MDF4 by its extension, else CSV. A file that cannot be read or mapped is
-/// the user's input (exit 2).
+/// A measured run: MDF4 by its extension, else CSV (the GUI picks the reader the same way). A
+/// file that cannot be read or mapped is the user's input (exit 2).
 pub(super) fn read_measured(path: &Path, map: &ChannelMap) -> Result<Trace, Failure> {
-    if is_mdf(path) {
-        read_measured_mdf(path, map)
-    } else {
-        read_measured_csv(path, map)
-    }
+    measured::read_file(path, map).map_err(|e: MeasuredError| bad(e))
 }
 
 pub(super) fn read_measured_csv(path: &Path, map: &ChannelMap) -> Result<Trace, Failure> {

@@ -297,6 +297,22 @@ pub fn read_mdf(path: &std::path::Path, map: &ChannelMap) -> Result<Trace, Measu
     assemble(&signals, map, &label)
 }
 
+/// True for the extensions of MDF4 files (`.mf4`, `.mdf`, any case).
+pub fn is_mdf(path: &std::path::Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("mf4") || e.eq_ignore_ascii_case("mdf"))
+}
+
+/// A measured run: MDF4 by its extension ([`is_mdf`]), else CSV.
+pub fn read_file(path: &std::path::Path, map: &ChannelMap) -> Result<Trace, MeasuredError> {
+    if is_mdf(path) {
+        read_mdf(path, map)
+    } else {
+        read_csv(path, map)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
