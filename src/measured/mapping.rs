@@ -6,7 +6,6 @@
 use std::collections::BTreeMap;
 
 use super::MeasuredError;
-use crate::sim::trace::ch;
 
 /// The channels a mapping may feed: those every simulated run records.
 pub const TARGETS: [&str; 17] = crate::sim::engine::CHANNELS;
