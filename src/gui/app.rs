@@ -9,12 +9,14 @@ use std::time::{Duration, Instant};
 
 use crate::evaluation::Evaluation;
 use crate::setup::load::Problem;
-use crate::setup::{Setup, validation_problems};
+use crate::setup::{Setup, TestPlan, validation_problems};
 
 use super::backend::{Backend, load_setup, save_setup_atomic};
 use super::files::{DialogPurpose, FileDialogs, export_evaluation_json, export_traces_csv};
+use super::measurement::{JobAnswer, LoadedMeasurement, MeasurementJobs, ShownCorrelation};
 use super::messages::{Messages, messages_panel_ui, toasts_ui};
 use super::optimise_view::{OptimiseState, optimise_view_ui};
+use super::panels::correlation::{CorrelationView, correlation_ui};
 use super::panels::metric_bars::{ShownMetric, format_value, metric_bars_ui};
 use super::panels::params::{
     BstPlotCache, active_damping_ui, active_return_ui, bst_editor_ui, compensator_ui,
@@ -80,6 +82,35 @@ pub struct EvalStatus {
     pub last_wall_ms: Option<f64>,
 }
 
+/// The open measured run and its correlation with the latest evaluation of its case.
+struct OpenMeasurement {
+    loaded: Arc<LoadedMeasurement>,
+    correlation: Option<ShownCorrelation>,
+    /// Why there is no up-to-date correlation (the case failed, or matches no plan case).
+    problem: Option<String>,
+    /// The plan a re-match was asked for: not asked again while that plan is evaluated.
+    rematch_for: Option<TestPlan>,
+    /// The setup whose comparison is running on the helper thread.
+    comparing_for: Option<Arc<Setup>>,
+}
+
+impl OpenMeasurement {
+    fn new(loaded: LoadedMeasurement) -> Self {
+        Self {
+            loaded: Arc::new(loaded),
+            correlation: None,
+            problem: None,
+            rematch_for: None,
+            comparing_for: None,
+        }
+    }
+}
+
+/// The same setup: the same shared value, or equal.
+fn same_setup(a: &Arc<Setup>, b: &Arc<Setup>) -> bool {
+    Arc::ptr_eq(a, b) || a == b
+}
+
 /// What the quit prompt is doing.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 enum QuitState {
@@ -108,6 +139,14 @@ pub struct TunerApp {
     plots: PlotData,
     /// The latest full evaluation (exports use it).
     full_result: Option<PreparedEvaluation>,
+    /// The latest pass of the working setup's evaluation, quick or full (the correlation reads
+    /// its case traces; a quick pass holds only its few cases).
+    latest_pass: Option<PreparedEvaluation>,
+    /// File → Open measurement…: the run, once read and matched.
+    measurement: Option<OpenMeasurement>,
+    measurement_jobs: MeasurementJobs,
+    /// A measurement asked for before the first frame (`gui --measured FILE`).
+    pending_measurement: Option<PathBuf>,
     /// Number of evaluations submitted for the working setup (tests watch it).
     evaluations_started: u64,
     /// What is wrong with the working setup after an edit; empty when it is valid. While
@@ -195,6 +234,10 @@ impl TunerApp {
             metrics: Vec::new(),
             plots: PlotData::default(),
             full_result: None,
+            latest_pass: None,
+            measurement: None,
+            measurement_jobs: MeasurementJobs::default(),
+            pending_measurement: None,
             evaluations_started: 0,
             invalid: Vec::new(),
             optimise,
@@ -274,6 +317,28 @@ impl TunerApp {
             .and_then(|m| m.result.value)
     }
 
+    /// The open measured run, once read and matched to a plan case.
+    pub fn measurement(&self) -> Option<&LoadedMeasurement> {
+        self.measurement.as_ref().map(|m| m.loaded.as_ref())
+    }
+
+    /// The open measurement's correlation with the latest evaluation of its case.
+    pub fn correlation(&self) -> Option<&ShownCorrelation> {
+        self.measurement
+            .as_ref()
+            .and_then(|m| m.correlation.as_ref())
+    }
+
+    /// True while a measured file is being read and matched.
+    pub fn is_loading_measurement(&self) -> bool {
+        self.measurement_jobs.is_loading() || self.pending_measurement.is_some()
+    }
+
+    /// True while the open measurement is being compared with a new evaluation.
+    pub fn is_correlating(&self) -> bool {
+        self.measurement_jobs.is_comparing()
+    }
+
     /// The message log.
     pub fn messages(&self) -> &Messages {
         &self.messages
@@ -351,6 +416,31 @@ impl TunerApp {
                 self.messages
                     .error(format!("Could not load the preset: {e}"));
             }
+        }
+    }
+
+    /// Opens a measured run (CSV, or MDF4 by its extension `.mf4`/`.mdf`), read and matched to
+    /// a plan case on a helper thread. When it arrives it replaces the open one and is compared
+    /// with the latest evaluation of its case; an error (unreadable file, missing channel, no
+    /// matching case) goes to the messages and the open measurement stays.
+    pub fn open_measurement(&mut self, path: &Path) {
+        if !self.started {
+            // Before the first frame there is no context to wake the UI with.
+            self.pending_measurement = Some(path.to_path_buf());
+            return;
+        }
+        self.measurement_jobs
+            .open(path, self.setup.test_plan.clone(), self.repaint_ctx.clone());
+    }
+
+    /// Closes the measured run (and forgets one still being read).
+    pub fn close_measurement(&mut self) {
+        self.measurement_jobs.cancel_load();
+        self.measurement_jobs.cancel_compare();
+        self.pending_measurement = None;
+        if let Some(open) = self.measurement.take() {
+            self.messages
+                .info(format!("Closed the measurement {}.", open.loaded.label));
         }
     }
 
@@ -453,6 +543,8 @@ impl TunerApp {
         }
         self.worker.cancel();
         self.baseline_worker.cancel();
+        self.measurement_jobs.cancel_load();
+        self.measurement_jobs.cancel_compare();
         self.optimise.stop();
         self.sensitivity.stop();
     }
@@ -535,6 +627,9 @@ impl TunerApp {
             self.submit_evaluation(Some(&ctx));
             if self.baseline.setup != self.setup {
                 self.refresh_baseline_result(Some(&ctx));
+            }
+            if let Some(path) = self.pending_measurement.take() {
+                self.open_measurement(&path);
             }
         }
         self.poll_background();
@@ -682,6 +777,171 @@ impl TunerApp {
             Some(Err(e)) => self.messages.error(e),
             None => {}
         }
+        for answer in self.measurement_jobs.poll() {
+            match answer {
+                JobAnswer::Loaded { result, rematch } => {
+                    self.on_measurement_loaded(result, rematch)
+                }
+                JobAnswer::Correlated { result } => self.on_correlated(result),
+            }
+        }
+    }
+
+    fn on_measurement_loaded(&mut self, result: Result<LoadedMeasurement, String>, rematch: bool) {
+        match result {
+            Ok(loaded) => {
+                let verb = if rematch { "Re-matched" } else { "Opened" };
+                let plotted =
+                    loaded.plots.hysteresis.is_some() || loaded.plots.ramp_swt_vs_ay.is_some();
+                self.messages.info(format!(
+                    "{verb} the measurement {}: case {} ({}).",
+                    loaded.label,
+                    loaded.case_id(),
+                    if plotted {
+                        "drawn over its plot, compared in the correlation table"
+                    } else {
+                        "not a plotted case: compared in the correlation table"
+                    }
+                ));
+                // A comparison of the previous run is of no use now.
+                self.measurement_jobs.cancel_compare();
+                self.measurement = Some(OpenMeasurement::new(loaded));
+                self.refresh_correlation();
+            }
+            Err(e) if !rematch => {
+                self.messages
+                    .error(format!("Could not open the measurement: {e}"));
+            }
+            Err(e) => {
+                let label = self
+                    .measurement
+                    .as_ref()
+                    .map_or_else(String::new, |m| format!(" {}", m.loaded.label));
+                self.messages.error(format!(
+                    "The measurement{label} matches no case of the evaluated test plan: {e}"
+                ));
+                if let Some(open) = &mut self.measurement {
+                    open.correlation = None;
+                    open.problem = Some(e);
+                }
+            }
+        }
+    }
+
+    fn on_correlated(&mut self, result: Result<ShownCorrelation, String>) {
+        let newest = self.latest_pass.as_ref().map(|r| r.setup.clone());
+        let Some(open) = &mut self.measurement else {
+            return;
+        };
+        open.comparing_for = None;
+        match result {
+            Ok(mut c) => {
+                c.stale = newest.is_some_and(|n| !same_setup(&c.setup, &n));
+                open.correlation = Some(c);
+            }
+            Err(why) => {
+                if let Some(c) = &mut open.correlation {
+                    c.stale = true;
+                }
+                open.problem = Some(why);
+            }
+        }
+    }
+
+    /// Compares the open measurement with the newest evaluation that has its case: the latest
+    /// pass, else the latest full evaluation (the table then says it is the previous run's).
+    /// Runs when a pass or a measurement arrives, never per frame; the comparison itself runs
+    /// on a helper thread. When the evaluated test plan is not the one the run was matched
+    /// with, the run is re-matched in the background first.
+    fn refresh_correlation(&mut self) {
+        let Some(open) = &mut self.measurement else {
+            return;
+        };
+        let mut sources: Vec<&PreparedEvaluation> = Vec::new();
+        for r in [self.latest_pass.as_ref(), self.full_result.as_ref()]
+            .into_iter()
+            .flatten()
+        {
+            if !sources
+                .iter()
+                .any(|s| Arc::ptr_eq(&s.evaluation, &r.evaluation))
+            {
+                sources.push(r);
+            }
+        }
+        let Some(newest) = sources.first().copied() else {
+            return;
+        };
+        if newest.setup.test_plan != open.loaded.plan {
+            if open.rematch_for.as_ref() != Some(&newest.setup.test_plan) {
+                open.rematch_for = Some(newest.setup.test_plan.clone());
+                self.measurement_jobs.rematch(
+                    &open.loaded,
+                    newest.setup.test_plan.clone(),
+                    self.repaint_ctx.clone(),
+                );
+            }
+            if let Some(c) = &mut open.correlation {
+                c.stale = true;
+            }
+            return;
+        }
+        let loaded = &open.loaded;
+        let has_case = |r: &PreparedEvaluation| {
+            r.setup.test_plan == loaded.plan
+                && r.evaluation
+                    .cases
+                    .iter()
+                    .any(|c| c.trace.is_some() && loaded.candidates.iter().any(|k| k.id == c.id))
+        };
+        // A full evaluation without a trace of the case: it failed (say why). A quick pass
+        // without it just does not run it; the table waits for the full pass.
+        let newest_is_full = self
+            .full_result
+            .as_ref()
+            .is_some_and(|f| Arc::ptr_eq(&f.evaluation, &newest.evaluation));
+        open.problem = (newest_is_full && !has_case(newest)).then(|| {
+            let ids: Vec<&str> = loaded.candidates.iter().map(|c| c.id.as_str()).collect();
+            let why = newest
+                .evaluation
+                .cases
+                .iter()
+                .filter(|c| ids.contains(&c.id.as_str()))
+                .find_map(|c| c.error.clone())
+                .unwrap_or_else(|| "it did not run".to_owned());
+            format!("The simulated case {} has no trace: {why}", ids.join(", "))
+        });
+        let Some(source) = sources.into_iter().find(|r| has_case(r)) else {
+            if let Some(c) = &mut open.correlation {
+                c.stale = true;
+            }
+            return;
+        };
+        let stale = !same_setup(&source.setup, &newest.setup);
+        if let Some(c) = &mut open.correlation
+            && same_setup(&c.setup, &source.setup)
+        {
+            // Already compared with this setup's run of the case.
+            c.stale = stale;
+            return;
+        }
+        if let Some(c) = &mut open.correlation {
+            c.stale = true;
+        }
+        if open
+            .comparing_for
+            .as_ref()
+            .is_some_and(|p| same_setup(p, &source.setup))
+        {
+            return;
+        }
+        open.comparing_for = Some(source.setup.clone());
+        self.measurement_jobs.correlate(
+            open.loaded.clone(),
+            source.evaluation.clone(),
+            source.setup.clone(),
+            self.repaint_ctx.clone(),
+        );
     }
 
     /// Merges a pass result into what is shown: a quick pass refreshes its metrics and plots
@@ -723,7 +983,8 @@ impl TunerApp {
                 self.status.pass = Some(Pass::Full);
                 self.status.done = 0;
                 self.status.total = 0;
-                drop_in_background(result);
+                drop_in_background(self.latest_pass.replace(result));
+                self.refresh_correlation();
             }
             Pass::Full => {
                 self.metrics = evaluation
@@ -741,7 +1002,9 @@ impl TunerApp {
                     self.baseline.result = Some(result.clone());
                     self.baseline_worker.cancel();
                 }
+                drop_in_background(self.latest_pass.replace(result.clone()));
                 drop_in_background(self.full_result.replace(result));
+                self.refresh_correlation();
             }
         }
     }
@@ -770,6 +1033,7 @@ impl TunerApp {
             }
             DialogPurpose::ExportEvaluationJson => self.export_json_to(&path),
             DialogPurpose::ExportTracesCsv => self.export_traces_to(&path),
+            DialogPurpose::OpenMeasurement => self.open_measurement(&path),
             DialogPurpose::OpenBaseline => match load_setup(&path) {
                 Ok(setup) => {
                     self.baseline.setup = setup;
@@ -814,7 +1078,12 @@ impl TunerApp {
     }
 
     fn request_dialog(&mut self, purpose: DialogPurpose, ctx: &egui::Context) {
-        let suggested = self.preset_path.clone();
+        let suggested = match purpose {
+            DialogPurpose::OpenMeasurement => {
+                self.measurement.as_ref().map(|m| m.loaded.path.clone())
+            }
+            _ => self.preset_path.clone(),
+        };
         if let Err(e) = self.files.request(purpose, suggested.as_deref(), ctx) {
             self.messages.error(e);
         }

@@ -19,6 +19,8 @@ pub enum DialogPurpose {
     ExportTracesCsv,
     /// A preset to pin as the baseline.
     OpenBaseline,
+    /// A measured run (CSV, MDF4) to set beside its simulated case.
+    OpenMeasurement,
 }
 
 impl DialogPurpose {
@@ -29,6 +31,7 @@ impl DialogPurpose {
             DialogPurpose::ExportEvaluationJson => "Export evaluation as JSON",
             DialogPurpose::ExportTracesCsv => "Choose a folder for the trace CSV files",
             DialogPurpose::OpenBaseline => "Open a preset as the baseline",
+            DialogPurpose::OpenMeasurement => "Open a measured run (CSV or MDF4)",
         }
     }
 }
@@ -113,6 +116,10 @@ impl FileDialogs {
                         dialog.add_filter("JSON", &["json"]).save_file()
                     }
                     DialogPurpose::ExportTracesCsv => dialog.pick_folder(),
+                    DialogPurpose::OpenMeasurement => dialog
+                        .add_filter("measured run (CSV, MDF4)", &["csv", "mf4", "mdf"])
+                        .add_filter("all files", &["*"])
+                        .pick_file(),
                 };
                 // The receiver lives as long as the app; a send can only fail while it quits.
                 let _ = tx.send(DialogAnswer { purpose, path });

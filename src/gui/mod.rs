@@ -6,6 +6,8 @@
 //! * [`worker`]: the coalescing background evaluation worker;
 //! * [`backend`]: the seam to the core (evaluation, studies, sensitivity, preset files);
 //! * [`panels`], [`optimise_view`]: drawing functions;
+//! * [`measurement`]: File → Open measurement…, a measured run matched to its plan case and
+//!   compared with each new evaluation of it (the seam to `measured` and `correlation`);
 //! * [`files`], [`persist`], [`undo`], [`messages`], [`plot_data`]: support.
 //!
 //! [`run_gui`] opens the window (title "epas-tuner", icon from `assets/icon.png`).
@@ -13,6 +15,7 @@
 pub mod app;
 pub mod backend;
 pub mod files;
+pub mod measurement;
 pub mod messages;
 pub mod optimise_view;
 pub mod panels;

@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use crate::evaluation::Evaluation;
 use crate::metrics::loops::{MIN_CYCLES, cycle_window};
-use crate::setup::{CaseGroup, Setup};
+use crate::setup::{CaseGroup, Setup, TestPlan};
 use crate::sim::{Trace, ch};
 
 /// At most this many points per plotted series.
@@ -110,15 +110,7 @@ impl PlotData {
         };
         let mut data = PlotData::default();
         if let Some(t) = trace(WEAVE_CASE) {
-            let freq_hz = setup.test_plan.groups.iter().find_map(|g| match g {
-                CaseGroup::Weave(w) if w.id == WEAVE_CASE => Some(w.freq_hz),
-                _ => None,
-            });
-            let steady = match freq_hz {
-                Some(f) => steady_cycles(&t, f, WEAVE_CASE),
-                None => Err(format!("the test plan has no weave {WEAVE_CASE}")),
-            };
-            match steady {
+            match weave_hysteresis(&t, &setup.test_plan, WEAVE_CASE) {
                 Ok((series, window)) => {
                     data.hysteresis = Some(series);
                     data.hysteresis_window = Some(window);
@@ -148,6 +140,23 @@ impl PlotData {
             }
         }
         data
+    }
+}
+
+/// The hysteresis loop of a [`WEAVE_CASE`] run (simulated or measured): its steady cycles at
+/// the plan's weave frequency, named `name`; Err with the reason when they cannot be found.
+pub fn weave_hysteresis(
+    trace: &Trace,
+    plan: &TestPlan,
+    name: &str,
+) -> Result<(Series, SteadyWindow), String> {
+    let freq_hz = plan.groups.iter().find_map(|g| match g {
+        CaseGroup::Weave(w) if w.id == WEAVE_CASE => Some(w.freq_hz),
+        _ => None,
+    });
+    match freq_hz {
+        Some(f) => steady_cycles(trace, f, name),
+        None => Err(format!("the test plan has no weave {WEAVE_CASE}")),
     }
 }
 

@@ -46,6 +46,24 @@ impl TunerApp {
                     self.request_dialog(DialogPurpose::SavePresetAs, &ctx);
                 }
                 ui.separator();
+                if ui
+                    .add_enabled(dialog_free, egui::Button::new("Open measurement…"))
+                    .on_hover_text("a measured run (CSV, or MDF4 .mf4/.mdf) to set beside its case")
+                    .clicked()
+                {
+                    self.request_dialog(DialogPurpose::OpenMeasurement, &ctx);
+                }
+                if ui
+                    .add_enabled(
+                        self.measurement.is_some() || self.is_loading_measurement(),
+                        egui::Button::new("Close measurement"),
+                    )
+                    .clicked()
+                {
+                    self.close_measurement();
+                    ui.close();
+                }
+                ui.separator();
                 let has_full = self.full_result.is_some();
                 if ui
                     .add_enabled(
@@ -335,6 +353,16 @@ impl TunerApp {
         let baseline_plots = self.baseline.result.as_ref().map(|r| r.plots.clone());
         let baseline_evaluation: Option<Arc<Evaluation>> =
             self.baseline.result.as_ref().map(|r| r.evaluation.clone());
+        let measured_plots = self.measurement.as_ref().map(|m| &m.loaded.plots);
+        let measured_markers = self.correlation().map(|c| &c.markers);
+        let loading = self.is_loading_measurement();
+        let correlation_view = (self.measurement.is_some() || loading).then(|| CorrelationView {
+            label: self.measurement.as_ref().map(|m| m.loaded.label.as_str()),
+            case: self.measurement.as_ref().map_or("", |m| m.loaded.case_id()),
+            correlation: self.correlation(),
+            problem: self.measurement.as_ref().and_then(|m| m.problem.as_deref()),
+            loading,
+        });
         match self.state.view {
             MainView::Feel => {
                 egui::ScrollArea::vertical()
@@ -355,8 +383,13 @@ impl TunerApp {
                                         ui,
                                         &self.plots,
                                         baseline_plots.as_deref(),
+                                        measured_plots,
                                         420.0,
                                     );
+                                    if let Some(view) = &correlation_view {
+                                        ui.separator();
+                                        correlation_ui(ui, view);
+                                    }
                                 },
                             );
                             ui.allocate_ui_with_layout(
@@ -367,13 +400,20 @@ impl TunerApp {
                                         ui,
                                         &self.metrics,
                                         baseline_evaluation.as_deref(),
+                                        measured_markers,
                                         &self.setup.targets,
                                     );
                                 },
                             );
                         });
                         ui.separator();
-                        ramp_plots_ui(ui, &self.plots, baseline_plots.as_deref(), 220.0);
+                        ramp_plots_ui(
+                            ui,
+                            &self.plots,
+                            baseline_plots.as_deref(),
+                            measured_plots,
+                            220.0,
+                        );
                     });
             }
             MainView::Response => {

@@ -1,13 +1,14 @@
 //! Metric bars against their target ranges, as in the seed paper's Figures 7, 9 and 10: per
 //! metric a grey target band, a baseline marker and a current marker coloured by in or out of
-//! range. Grouped like the figures: torque, response, roll control / steady state / limit.
+//! range, and with a measurement open, a measured marker (a diamond). Grouped like the
+//! figures: torque, response, roll control / steady state / limit.
 
 use std::collections::BTreeMap;
 
 use crate::evaluation::{Evaluation, MetricResult};
 use crate::setup::Target;
 
-use super::{BASELINE_COLOUR, OUTSIDE_COLOUR, WITHIN_COLOUR};
+use super::{BASELINE_COLOUR, MEASURED_COLOUR, OUTSIDE_COLOUR, WITHIN_COLOUR};
 
 /// Heading of the metric bars (tests look for it).
 pub const METRIC_BARS_TITLE: &str = "Metric bars against targets";
@@ -18,6 +19,18 @@ pub struct ShownMetric {
     pub result: MetricResult,
     pub stale: bool,
 }
+
+/// The measured values of an open measurement's run, by metric id (only the metrics the bars
+/// read from that run's case).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct MeasuredMarkers {
+    /// The plan case the run was matched to.
+    pub case: String,
+    pub values: BTreeMap<String, f64>,
+}
+
+/// Legend text of the measured marker (tests look for it).
+pub const MEASURED_LEGEND: &str = "measured";
 
 /// The figure group a metric id belongs to.
 fn group_of(id: &str) -> usize {
@@ -51,14 +64,19 @@ pub fn metric_bars_ui(
     ui: &mut egui::Ui,
     metrics: &[ShownMetric],
     baseline: Option<&Evaluation>,
+    measured: Option<&MeasuredMarkers>,
     targets: &BTreeMap<String, Target>,
 ) {
     ui.strong(METRIC_BARS_TITLE);
+    let measured = measured.filter(|m| !m.values.is_empty());
     ui.horizontal(|ui| {
         legend_swatch_ui(ui, ui.visuals().widgets.inactive.bg_fill, "target band");
         legend_swatch_ui(ui, BASELINE_COLOUR, "baseline");
         legend_swatch_ui(ui, WITHIN_COLOUR, "current, within");
         legend_swatch_ui(ui, OUTSIDE_COLOUR, "current, outside");
+        if measured.is_some() {
+            legend_swatch_ui(ui, MEASURED_COLOUR, MEASURED_LEGEND);
+        }
     });
     let rows: Vec<ShownMetric> = if metrics.is_empty() {
         targets
@@ -100,7 +118,19 @@ pub fn metric_bars_ui(
                                     .find(|m| m.id == shown.result.id)
                                     .and_then(|m| m.value)
                             });
-                            metric_row_ui(ui, shown, baseline_value, targets, bar_width);
+                            let measured_value = measured.and_then(|m| {
+                                m.values
+                                    .get(&shown.result.id)
+                                    .map(|v| (*v, m.case.as_str()))
+                            });
+                            metric_row_ui(
+                                ui,
+                                shown,
+                                baseline_value,
+                                measured_value,
+                                targets,
+                                bar_width,
+                            );
                             ui.end_row();
                         }
                     });
@@ -118,6 +148,7 @@ fn metric_row_ui(
     ui: &mut egui::Ui,
     shown: &ShownMetric,
     baseline_value: Option<f64>,
+    measured_value: Option<(f64, &str)>,
     targets: &BTreeMap<String, Target>,
     bar_width: f32,
 ) {
@@ -140,7 +171,7 @@ fn metric_row_ui(
         ui.label(name);
     }
 
-    // The bar: scale to cover the band and both markers, with margin. An open side of a
+    // The bar: scale to cover the band and the markers, with margin. An open side of a
     // one-sided target (±∞) does not count for the scale; its band runs to the bar's edge.
     let (rect, response) =
         ui.allocate_exact_size(egui::vec2(bar_width, 16.0), egui::Sense::hover());
@@ -151,6 +182,7 @@ fn metric_row_ui(
         target.map(|t| t.1),
         baseline_value,
         m.value,
+        measured_value.map(|(v, _)| v),
     ]
     .into_iter()
     .flatten()
@@ -198,6 +230,21 @@ fn metric_row_ui(
                 egui::Stroke::new(3.0, BASELINE_COLOUR),
             );
         }
+        if let Some((v, _)) = measured_value {
+            // A diamond outline: it stays readable under and over the current marker's dot.
+            let c = egui::pos2(x_of(v), rect.center().y);
+            let r = 6.0;
+            painter.add(egui::Shape::convex_polygon(
+                vec![
+                    egui::pos2(c.x, c.y - r),
+                    egui::pos2(c.x + r, c.y),
+                    egui::pos2(c.x, c.y + r),
+                    egui::pos2(c.x - r, c.y),
+                ],
+                egui::Color32::TRANSPARENT,
+                egui::Stroke::new(2.0, MEASURED_COLOUR),
+            ));
+        }
         if let Some(v) = m.value {
             let colour = match m.within {
                 Some(true) => WITHIN_COLOUR,
@@ -233,7 +280,13 @@ fn metric_row_ui(
         || "baseline –".to_string(),
         |b| format!("baseline {}", format_value(b)),
     );
-    response.on_hover_text(format!("{}: {target_text}, {baseline_text}", m.id));
+    let measured_text = measured_value.map_or_else(String::new, |(v, case)| {
+        format!(", measured {} ({case})", format_value(v))
+    });
+    response.on_hover_text(format!(
+        "{}: {target_text}, {baseline_text}{measured_text}",
+        m.id
+    ));
 
     let value_text = match (m.value, &m.refused) {
         (Some(v), _) => {

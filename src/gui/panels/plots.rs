@@ -1,13 +1,15 @@
 //! The result plots (egui_plot): SWT–SWA hysteresis of the on-centre weave, the ramp's SWT
 //! against ay and SWA, the sweep's frequency response and the sine-with-dwell yaw rates. Each
-//! draws the current setup over the baseline. The data are prepared off the UI thread
-//! ([`PlotData`]); here they are only drawn.
+//! draws the current setup over the baseline, and an open measurement's run over both where
+//! it is the plotted case. The data are prepared off the UI thread ([`PlotData`],
+//! [`MeasuredPlots`]); here they are only drawn.
 
 use egui_plot::{Legend, Line, LineStyle, Plot, PlotPoints};
 
+use crate::gui::measurement::MeasuredPlots;
 use crate::gui::plot_data::{FrequencyResponse, PlotData, RAMP_CASE, SWEEP_CASE, Series};
 
-use super::{BASELINE_COLOUR, CURRENT_COLOUR};
+use super::{BASELINE_COLOUR, CURRENT_COLOUR, MEASURED_COLOUR};
 
 /// Title of the hysteresis plot (tests look for it).
 pub const HYSTERESIS_TITLE: &str = "SWT–SWA hysteresis (OC-100-ay3)";
@@ -21,6 +23,13 @@ fn current_line(series: &Series) -> Line<'static> {
     .width(2.0)
 }
 
+/// The measured series is already named ("measured FILE").
+fn measured_line(series: &Series) -> Line<'static> {
+    Line::new(series.name.clone(), PlotPoints::from(series.points.clone()))
+        .color(MEASURED_COLOUR)
+        .width(1.5)
+}
+
 fn baseline_line(series: &Series) -> Line<'static> {
     Line::new(
         format!("baseline {}", series.name),
@@ -30,18 +39,25 @@ fn baseline_line(series: &Series) -> Line<'static> {
     .style(LineStyle::dashed_loose())
 }
 
-/// A titled plot of one current series over its baseline.
+/// The series one plot draws: the current setup's, the baseline's and a measured run's.
+#[derive(Clone, Copy, Default)]
+struct Layers<'a> {
+    current: Option<&'a Series>,
+    baseline: Option<&'a Series>,
+    measured: Option<&'a Series>,
+}
+
+/// A titled plot of one current series over its baseline (and a measured run).
 fn overlay_plot_ui(
     ui: &mut egui::Ui,
     id: &str,
     title: &str,
     (x_label, y_label): (&str, &str),
-    current: Option<&Series>,
-    baseline: Option<&Series>,
+    layers: Layers<'_>,
     height: f32,
 ) {
     ui.strong(title);
-    plot_body_ui(ui, id, (x_label, y_label), current, baseline, height);
+    plot_body_ui(ui, id, (x_label, y_label), layers, height);
 }
 
 /// The plot of [`overlay_plot_ui`] without its title.
@@ -49,10 +65,14 @@ fn plot_body_ui(
     ui: &mut egui::Ui,
     id: &str,
     (x_label, y_label): (&str, &str),
-    current: Option<&Series>,
-    baseline: Option<&Series>,
+    layers: Layers<'_>,
     height: f32,
 ) {
+    let Layers {
+        current,
+        baseline,
+        measured,
+    } = layers;
     if current.is_none() && baseline.is_none() {
         ui.weak("No data yet: waiting for the evaluation.");
     }
@@ -69,15 +89,21 @@ fn plot_body_ui(
             if let Some(c) = current {
                 plot_ui.line(current_line(c));
             }
+            // Over the simulated curves: where they agree, the current one shows at its edges.
+            if let Some(m) = measured {
+                plot_ui.line(measured_line(m));
+            }
         });
 }
 
-/// The on-centre weave's SWT over SWA, current against baseline: the steady cycles only (the
-/// metrics' analysis window), or why they could not be found, never the start transient.
+/// The on-centre weave's SWT over SWA, current against baseline (and a measured weave): the
+/// steady cycles only (the metrics' analysis window), or why they could not be found, never
+/// the start transient.
 pub fn hysteresis_plot_ui(
     ui: &mut egui::Ui,
     current: &PlotData,
     baseline: Option<&PlotData>,
+    measured: Option<&MeasuredPlots>,
     height: f32,
 ) {
     ui.strong(HYSTERESIS_TITLE);
@@ -108,21 +134,38 @@ pub fn hysteresis_plot_ui(
     if let Some(why) = baseline.and_then(|b| b.hysteresis_refusal.as_ref()) {
         ui.weak(format!("Baseline: no steady cycles: {why}"));
     }
+    if let Some(m) = measured {
+        if let Some(why) = &m.hysteresis_refusal {
+            ui.colored_label(
+                ui.visuals().warn_fg_color,
+                format!("Measured: no steady cycles: {why}"),
+            );
+        } else if let Some(w) = m.hysteresis_window {
+            ui.weak(format!(
+                "measured: {} steady cycles, t = {:.1}–{:.1} s",
+                w.cycles, w.start_s, w.end_s
+            ));
+        }
+    }
     plot_body_ui(
         ui,
         "hysteresis-plot",
         ("SWA [deg]", "SWT [N·m]"),
-        current.hysteresis.as_ref(),
-        baseline.and_then(|b| b.hysteresis.as_ref()),
+        Layers {
+            current: current.hysteresis.as_ref(),
+            baseline: baseline.and_then(|b| b.hysteresis.as_ref()),
+            measured: measured.and_then(|m| m.hysteresis.as_ref()),
+        },
         height,
     );
 }
 
-/// The ramp's SWT over ay and SWT over SWA, side by side.
+/// The ramp's SWT over ay and SWT over SWA, side by side (with a measured ramp over them).
 pub fn ramp_plots_ui(
     ui: &mut egui::Ui,
     current: &PlotData,
     baseline: Option<&PlotData>,
+    measured: Option<&MeasuredPlots>,
     height: f32,
 ) {
     ui.columns(2, |columns| {
@@ -131,8 +174,11 @@ pub fn ramp_plots_ui(
             "ramp-swt-ay",
             &format!("SWT against ay ({RAMP_CASE})"),
             ("ay [g]", "SWT [N·m]"),
-            current.ramp_swt_vs_ay.as_ref(),
-            baseline.and_then(|b| b.ramp_swt_vs_ay.as_ref()),
+            Layers {
+                current: current.ramp_swt_vs_ay.as_ref(),
+                baseline: baseline.and_then(|b| b.ramp_swt_vs_ay.as_ref()),
+                measured: measured.and_then(|m| m.ramp_swt_vs_ay.as_ref()),
+            },
             height,
         );
         overlay_plot_ui(
@@ -140,8 +186,11 @@ pub fn ramp_plots_ui(
             "ramp-swt-swa",
             &format!("SWT against SWA ({RAMP_CASE})"),
             ("SWA [deg]", "SWT [N·m]"),
-            current.ramp_swt_vs_swa.as_ref(),
-            baseline.and_then(|b| b.ramp_swt_vs_swa.as_ref()),
+            Layers {
+                current: current.ramp_swt_vs_swa.as_ref(),
+                baseline: baseline.and_then(|b| b.ramp_swt_vs_swa.as_ref()),
+                measured: measured.and_then(|m| m.ramp_swt_vs_swa.as_ref()),
+            },
             height,
         );
     });
@@ -176,13 +225,16 @@ pub fn frequency_response_ui(
             "fr-yaw-gain",
             &format!("Yaw-rate gain ({SWEEP_CASE})"),
             ("frequency [Hz]", "yaw rate / SWA [(deg/s)/deg]"),
-            response_series("yaw gain", current.yaw_response.as_ref(), false).as_ref(),
-            response_series(
-                "yaw gain",
-                baseline.and_then(|b| b.yaw_response.as_ref()),
-                false,
-            )
-            .as_ref(),
+            Layers {
+                current: response_series("yaw gain", current.yaw_response.as_ref(), false).as_ref(),
+                baseline: response_series(
+                    "yaw gain",
+                    baseline.and_then(|b| b.yaw_response.as_ref()),
+                    false,
+                )
+                .as_ref(),
+                measured: None,
+            },
             height,
         );
         overlay_plot_ui(
@@ -190,13 +242,16 @@ pub fn frequency_response_ui(
             "fr-yaw-phase",
             &format!("Yaw-rate phase ({SWEEP_CASE})"),
             ("frequency [Hz]", "phase [deg]"),
-            response_series("yaw phase", current.yaw_response.as_ref(), true).as_ref(),
-            response_series(
-                "yaw phase",
-                baseline.and_then(|b| b.yaw_response.as_ref()),
-                true,
-            )
-            .as_ref(),
+            Layers {
+                current: response_series("yaw phase", current.yaw_response.as_ref(), true).as_ref(),
+                baseline: response_series(
+                    "yaw phase",
+                    baseline.and_then(|b| b.yaw_response.as_ref()),
+                    true,
+                )
+                .as_ref(),
+                measured: None,
+            },
             height,
         );
         let ui = &mut columns[1];
@@ -205,13 +260,16 @@ pub fn frequency_response_ui(
             "fr-ay-gain",
             &format!("Lateral-acceleration gain ({SWEEP_CASE})"),
             ("frequency [Hz]", "ay / SWA [g/100 deg]"),
-            response_series("ay gain", current.ay_response.as_ref(), false).as_ref(),
-            response_series(
-                "ay gain",
-                baseline.and_then(|b| b.ay_response.as_ref()),
-                false,
-            )
-            .as_ref(),
+            Layers {
+                current: response_series("ay gain", current.ay_response.as_ref(), false).as_ref(),
+                baseline: response_series(
+                    "ay gain",
+                    baseline.and_then(|b| b.ay_response.as_ref()),
+                    false,
+                )
+                .as_ref(),
+                measured: None,
+            },
             height,
         );
         overlay_plot_ui(
@@ -219,13 +277,16 @@ pub fn frequency_response_ui(
             "fr-ay-phase",
             &format!("Lateral-acceleration phase ({SWEEP_CASE})"),
             ("frequency [Hz]", "phase [deg]"),
-            response_series("ay phase", current.ay_response.as_ref(), true).as_ref(),
-            response_series(
-                "ay phase",
-                baseline.and_then(|b| b.ay_response.as_ref()),
-                true,
-            )
-            .as_ref(),
+            Layers {
+                current: response_series("ay phase", current.ay_response.as_ref(), true).as_ref(),
+                baseline: response_series(
+                    "ay phase",
+                    baseline.and_then(|b| b.ay_response.as_ref()),
+                    true,
+                )
+                .as_ref(),
+                measured: None,
+            },
             height,
         );
     });

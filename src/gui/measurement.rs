@@ -1,0 +1,438 @@
+//! A measured run in the GUI (File → Open measurement…): the file is read, matched to a plan
+//! case and its plot series prepared on a helper thread ([`MeasurementJobs`]), once per file;
+//! the correlation with the simulated case ([`correlate`]) is recomputed on a helper thread
+//! from each new evaluation's trace of that case (the same per-run extraction on both sides as
+//! `epas-tuner correlate`). Free of egui drawing, so it can be unit-tested.
+//!
+//! The GUI's seam to `crate::measured` and `crate::correlation`.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::mpsc::{self, Receiver, Sender};
+
+use crate::correlation::{RunCorrelation, case_params, choose_case, compare, find_cases};
+use crate::evaluation::{Evaluation, groups_for_metric};
+use crate::manoeuvre::plan::CaseInfo;
+use crate::measured::{self, mapping::ChannelMap};
+use crate::setup::{Setup, TestPlan};
+use crate::sim::{Trace, ch};
+
+use super::panels::metric_bars::MeasuredMarkers;
+use super::plot_data::{RAMP_CASE, Series, SteadyWindow, WEAVE_CASE, weave_hysteresis, xy_series};
+
+/// The measured series the plots draw over the simulated ones: the hysteresis when the run is
+/// the [`WEAVE_CASE`], the ramp plots when it is the [`RAMP_CASE`]; nothing for other cases.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct MeasuredPlots {
+    /// SWT over SWA of the measured weave's steady cycles (the window the simulated loop uses).
+    pub hysteresis: Option<Series>,
+    pub hysteresis_window: Option<SteadyWindow>,
+    /// Why the measured weave's steady cycles could not be found.
+    pub hysteresis_refusal: Option<String>,
+    pub ramp_swt_vs_ay: Option<Series>,
+    pub ramp_swt_vs_swa: Option<Series>,
+}
+
+/// A measured run, read and matched to the plan.
+#[derive(Debug, Clone)]
+pub struct LoadedMeasurement {
+    pub path: PathBuf,
+    /// The file name (labels, legends).
+    pub label: String,
+    pub trace: Arc<Trace>,
+    /// The plan the run was matched against.
+    pub plan: TestPlan,
+    /// The plan cases it may be, best first (several only for a sine-with-dwell series, whose
+    /// amplitude only the simulation knows: [`correlate`] picks among them).
+    pub candidates: Vec<CaseInfo>,
+    pub plots: MeasuredPlots,
+}
+
+impl LoadedMeasurement {
+    /// The case the run was matched to (the first candidate; for an SWD series the one
+    /// [`correlate`] chose is in its result).
+    pub fn case_id(&self) -> &str {
+        self.candidates.first().map_or("", |c| c.id.as_str())
+    }
+}
+
+/// Reads `path` (MDF4 by its extension `.mf4`/`.mdf`, else CSV; channels by their own names)
+/// and matches it to a case of `plan`. The error is the library's message.
+pub fn load(path: &Path, plan: &TestPlan) -> Result<LoadedMeasurement, String> {
+    let trace = measured::read_file(path, &ChannelMap::default()).map_err(|e| e.to_string())?;
+    prepare(path, Arc::new(trace), plan)
+}
+
+/// Matches an already read run to a case of `plan` and prepares its plot series.
+pub fn prepare(
+    path: &Path,
+    trace: Arc<Trace>,
+    plan: &TestPlan,
+) -> Result<LoadedMeasurement, String> {
+    let label = path.file_name().map_or_else(
+        || path.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    );
+    let candidates =
+        find_cases(plan, &trace, None, &path.display().to_string()).map_err(|e| e.to_string())?;
+    let mut plots = MeasuredPlots::default();
+    let name = format!("measured {label}");
+    match candidates.first().map(|c| c.id.as_str()) {
+        Some(WEAVE_CASE) => match weave_hysteresis(&trace, plan, &name) {
+            Ok((series, window)) => {
+                plots.hysteresis = Some(series);
+                plots.hysteresis_window = Some(window);
+            }
+            Err(why) => plots.hysteresis_refusal = Some(why),
+        },
+        Some(RAMP_CASE) => {
+            plots.ramp_swt_vs_ay = xy_series(&trace, ch::AY_G, ch::SWT_NM, &name);
+            plots.ramp_swt_vs_swa = xy_series(&trace, ch::SWA_DEG, ch::SWT_NM, &name);
+        }
+        _ => {}
+    }
+    Ok(LoadedMeasurement {
+        path: path.to_path_buf(),
+        label,
+        trace,
+        plan: plan.clone(),
+        candidates,
+        plots,
+    })
+}
+
+/// The correlation of a measured run with one evaluation of one setup.
+#[derive(Debug, Clone)]
+pub struct ShownCorrelation {
+    pub run: RunCorrelation,
+    /// The plan case group the run belongs to (which bars get a measured marker).
+    pub group: String,
+    /// The setup whose simulated trace was compared.
+    pub setup: Arc<Setup>,
+    /// True when a newer evaluation of the working setup arrived without the case (a quick
+    /// pass that does not run it): the simulated side is the previous run's until the full pass.
+    pub stale: bool,
+    /// The measured values the metric bars mark ([`bar_markers`]).
+    pub markers: MeasuredMarkers,
+}
+
+/// The measured values the metric bars mark: the metrics of the run that the bars read from
+/// its case group (a measured weave OC-100-ay3 marks the weave metrics; a run of another weave
+/// case marks none, since the bars show OC-100-ay3's).
+pub fn bar_markers(run: &RunCorrelation, group: &str) -> MeasuredMarkers {
+    let values: BTreeMap<String, f64> = run
+        .metrics
+        .iter()
+        .filter(|m| groups_for_metric(&m.id).iter().any(|g| g == group))
+        .filter_map(|m| m.measured.map(|v| (m.id.clone(), v)))
+        .collect();
+    MeasuredMarkers {
+        case: run.case.clone(),
+        values,
+    }
+}
+
+/// Compares `measured` with the simulated trace of its case in `evaluation` (of `setup`): the
+/// CLI's `correlate` without its simulation. Err when the evaluation has no trace of any of
+/// the candidate cases (not run in this pass, or failed).
+pub fn correlate(
+    measured: &LoadedMeasurement,
+    evaluation: &Evaluation,
+    setup: &Arc<Setup>,
+) -> Result<ShownCorrelation, String> {
+    let simulated: BTreeMap<String, Result<Arc<Trace>, String>> = measured
+        .candidates
+        .iter()
+        .filter_map(|c| {
+            let outcome = evaluation.cases.iter().find(|o| o.id == c.id)?;
+            let trace = outcome.trace.clone().ok_or_else(|| {
+                outcome
+                    .error
+                    .clone()
+                    .unwrap_or_else(|| "no trace".to_owned())
+            });
+            Some((c.id.clone(), trace))
+        })
+        .collect();
+    if !simulated.values().any(Result::is_ok) {
+        let ids: Vec<&str> = measured.candidates.iter().map(|c| c.id.as_str()).collect();
+        let why = simulated
+            .values()
+            .find_map(|r| r.as_ref().err().cloned())
+            .map_or_else(
+                || "it was not run".to_owned(),
+                |e| format!("it failed: {e}"),
+            );
+        return Err(format!(
+            "no simulated trace of {} in this evaluation: {why}",
+            ids.join(", ")
+        ));
+    }
+    let case = choose_case(&measured.trace, &measured.candidates, &simulated);
+    let Some(Ok(sim)) = simulated.get(&case.id) else {
+        return Err(format!("no simulated trace of {}", case.id));
+    };
+    let params = case_params(&setup.test_plan, case);
+    let run = compare(
+        &measured.label,
+        case,
+        &params,
+        sim,
+        &measured.trace,
+        &setup.metric_options,
+    );
+    Ok(ShownCorrelation {
+        markers: bar_markers(&run, &case.group),
+        run,
+        group: case.group.clone(),
+        setup: setup.clone(),
+        stale: false,
+    })
+}
+
+/// What a [`MeasurementJobs`] job answers.
+pub enum JobAnswer {
+    /// A file read and matched ([`MeasurementJobs::open`]), or an open run matched against
+    /// another plan ([`MeasurementJobs::rematch`]).
+    Loaded {
+        result: Result<LoadedMeasurement, String>,
+        rematch: bool,
+    },
+    /// A correlation with one evaluation ([`MeasurementJobs::correlate`]).
+    Correlated {
+        result: Result<ShownCorrelation, String>,
+    },
+}
+
+/// The helper threads of the measurement: reading and matching files, and the comparisons with
+/// each new evaluation (tens of milliseconds for a 1 kHz simulated weave: too long for the UI
+/// thread). The newest job of each kind wins; older answers are dropped.
+pub struct MeasurementJobs {
+    tx: Sender<(Kind, u64, JobAnswer)>,
+    rx: Receiver<(Kind, u64, JobAnswer)>,
+    /// Generation of the newest job per kind, and whether it has answered.
+    load: (u64, bool),
+    compare: (u64, bool),
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Load,
+    Compare,
+}
+
+impl Default for MeasurementJobs {
+    fn default() -> Self {
+        let (tx, rx) = mpsc::channel();
+        Self {
+            tx,
+            rx,
+            load: (0, false),
+            compare: (0, false),
+        }
+    }
+}
+
+impl MeasurementJobs {
+    /// Reads `path` and matches it against `plan` in the background.
+    pub fn open(&mut self, path: &Path, plan: TestPlan, ctx: Option<egui::Context>) {
+        let path = path.to_path_buf();
+        self.spawn(Kind::Load, ctx, move || JobAnswer::Loaded {
+            result: load(&path, &plan),
+            rematch: false,
+        });
+    }
+
+    /// Matches an open run against another `plan` (a preset with another test plan).
+    pub fn rematch(
+        &mut self,
+        open: &LoadedMeasurement,
+        plan: TestPlan,
+        ctx: Option<egui::Context>,
+    ) {
+        let (path, trace) = (open.path.clone(), open.trace.clone());
+        self.spawn(Kind::Load, ctx, move || JobAnswer::Loaded {
+            result: prepare(&path, trace, &plan),
+            rematch: true,
+        });
+    }
+
+    /// Compares `measured` with its case in `evaluation` of `setup` ([`correlate`]).
+    pub fn correlate(
+        &mut self,
+        measured: Arc<LoadedMeasurement>,
+        evaluation: Arc<Evaluation>,
+        setup: Arc<Setup>,
+        ctx: Option<egui::Context>,
+    ) {
+        self.spawn(Kind::Compare, ctx, move || JobAnswer::Correlated {
+            result: correlate(&measured, &evaluation, &setup),
+        });
+    }
+
+    /// Forgets the pending file (its answer will be dropped).
+    pub fn cancel_load(&mut self) {
+        self.load = (self.load.0 + 1, false);
+    }
+
+    /// Forgets the pending comparison (the measurement it was for is gone).
+    pub fn cancel_compare(&mut self) {
+        self.compare = (self.compare.0 + 1, false);
+    }
+
+    /// True while the newest file has not answered.
+    pub fn is_loading(&self) -> bool {
+        self.load.1
+    }
+
+    /// True while the newest comparison has not answered.
+    pub fn is_comparing(&self) -> bool {
+        self.compare.1
+    }
+
+    /// The answers of the newest jobs that arrived since the last call, in arrival order.
+    pub fn poll(&mut self) -> Vec<JobAnswer> {
+        let mut out = Vec::new();
+        while let Ok((kind, generation, answer)) = self.rx.try_recv() {
+            let newest = match kind {
+                Kind::Load => &mut self.load,
+                Kind::Compare => &mut self.compare,
+            };
+            if generation == newest.0 {
+                newest.1 = false;
+                out.push(answer);
+            }
+        }
+        out
+    }
+
+    fn spawn(
+        &mut self,
+        kind: Kind,
+        ctx: Option<egui::Context>,
+        job: impl FnOnce() -> JobAnswer + Send + 'static,
+    ) {
+        let newest = match kind {
+            Kind::Load => &mut self.load,
+            Kind::Compare => &mut self.compare,
+        };
+        *newest = (newest.0 + 1, true);
+        let generation = newest.0;
+        let failed = move |why: String| match kind {
+            Kind::Load => JobAnswer::Loaded {
+                result: Err(why),
+                rematch: false,
+            },
+            Kind::Compare => JobAnswer::Correlated { result: Err(why) },
+        };
+        let tx = self.tx.clone();
+        let spawned = std::thread::Builder::new()
+            .name("epas-gui-measurement".into())
+            .spawn(move || {
+                let answer = std::panic::catch_unwind(std::panic::AssertUnwindSafe(job))
+                    .unwrap_or_else(|panic| {
+                        failed(format!(
+                            "the measurement job panicked: {}",
+                            super::worker::panic_message(panic.as_ref())
+                        ))
+                    });
+                // The receiver lives as long as the app; a send fails only while it quits.
+                let _ = tx.send((kind, generation, answer));
+                if let Some(ctx) = ctx {
+                    ctx.request_repaint();
+                }
+            });
+        if let Err(e) = spawned {
+            // Our own channel: the answer is picked up by the next poll.
+            let _ = self.tx.send((
+                kind,
+                generation,
+                failed(format!("could not start a measurement thread: {e}")),
+            ));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fixture() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/measured/oc100.csv")
+    }
+
+    fn setup() -> Setup {
+        crate::gui::backend::default_setup().expect("embedded preset")
+    }
+
+    #[test]
+    fn the_fixture_matches_the_weave_and_gets_its_steady_loop() {
+        let setup = setup();
+        let m = load(&fixture(), &setup.test_plan).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(m.case_id(), WEAVE_CASE);
+        assert_eq!(m.label, "oc100.csv");
+        let series = m.plots.hysteresis.as_ref().expect("a measured loop");
+        assert_eq!(series.name, "measured oc100.csv");
+        assert!(series.points.len() > 100, "{}", series.points.len());
+        assert!(m.plots.hysteresis_window.is_some_and(|w| w.cycles >= 4));
+        assert!(m.plots.ramp_swt_vs_ay.is_none());
+    }
+
+    #[test]
+    fn the_measurement_against_itself_correlates_at_zero_and_marks_the_weave_bars() {
+        let setup = Arc::new(setup());
+        let m = load(&fixture(), &setup.test_plan).unwrap_or_else(|e| panic!("{e}"));
+        // The "simulated" case is the measured trace itself: every difference is 0.
+        let evaluation = Evaluation {
+            preset: setup.name.clone(),
+            cost: None,
+            metrics: Vec::new(),
+            realism: crate::metrics::realism::realism_report(&[]),
+            cases: vec![crate::evaluation::CaseOutcome {
+                id: WEAVE_CASE.into(),
+                manoeuvre: "weave".into(),
+                speed_kph: 100.0,
+                ok: true,
+                error: None,
+                smoothness: None,
+                trace: Some(m.trace.clone()),
+            }],
+            timing: crate::evaluation::Timing { wall_ms: 0.0 },
+        };
+        let shown = correlate(&m, &evaluation, &setup).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(shown.run.case, WEAVE_CASE);
+        assert_eq!(shown.run.rms_relative, Some(0.0));
+        let markers = &shown.markers;
+        assert!(markers.values.contains_key("T1"), "{markers:?}");
+        assert!(
+            markers
+                .values
+                .keys()
+                .all(|id| groups_for_metric(id) == [WEAVE_CASE])
+        );
+        // Without the case in the evaluation: a reason, no panic.
+        let empty = Evaluation {
+            cases: Vec::new(),
+            ..evaluation
+        };
+        let why = correlate(&m, &empty, &setup).err().unwrap_or_default();
+        assert!(why.contains(WEAVE_CASE) && why.contains("not run"), "{why}");
+    }
+
+    #[test]
+    fn a_bad_file_gives_the_library_message() {
+        let setup = setup();
+        let missing = Path::new("/nonexistent/run.csv");
+        let why = load(missing, &setup.test_plan).err().unwrap_or_default();
+        assert!(why.contains("/nonexistent/run.csv"), "{why}");
+        // A CSV read as MDF4 by its extension.
+        let dir = std::env::temp_dir().join(format!("epas-measurement-{}", std::process::id()));
+        let _ = std::fs::create_dir_all(&dir);
+        let fake = dir.join("run.mf4");
+        let _ = std::fs::copy(fixture(), &fake);
+        let why = load(&fake, &setup.test_plan).err().unwrap_or_default();
+        assert!(why.contains("cannot read as MDF4"), "{why}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
