@@ -40,6 +40,10 @@ enum Command {
     Gui {
         #[arg(long)]
         preset: Option<PathBuf>,
+        /// Open this measured run (CSV, or MDF4 by `.mf4`/`.mdf`) at start, as File → Open
+        /// measurement… does: matched to its plan case, drawn over the plots and correlated.
+        #[arg(long, value_name = "FILE")]
+        measured: Option<PathBuf>,
     },
     /// Run the whole test plan and report the 32 metrics against their targets.
     Evaluate {
@@ -264,8 +268,8 @@ pub fn run() -> i32 {
             out,
             json,
         }) => optimise_cmd(preset.as_deref(), study.as_deref(), &out, json),
-        None => gui(None),
-        Some(Command::Gui { preset }) => gui(preset),
+        None => gui(None, None),
+        Some(Command::Gui { preset, measured }) => gui(preset, measured),
         Some(Command::Evaluate { preset, json, out }) => {
             evaluate_cmd(preset.as_deref(), json, out.as_deref())
         }
@@ -372,9 +376,9 @@ fn base_dir(preset: Option<&Path>) -> Option<PathBuf> {
 }
 
 #[cfg(feature = "gui")]
-fn gui(preset: Option<PathBuf>) -> CliResult {
+fn gui(preset: Option<PathBuf>, measured: Option<PathBuf>) -> CliResult {
     let setup = load(preset.as_deref())?;
-    epas_tuner::gui::run_gui(setup, preset).map_err(|e| {
+    epas_tuner::gui::run_gui(setup, preset, measured).map_err(|e| {
         runtime(anyhow!(
             "cannot open the window ({e}); without a display, use the headless subcommands (see --help)"
         ))
@@ -382,7 +386,7 @@ fn gui(preset: Option<PathBuf>) -> CliResult {
 }
 
 #[cfg(not(feature = "gui"))]
-fn gui(_preset: Option<PathBuf>) -> CliResult {
+fn gui(_preset: Option<PathBuf>, _measured: Option<PathBuf>) -> CliResult {
     Err(bad(anyhow!(
         "this build has no GUI (built without the `gui` feature); use a subcommand, see --help"
     )))

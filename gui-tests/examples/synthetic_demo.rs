@@ -27,7 +27,7 @@ fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
-    match run_gui_with(setup, None, options) {
+    match run_gui_with(setup, None, None, options) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("synthetic_demo: the window could not be opened: {e}");

@@ -59,15 +59,21 @@ impl eframe::App for EframeShell {
 }
 
 /// Opens the GUI window with `setup` (the embedded default or the `--preset` file at
-/// `preset_path`) and runs until the window closes.
-pub fn run_gui(setup: Setup, preset_path: Option<PathBuf>) -> Result<(), eframe::Error> {
-    run_gui_with(setup, preset_path, AppOptions::desktop())
+/// `preset_path`), opens the measured run `measured` if given (`--measured`, as File → Open
+/// measurement… would), and runs until the window closes.
+pub fn run_gui(
+    setup: Setup,
+    preset_path: Option<PathBuf>,
+    measured: Option<PathBuf>,
+) -> Result<(), eframe::Error> {
+    run_gui_with(setup, preset_path, measured, AppOptions::desktop())
 }
 
 /// [`run_gui`] with explicit wiring (another backend, other state paths).
 pub fn run_gui_with(
     setup: Setup,
     preset_path: Option<PathBuf>,
+    measured: Option<PathBuf>,
     app_options: AppOptions,
 ) -> Result<(), eframe::Error> {
     let mut viewport = egui::ViewportBuilder::default()
@@ -87,8 +93,12 @@ pub fn run_gui_with(
         "epas-tuner",
         options,
         Box::new(move |_creation_context| {
+            let mut app = TunerApp::with_options(setup, preset_path, app_options);
+            if let Some(path) = &measured {
+                app.open_measurement(path);
+            }
             Ok(Box::new(EframeShell {
-                app: TunerApp::with_options(setup, preset_path, app_options),
+                app,
                 close_sent: false,
             }))
         }),
