@@ -421,6 +421,32 @@ mod tests {
     }
 
     #[test]
+    fn a_left_ramp_at_100_gets_the_ramp_series_and_no_loop() {
+        // SWA rising from rest to the left: no crossings, so a ramp; 100 km/h, first steer left.
+        let n = 2000;
+        let t: Vec<f64> = (0..n).map(|i| i as f64 * 0.01).collect();
+        let swa: Vec<f64> = t.iter().map(|t| 4.0 * t).collect();
+        let ay: Vec<f64> = swa.iter().map(|a| (a / 60.0).min(0.6)).collect();
+        let swt: Vec<f64> = ay.iter().map(|a| 0.5 + 3.0 * a).collect();
+        let trace = Trace::from_columns(vec![
+            (ch::T_S.into(), t),
+            (ch::SWA_DEG.into(), swa),
+            (ch::SWT_NM.into(), swt),
+            (ch::AY_G.into(), ay),
+            (ch::SPEED_KPH.into(), vec![100.0; n]),
+        ]);
+        let setup = setup();
+        let m = prepare(Path::new("ramp.csv"), Arc::new(trace), &setup.test_plan)
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(m.case_id(), RAMP_CASE);
+        assert!(m.plots.hysteresis.is_none() && m.plots.hysteresis_refusal.is_none());
+        let swt_ay = m.plots.ramp_swt_vs_ay.as_ref().expect("SWT over ay");
+        assert_eq!(swt_ay.name, "measured ramp.csv");
+        assert_eq!(swt_ay.points.len(), n);
+        assert!(m.plots.ramp_swt_vs_swa.is_some());
+    }
+
+    #[test]
     fn a_bad_file_gives_the_library_message() {
         let setup = setup();
         let missing = Path::new("/nonexistent/run.csv");

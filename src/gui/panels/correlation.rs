@@ -73,10 +73,29 @@ fn correlation_body_ui(ui: &mut egui::Ui, view: &CorrelationView<'_>) {
         return;
     };
     let num = |v: Option<f64>| v.map_or_else(|| "—".to_owned(), format_value);
+    // In its own horizontal scroll area: a narrow column scrolls the table, never pushes the
+    // metric bars beside it out of the window.
+    egui::ScrollArea::horizontal()
+        .id_salt("correlation-scroll")
+        .show(ui, |ui| correlation_grid_ui(ui, c, &num));
+    ui.label(format!(
+        "{RMS_LABEL} {}",
+        c.run.rms_relative.map_or_else(
+            || "— (no metric on both sides)".to_owned(),
+            |r| format!("{:.2} %", 100.0 * r)
+        )
+    ));
+}
+
+fn correlation_grid_ui(
+    ui: &mut egui::Ui,
+    c: &ShownCorrelation,
+    num: &dyn Fn(Option<f64>) -> String,
+) {
     egui::Grid::new("correlation-grid")
         .num_columns(7)
         .striped(true)
-        .spacing([10.0, 2.0])
+        .spacing([5.0, 2.0])
         .show(ui, |ui| {
             for head in [
                 "id",
@@ -93,7 +112,7 @@ fn correlation_body_ui(ui: &mut egui::Ui, view: &CorrelationView<'_>) {
             for m in &c.run.metrics {
                 ui.label(&m.id);
                 // Long catalogue names: shortened, in full (with any refusal) on hover.
-                const NAME_CHARS: usize = 26;
+                const NAME_CHARS: usize = 11;
                 let short = if m.name.chars().count() > NAME_CHARS {
                     let cut: String = m.name.chars().take(NAME_CHARS - 1).collect();
                     format!("{cut}…")
@@ -116,11 +135,4 @@ fn correlation_body_ui(ui: &mut egui::Ui, view: &CorrelationView<'_>) {
                 ui.end_row();
             }
         });
-    ui.label(format!(
-        "{RMS_LABEL} {}",
-        c.run.rms_relative.map_or_else(
-            || "— (no metric on both sides)".to_owned(),
-            |r| format!("{:.2} %", 100.0 * r)
-        )
-    ));
 }
