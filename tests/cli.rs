@@ -8,7 +8,6 @@ use std::fs;
 use std::path::PathBuf;
 use std::process::{Command, Output};
 use std::sync::OnceLock;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use serde_json::Value;
 
@@ -40,70 +39,21 @@ const REQUIRED_COLUMNS: [&str; 10] = [
     "assist_torque_nm",
 ];
 
-/// A fresh directory under the system temp dir, unique per process and call, removed on drop.
-struct TempDir(PathBuf);
+#[path = "common/bin.rs"]
+mod bin;
+use bin::{assert_bad_input, assert_ok, epas, text};
+
+/// A temporary folder named after this test file.
+struct TempDir(bin::TempDir);
 
 impl TempDir {
     fn new(name: &str) -> Self {
-        static COUNTER: AtomicUsize = AtomicUsize::new(0);
-        let dir = std::env::temp_dir().join(format!(
-            "epas-cli-{name}-{}-{}",
-            std::process::id(),
-            COUNTER.fetch_add(1, Ordering::Relaxed)
-        ));
-        let _ = fs::remove_dir_all(&dir);
-        fs::create_dir_all(&dir).expect("create a temp dir");
-        TempDir(dir)
+        Self(bin::TempDir::new("cli", name))
     }
 
     fn path(&self, file: &str) -> PathBuf {
-        self.0.join(file)
+        self.0.path(file)
     }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = fs::remove_dir_all(&self.0);
-    }
-}
-
-fn epas<S: AsRef<OsStr>>(args: &[S]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_epas-tuner"))
-        .args(args)
-        .output()
-        .expect("the binary starts")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
-fn assert_ok(out: &Output, what: &str) {
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{what}: exit {:?}\nstderr: {}",
-        out.status.code(),
-        text(&out.stderr)
-    );
-}
-
-/// Exit code 2, no panic, and stderr names every fragment.
-fn assert_bad_input(out: &Output, what: &str, fragments: &[&str]) -> String {
-    let stderr = text(&out.stderr);
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "{what}: exit {:?}\nstdout: {}\nstderr: {stderr}",
-        out.status.code(),
-        text(&out.stdout)
-    );
-    assert!(!stderr.contains("panicked"), "{what}: panicked\n{stderr}");
-    assert!(stderr.starts_with("error:"), "{what}: {stderr}");
-    for f in fragments {
-        assert!(stderr.contains(f), "{what}: stderr lacks {f:?}\n{stderr}");
-    }
-    stderr
 }
 
 fn keys(v: &Value) -> BTreeSet<&str> {

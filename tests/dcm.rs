@@ -6,8 +6,7 @@
 use std::ffi::OsStr;
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::process::Output;
 
 use epas_tuner::calibration::{
     BlockKind, CalibrationError, Values, export_setup, import_into, parse_dcm, write_dcm,
@@ -18,71 +17,21 @@ use epas_tuner::setup::{BstForm, Setup};
 
 const HAND_WRITTEN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/hand_written.dcm");
 
-/// A fresh directory under the system temp dir, unique per process and call, removed on drop.
-struct TempDir(PathBuf);
+#[path = "common/bin.rs"]
+mod bin;
+use bin::{assert_bad_input, assert_ok, epas};
+
+/// A temporary folder named after this test file.
+struct TempDir(bin::TempDir);
 
 impl TempDir {
     fn new(name: &str) -> Self {
-        static COUNTER: AtomicUsize = AtomicUsize::new(0);
-        let dir = std::env::temp_dir().join(format!(
-            "epas-dcm-{name}-{}-{}",
-            std::process::id(),
-            COUNTER.fetch_add(1, Ordering::Relaxed)
-        ));
-        let _ = fs::remove_dir_all(&dir);
-        fs::create_dir_all(&dir).expect("create a temp dir");
-        TempDir(dir)
+        Self(bin::TempDir::new("dcm", name))
     }
 
     fn path(&self, file: &str) -> PathBuf {
-        self.0.join(file)
+        self.0.path(file)
     }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = fs::remove_dir_all(&self.0);
-    }
-}
-
-fn epas<S: AsRef<OsStr>>(args: &[S]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_epas-tuner"))
-        .args(args)
-        .output()
-        .expect("the binary starts")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
-fn assert_ok(out: &Output, what: &str) -> String {
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{what}: exit {:?}\nstderr: {}",
-        out.status.code(),
-        text(&out.stderr)
-    );
-    text(&out.stdout)
-}
-
-/// Exit code 2, no panic, and stderr names every fragment.
-fn assert_bad_input(out: &Output, what: &str, fragments: &[&str]) -> String {
-    let stderr = text(&out.stderr);
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "{what}: exit {:?}\nstdout: {}\nstderr: {stderr}",
-        out.status.code(),
-        text(&out.stdout)
-    );
-    assert!(!stderr.contains("panicked"), "{what}: panicked\n{stderr}");
-    assert!(stderr.starts_with("error:"), "{what}: {stderr}");
-    for f in fragments {
-        assert!(stderr.contains(f), "{what}: stderr lacks {f:?}\n{stderr}");
-    }
-    stderr
 }
 
 /// The default car with its BST switched to the tables it carries, and gains whose decimal
