@@ -762,11 +762,14 @@ pub fn sweep_metrics(
             .and_then(|w| w.to_freq_response(MIN_COHERENCE_MEASURED, F_REF_HZ)),
     };
     let default_fraction = EtfeOptions::default().excitation_fraction;
-    let yaw_h = response(c.swa, c.yaw, default_fraction);
+    let yaw_h = c
+        .yaw
+        .clone()
+        .and_then(|yaw| response(c.swa, yaw, default_fraction));
     let ay_h = response(c.swa, c.ay, default_fraction);
     // ISO 8855: the body rolls outward, φ > 0 in a left turn, in phase with ay > 0. The ay
     // input falls off with frequency, so its bins are accepted down to 1 % of the peak.
-    let roll_h = response(c.ay, c.roll, 0.01);
+    let roll_h = c.roll.clone().and_then(|roll| response(c.ay, roll, 0.01));
     let with = |h: &BlockResult<FreqResponse>, f: &dyn Fn(&FreqResponse) -> BlockResult<f64>| {
         h.as_ref().map_err(Clone::clone).and_then(f)
     };
@@ -801,14 +804,16 @@ pub fn sweep_metrics(
     ]
 }
 
-/// The channels a sweep is read from.
+/// The channels a sweep is read from. The block needs time, angle, speed and ay (its A8
+/// checks); a missing torque, yaw-rate or roll channel refuses only the metrics read from it
+/// (a logger without a roll gyro still gives T12 and R8–R11).
 struct SweepChannels<'a> {
     t: &'a [f64],
     swa: &'a [f64],
-    swt: &'a [f64],
-    yaw: &'a [f64],
+    swt: BlockResult<&'a [f64]>,
+    yaw: BlockResult<&'a [f64]>,
     ay: &'a [f64],
-    roll: &'a [f64],
+    roll: BlockResult<&'a [f64]>,
     speed: &'a [f64],
 }
 
@@ -817,10 +822,10 @@ impl<'a> SweepChannels<'a> {
         Ok(Self {
             t: channel(trace, ch::T_S)?,
             swa: channel(trace, ch::SWA_DEG)?,
-            swt: channel(trace, ch::SWT_NM)?,
-            yaw: channel(trace, ch::YAW_RATE_DPS)?,
+            swt: channel(trace, ch::SWT_NM),
+            yaw: channel(trace, ch::YAW_RATE_DPS),
             ay: channel(trace, ch::AY_G)?,
-            roll: channel(trace, ch::ROLL_DEG)?,
+            roll: channel(trace, ch::ROLL_DEG),
             speed: channel(trace, ch::SPEED_KPH)?,
         })
     }
@@ -830,7 +835,8 @@ impl<'a> SweepChannels<'a> {
 /// card: friction makes SWT the least linear channel, and a phase read through a bin that
 /// noise or nonlinearity dominates means nothing). The coherence is reported beside the value.
 fn torque_phase(c: &SweepChannels<'_>, estimator: SweepEstimator) -> BlockResult<MetricValue> {
-    let welch = welch_h1(c.t, c.swa, c.swt, WelchOptions::default())?;
+    let swt = c.swt.clone()?;
+    let welch = welch_h1(c.t, c.swa, swt, WelchOptions::default())?;
     let coherence = welch.coherence_at(T12_FREQ_HZ)?;
     if coherence.is_nan() || coherence < MIN_COHERENCE_MEASURED {
         return Err(Refusal::new(format!(
@@ -838,7 +844,7 @@ fn torque_phase(c: &SweepChannels<'_>, estimator: SweepEstimator) -> BlockResult
         )));
     }
     let phase = match estimator {
-        SweepEstimator::Etfe => etfe(c.t, c.swa, c.swt, &default_grid_hz())?,
+        SweepEstimator::Etfe => etfe(c.t, c.swa, swt, &default_grid_hz())?,
         SweepEstimator::WelchH1 => welch.to_freq_response(MIN_COHERENCE_MEASURED, F_REF_HZ)?,
     }
     .phase_at(T12_FREQ_HZ)?;
