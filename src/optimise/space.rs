@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::setup::Setup;
-use crate::setup::load::{SetupError, get_param, set_param};
+use crate::setup::load::{SetupError, get_param, set_params};
 
 /// One optimisation parameter.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -106,11 +106,13 @@ pub fn start_point(setup: &Setup, space: &[ParamSpec]) -> Result<Vec<f64>, Setup
     Ok(x)
 }
 
-/// The setup with the point `x` applied (validated).
+/// The setup with the point `x` applied, validated as a whole (parameters that constrain each
+/// other, static ≥ Coulomb friction, move together).
 pub fn apply(setup: &Setup, space: &[ParamSpec], x: &[f64]) -> Result<Setup, SetupError> {
-    let mut s = setup.clone();
-    for (p, v) in space.iter().zip(x) {
-        s = set_param(&s, &p.path, *v)?;
-    }
-    Ok(s)
+    let edits: Vec<(&str, f64)> = space
+        .iter()
+        .map(|p| p.path.as_str())
+        .zip(x.iter().copied())
+        .collect();
+    set_params(setup, &edits)
 }

@@ -14,7 +14,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use serde::Deserialize;
 use serde_json::Value;
 
-pub use super::param_path::{get_param, ignored_by_model, require_used_by_model, set_param};
+pub use super::param_path::{
+    get_param, ignored_by_model, require_used_by_model, set_param, set_params,
+};
 use super::params::*;
 use super::plan::split_inner_path;
 use super::tyre::TyreSource;

@@ -215,42 +215,63 @@ pub fn require_used_by_model(setup: &Setup, path: &str) -> Result<(), SetupError
 /// `cycles`) accept only whole non-negative values. The input setup must be valid: a NaN
 /// elsewhere could not survive the round trip through JSON.
 pub fn set_param(setup: &Setup, path: &str, value: f64) -> Result<Setup, SetupError> {
-    let err = |problem: String| SetupError::Param {
-        path: path.to_owned(),
-        problem,
-    };
-    if !value.is_finite() {
-        return Err(err(format!(
-            "the new value must be a finite number, got {value}"
-        )));
-    }
-    let steps = parse_param_path(path)?;
+    set_params(setup, &[(path, value)])
+}
+
+/// [`set_param`] for several numbers at once, validated once at the end: values that must
+/// move together (static rack friction ≥ Coulomb friction) can, where one at a time the first
+/// step would already be refused.
+pub fn set_params(setup: &Setup, edits: &[(&str, f64)]) -> Result<Setup, SetupError> {
     validate(setup)?;
     let mut tree = to_tree(setup)?;
-    let leaf = walk(&mut tree, path, &steps)?;
-    let Value::Number(old) = leaf else {
-        return Err(err(format!("not a number: it is {}", describe(leaf))));
-    };
-    let new = if old.is_u64() || old.is_i64() {
-        // serde wrote an integer, so the field is an integer type.
-        if value.fract() != 0.0 || value < 0.0 || value > u32::MAX as f64 {
+    for &(path, value) in edits {
+        let err = |problem: String| SetupError::Param {
+            path: path.to_owned(),
+            problem,
+        };
+        if !value.is_finite() {
             return Err(err(format!(
-                "an integer field needs a whole number >= 0, got {value}"
+                "the new value must be a finite number, got {value}"
             )));
         }
-        serde_json::Number::from(value as u64)
-    } else {
-        serde_json::Number::from_f64(value).ok_or_else(|| err(format!("cannot store {value}")))?
+        let steps = parse_param_path(path)?;
+        let leaf = walk(&mut tree, path, &steps)?;
+        let Value::Number(old) = leaf else {
+            return Err(err(format!("not a number: it is {}", describe(leaf))));
+        };
+        let new = if old.is_u64() || old.is_i64() {
+            // serde wrote an integer, so the field is an integer type.
+            if value.fract() != 0.0 || value < 0.0 || value > u32::MAX as f64 {
+                return Err(err(format!(
+                    "an integer field needs a whole number >= 0, got {value}"
+                )));
+            }
+            serde_json::Number::from(value as u64)
+        } else {
+            serde_json::Number::from_f64(value)
+                .ok_or_else(|| err(format!("cannot store {value}")))?
+        };
+        *leaf = Value::Number(new);
+    }
+    let described = || {
+        edits
+            .iter()
+            .map(|(p, v)| format!("`{p}` = {v}"))
+            .collect::<Vec<_>>()
+            .join(", ")
     };
-    *leaf = Value::Number(new);
-    let edited: Setup = serde_json::from_value(tree)
-        .map_err(|e| err(format!("the new value does not fit: {e}")))?;
+    let edited: Setup = serde_json::from_value(tree).map_err(|e| SetupError::Param {
+        path: edits
+            .first()
+            .map_or(String::new(), |(p, _)| (*p).to_owned()),
+        problem: format!("the new value does not fit: {e}"),
+    })?;
     let problems = validation_problems(&edited);
     if problems.is_empty() {
         Ok(edited)
     } else {
         Err(SetupError::Invalid {
-            file: format!("setup after setting `{path}` = {value}"),
+            file: format!("setup after setting {}", described()),
             problems,
         })
     }
