@@ -537,6 +537,30 @@ fn sweep_metrics_read_the_analytic_transfer_functions() {
 }
 
 #[test]
+fn a_sweep_without_a_roll_channel_keeps_the_steering_and_yaw_metrics() {
+    // A steering robot's log has no roll gyro: only S4 and S5 read roll, so only they are
+    // refused; the others keep their analytic values (as above).
+    let full = sweep_trace(&NOMINAL_SWEEP, None, &|_| 100.0);
+    let no_roll = Trace::from_columns(
+        full.channels()
+            .iter()
+            .filter(|c| c.name != ch::ROLL_DEG)
+            .map(|c| (c.name.clone(), c.data.clone()))
+            .collect(),
+    );
+    let m = sweep_metrics(&no_roll, SweepEstimator::Etfe, Some(100.0));
+    assert_rel(value(&m, "T12"), -14.4, 2e-3, "T12 without roll");
+    assert_rel(value(&m, "R9"), 0.12, 2e-3, "R9 without roll");
+    for id in ["R8", "R10", "R11"] {
+        assert!(get(&m, id).is_ok(), "{id} refused without roll");
+    }
+    for id in ["S4", "S5"] {
+        let why = get(&m, id).expect_err("refused without roll");
+        assert!(why.reason.contains("roll_deg"), "{id}: {why}");
+    }
+}
+
+#[test]
 fn a_bandwidth_beyond_the_band_is_censored_and_claims_only_what_its_bound_decides() {
     // Yaw 2nd order at f_n = 4 Hz, ζ = 0.6: at 3 Hz (ρ = 0.75) D = 0.1914 + 0.81 = 1.0014 while
     // D(0.075) = 0.9969, so the gain has fallen only 0.2 % by 3 Hz: R10 is "≥ 3 Hz".

@@ -283,6 +283,32 @@ mod tests {
     use crate::setup::load::default_setup;
 
     #[test]
+    fn numbers_that_constrain_each_other_move_together_in_one_set() {
+        let s = default_setup().expect("default");
+        let (coulomb, stat) = ("steering.friction.coulomb_n", "steering.friction.static_n");
+        // Static friction may not fall below Coulomb friction: one at a time, raising both by
+        // 20 % is refused at the first step …
+        let alone = set_param(&s, coulomb, 300.0).unwrap_err().to_string();
+        assert!(alone.contains(stat), "{alone}");
+        // … together it is one valid change, and the message of a bad pair names both.
+        let both = set_params(&s, &[(coulomb, 300.0), (stat, 312.0)]).expect("valid pair");
+        assert_eq!(both.steering.friction.coulomb_n, 300.0);
+        assert_eq!(both.steering.friction.static_n, 312.0);
+        let bad = set_params(&s, &[(coulomb, 300.0), (stat, 290.0)])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            bad.contains(&format!("`{coulomb}` = 300, `{stat}` = 290")),
+            "{bad}"
+        );
+        // A path that does not exist is named even after a good edit.
+        let missing = set_params(&s, &[(coulomb, 300.0), ("steering.no_such", 1.0)])
+            .unwrap_err()
+            .to_string();
+        assert!(missing.contains("no_such"), "{missing}");
+    }
+
+    #[test]
     fn a_field_is_ignored_exactly_when_its_form_or_switch_does_not_use_it() {
         let mut s = default_setup().expect("default");
         s.ecu.bst.form = BstForm::PowerLaw;
