@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use anyhow::{Context as _, anyhow};
 use clap::{Parser, Subcommand, ValueEnum};
 
-use epas_tuner::correlation::{RunParams, run_metrics};
+use epas_tuner::correlation::{RunParams, condition_run, conditioned_metrics};
 use epas_tuner::evaluation::{
     EvalOptions, Evaluation, MetricResult, Progress, evaluate, report_metrics,
 };
@@ -151,6 +151,37 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Fit vehicle and steering parameters to measured runs: EGO on factors of the preset's
+    /// values (spec: params with label, paths, min, max; evaluations; seed), minimising the
+    /// correlation's RMS of relative metric differences. Writes the fitted preset and
+    /// FILE.fit.json (factors, values, costs, both correlations, history).
+    ///
+    /// Example: epas-tuner fit --measured oc100.mf4 --measured ramp_L.csv --params fit.json
+    /// --out fitted.json
+    Fit {
+        #[arg(long)]
+        preset: Option<PathBuf>,
+        /// A measured run (CSV or MDF4), `FILE=CASE` to name its case. Repeatable.
+        #[arg(long, required = true)]
+        measured: Vec<String>,
+        /// The fit spec (JSON).
+        #[arg(long)]
+        params: PathBuf,
+        /// The fitted preset; the report goes beside it as FILE.fit.json.
+        #[arg(long)]
+        out: PathBuf,
+        /// Evaluations in all (overrides the spec; design included).
+        #[arg(long)]
+        evaluations: Option<usize>,
+        /// Channel mapping, as for `measure`.
+        #[arg(long = "channel")]
+        channels: Vec<String>,
+        #[arg(long)]
+        channel_map: Option<PathBuf>,
+        /// Print the report as JSON on stdout (progress stays on stderr).
+        #[arg(long)]
+        json: bool,
+    },
     /// One-at-a-time sensitivity of every metric to the ECU functions (seed eq. 3, Figure 12).
     Sensitivity {
         #[arg(long)]
@@ -244,6 +275,7 @@ type CliResult = Result<(), Failure>;
 
 // After the output macros, which they use.
 mod dcm;
+mod fit;
 mod measured;
 
 fn bad(e: impl Into<anyhow::Error>) -> Failure {
@@ -306,6 +338,25 @@ pub fn run() -> i32 {
             duration_s,
             csv.as_deref(),
             mf4.as_deref(),
+        ),
+        Some(Command::Fit {
+            preset,
+            measured,
+            params,
+            out,
+            evaluations,
+            channels,
+            channel_map,
+            json,
+        }) => fit::fit_cmd(
+            preset.as_deref(),
+            &measured,
+            &params,
+            &out,
+            &channels,
+            channel_map.as_deref(),
+            evaluations,
+            json,
         ),
         Some(Command::Correlate {
             preset,
@@ -814,7 +865,6 @@ fn measure_cmd(
             },
         },
     };
-    let smoothness = check_case(smoothness_spec, &trace);
     let params = RunParams {
         kind: match manoeuvre {
             MeasureManoeuvre::Weave => ManoeuvreKind::Weave,
@@ -827,7 +877,13 @@ fn measure_cmd(
         sweep_end_hz,
         sign: swd_sign(),
     };
-    let map = run_metrics(&trace, &params, &metric_options);
+    let (map, conditioning) = conditioned_metrics(&trace, &params, &metric_options);
+    // The smoothness of the run as the metrics saw it (sensor noise filtered, METRICS.md 2.3).
+    let smoothness = match condition_run(&trace, params.kind) {
+        Ok((conditioned, _)) => check_case(smoothness_spec, &conditioned),
+        Err(_) => check_case(smoothness_spec, &trace),
+    };
+    let conditioning_text = describe_conditioning(&conditioning);
     let rows: Vec<MetricResult> = report_metrics(&map, &Default::default())
         .into_iter()
         .filter(|m| map.contains_key(m.id.as_str()))
@@ -840,14 +896,56 @@ fn measure_cmd(
                 "format": if mdf.is_some() { "mdf4" } else { "csv" },
                 "metrics": rows,
                 "smoothness": smoothness,
+                "conditioning": match &conditioning {
+                    Ok(c) => serde_json::to_value(c).map_err(runtime)?,
+                    Err(why) => serde_json::json!({ "refused": why.reason }),
+                },
             }))
             .map_err(runtime)?
         );
     } else {
+        outln!("{conditioning_text}");
         print_table(&rows)?;
         outln!("loop smoothness: {}", describe_smoothness(&smoothness));
     }
     Ok(())
+}
+
+/// One line on what conditioning (METRICS.md 2.3) did to a measured run.
+pub(crate) fn describe_conditioning(
+    c: &Result<
+        Option<epas_tuner::metrics::conditioning::Conditioning>,
+        epas_tuner::metrics::Refusal,
+    >,
+) -> String {
+    match c {
+        Err(why) => format!("conditioning: refused ({why}); every metric is refused"),
+        Ok(None) => {
+            "conditioning: none (a sine with dwell is zeroed and filtered by FMVSS 126 S7.11)"
+                .to_owned()
+        }
+        Ok(Some(c)) => {
+            let mut text = format!("conditioning: {} Hz zero-phase low-pass", c.lowpass_hz);
+            if let Some(step) = c.resampled_step_s {
+                text.push_str(&format!(", resampled onto a uniform {step} s grid"));
+            }
+            if let Some(start) = c.input_start_s {
+                let offsets: Vec<String> = c
+                    .offsets
+                    .iter()
+                    .map(|(name, v)| format!("{name} {v:+.4}"))
+                    .collect();
+                text.push_str(&format!(
+                    "; offsets (mean of the 1 s before the input at {start:.3} s) removed: {}",
+                    offsets.join(", ")
+                ));
+            }
+            for note in &c.notes {
+                text.push_str(&format!("; {note}"));
+            }
+            text
+        }
+    }
 }
 
 /// One line for a smoothness verdict: the figures, then the reason or note if any.

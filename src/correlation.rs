@@ -1,17 +1,20 @@
 //! Correlation of the model with the car: a measured run is recognised (ramp, weave, sweep or
 //! sine with dwell, its speed, direction and level), matched to the plan case with the same
 //! manoeuvre and speed, and the same per-run metrics are extracted from the measurement and
-//! from the simulated case with the same extraction and the same parameters, so a difference is
+//! from the simulated case with the same conditioning (METRICS.md §2.3: offsets, uniform grid,
+//! 10 Hz zero-phase low-pass), the same extraction and the same parameters, so a difference is
 //! the model's, never the method's. Also the per-run metric extraction of `measure`.
 
 use std::collections::BTreeMap;
 
 use crate::evaluation::{MetricResult, report_metrics};
 use crate::manoeuvre::plan::{CaseInfo, ManoeuvreKind, expand, run_plan};
+use crate::metrics::Refusal;
 use crate::metrics::catalogue::{
     SwdRun, SweepEstimator, ramp_metrics, reference_angle_metric, swd_metrics, sweep_metrics,
     weave_metrics,
 };
+use crate::metrics::conditioning::{Conditioning, condition};
 use crate::setup::plan::{CaseGroup, TestPlan};
 use crate::setup::{MetricOptions, Setup};
 use crate::sim::engine::Model;
@@ -83,6 +86,43 @@ pub fn run_metrics(
         }]),
     };
     extracted.into_iter().collect()
+}
+
+/// A run made ready for extraction from measured data: conditioned (METRICS.md §2.3) unless it
+/// is a sine with dwell, whose FMVSS 126 S7.11 post-processing zeroes and filters the channels
+/// by its own rule (a second filter would change what the rule measures).
+pub fn condition_run(
+    trace: &Trace,
+    kind: ManoeuvreKind,
+) -> Result<(Trace, Option<Conditioning>), Refusal> {
+    match kind {
+        ManoeuvreKind::SineWithDwell => Ok((trace.clone(), None)),
+        _ => condition(trace).map(|(t, c)| (t, Some(c))),
+    }
+}
+
+/// [`run_metrics`] of a run conditioned by [`condition_run`]; a run that cannot be conditioned
+/// has every metric of its block refused with the reason.
+pub fn conditioned_metrics(
+    trace: &Trace,
+    params: &RunParams,
+    metric_options: &MetricOptions,
+) -> (
+    BTreeMap<&'static str, Result<crate::metrics::report::MetricValue, Refusal>>,
+    Result<Option<Conditioning>, Refusal>,
+) {
+    match condition_run(trace, params.kind) {
+        Ok((conditioned, c)) => (run_metrics(&conditioned, params, metric_options), Ok(c)),
+        Err(why) => {
+            let why = why.context("conditioning");
+            // The ids of the block come from running it on nothing; each is refused.
+            let ids = run_metrics(&Trace::default(), params, metric_options);
+            (
+                ids.into_keys().map(|id| (id, Err(why.clone()))).collect(),
+                Err(why),
+            )
+        }
+    }
 }
 
 /// The shape of a measured run, read from its steering-wheel angle.
@@ -328,10 +368,14 @@ pub struct RunCorrelation {
     pub metrics: Vec<MetricCorrelation>,
     /// RMS of the relative differences over the metrics with both values.
     pub rms_relative: Option<f64>,
+    /// What conditioning did to the measured run (offsets removed, resampling, notes); `None`
+    /// for a sine with dwell (its own FMVSS processing) or when it could not be conditioned
+    /// (then every measured metric is refused with the reason).
+    pub measured_conditioning: Option<Conditioning>,
 }
 
-/// Compares the metrics of a measured run with those of its simulated case, both extracted with
-/// the case's parameters.
+/// Compares the metrics of a measured run with those of its simulated case, both conditioned
+/// alike and extracted with the case's parameters.
 pub fn compare(
     label: &str,
     case: &CaseInfo,
@@ -340,8 +384,8 @@ pub fn compare(
     measured: &Trace,
     metric_options: &MetricOptions,
 ) -> RunCorrelation {
-    let sim = run_metrics(simulated, params, metric_options);
-    let meas = run_metrics(measured, params, metric_options);
+    let (sim, _) = conditioned_metrics(simulated, params, metric_options);
+    let (meas, measured_conditioning) = conditioned_metrics(measured, params, metric_options);
     let none = BTreeMap::new();
     let sim_rows = report_metrics(&sim, &none);
     let meas_rows = report_metrics(&meas, &none);
@@ -362,6 +406,7 @@ pub fn compare(
         speed_kph: case.speed_kph,
         metrics,
         rms_relative,
+        measured_conditioning: measured_conditioning.ok().flatten(),
     }
 }
 

@@ -527,9 +527,11 @@ fn measure_on_the_simulated_weave_reproduces_evaluate() {
             .and_then(|m| m["value"].as_f64())
             .unwrap_or_else(|| panic!("evaluate has no value for {id}"))
     };
-    // The CSV keeps 9 decimals, so the inputs differ by up to 5e-10 in absolute terms; the
-    // on-centre metrics come out within ~1e-8 relative, 1e-6 leaves room and still catches
-    // any difference in the extraction itself.
+    // `measure` conditions a run as measured data (METRICS.md 2.3): this simulated run starts
+    // at rest with no offsets, so only the 10 Hz zero-phase low-pass acts, and it rounds the
+    // friction corners of the loop a little (seen: up to 6.5e-4 relative, T7). Unconditioned,
+    // the two agreed within 1e-8 (the CSV's 9 decimals); 1e-3 still catches any difference in
+    // the extraction itself, which moves these metrics by percent.
     let mut worst = (0.0f64, "");
     for row in rows {
         let id = row["id"].as_str().unwrap();
@@ -542,9 +544,7 @@ fn measure_on_the_simulated_weave_reproduces_evaluate() {
         if rel > worst.0 {
             worst = (rel, id);
         }
-        // R4 is the minimum over finite-difference slopes of a 21-point loop midline, so it
-        // amplifies the CSV rounding (seen: 9e-6); the others stay near 1e-8.
-        let tolerance = if id == "R4" { 1e-4 } else { 1e-6 };
+        let tolerance = 1e-3;
         assert!(
             rel <= tolerance,
             "{id}: measure {v} vs evaluate {r} (relative {rel:.2e})"

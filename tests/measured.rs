@@ -326,21 +326,9 @@ fn correlate_recognises_a_decimated_logger_run_and_refuses_a_run_without_a_case(
     assert_eq!(v["runs"][0]["case"], "OC-080-ay3");
 }
 
-/// SplitMix64: a deterministic stream for the mutations.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
-    }
-}
+#[path = "common/rng.rs"]
+mod rng;
+use rng::Rng;
 
 #[test]
 fn mutated_mdf_files_are_read_or_refused_never_a_panic() {

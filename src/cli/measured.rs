@@ -8,8 +8,10 @@ use anyhow::anyhow;
 use epas_tuner::correlation::{
     RunCorrelation, case_params, choose_case, compare, find_cases, overall_rms, simulate_cases,
 };
+use epas_tuner::manoeuvre::plan::{CaseInfo, ManoeuvreKind};
 use epas_tuner::measured::mapping::{ChannelMap, ChannelSpec};
 use epas_tuner::measured::{self, MeasuredError};
+use epas_tuner::setup::Setup;
 use epas_tuner::sim::Trace;
 use epas_tuner::sim::engine::Model;
 
@@ -62,7 +64,25 @@ fn split_measured(arg: &str) -> (PathBuf, Option<String>) {
     (PathBuf::from(arg), None)
 }
 
-#[allow(clippy::too_many_arguments)]
+/// Reads every `FILE[=CASE]` and finds its plan cases: `(label, candidates, trace)`. All files
+/// are read and matched first, so a bad one is reported before minutes of simulation.
+pub(super) fn read_and_match(
+    setup: &Setup,
+    measured_args: &[String],
+    map: &ChannelMap,
+) -> Result<Vec<(String, Vec<CaseInfo>, Trace)>, Failure> {
+    let mut runs = Vec::new();
+    for arg in measured_args {
+        let (path, named) = split_measured(arg);
+        let label = path.display().to_string();
+        let trace = read_measured(&path, map)?;
+        let candidates =
+            find_cases(&setup.test_plan, &trace, named.as_deref(), &label).map_err(bad)?;
+        runs.push((label, candidates, trace));
+    }
+    Ok(runs)
+}
+
 pub(super) fn correlate_cmd(
     preset: Option<&Path>,
     measured_args: &[String],
@@ -73,16 +93,7 @@ pub(super) fn correlate_cmd(
     let setup = load(preset)?;
     let model = Model::new(&setup, base_dir(preset).as_deref()).map_err(bad)?;
     let map = channel_map(channels, map_file)?;
-    // Read and match every file first, so a bad file is reported before minutes of simulation.
-    let mut runs = Vec::new();
-    for arg in measured_args {
-        let (path, named) = split_measured(arg);
-        let label = path.display().to_string();
-        let trace = read_measured(&path, &map)?;
-        let candidates =
-            find_cases(&setup.test_plan, &trace, named.as_deref(), &label).map_err(bad)?;
-        runs.push((label, candidates, trace));
-    }
+    let runs = read_and_match(&setup, measured_args, &map)?;
     let cases: Vec<_> = runs
         .iter()
         .flat_map(|(_, c, _)| c.iter().cloned())
@@ -132,6 +143,16 @@ pub(super) fn correlate_cmd(
             run.manoeuvre,
             run.speed_kph
         );
+        match &run.measured_conditioning {
+            Some(c) => outln!(
+                "  measured {}",
+                super::describe_conditioning(&Ok(Some(c.clone())))
+            ),
+            None if run.manoeuvre == ManoeuvreKind::SineWithDwell.name() => {
+                outln!("  measured {}", super::describe_conditioning(&Ok(None)))
+            }
+            None => outln!("  measured conditioning: refused (the reason is on each metric)"),
+        }
         outln!(
             "  {:<4} {:<44} {:>11} {:>11} {:>11} {:>8}  {}",
             "id",

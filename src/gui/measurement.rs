@@ -11,7 +11,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::mpsc::{self, Receiver, Sender};
 
-use crate::correlation::{RunCorrelation, case_params, choose_case, compare, find_cases};
+use crate::correlation::{
+    RunCorrelation, case_params, choose_case, compare, condition_run, find_cases,
+};
 use crate::evaluation::{Evaluation, groups_for_metric};
 use crate::manoeuvre::plan::CaseInfo;
 use crate::measured::{self, mapping::ChannelMap};
@@ -76,10 +78,18 @@ pub fn prepare(
     );
     let candidates =
         find_cases(plan, &trace, None, &path.display().to_string()).map_err(|e| e.to_string())?;
+    // The overlay shows the run as its metrics see it: offsets removed and sensor noise
+    // filtered (METRICS.md 2.3). A run that cannot be conditioned is drawn as read; its
+    // metrics are refused with the reason in the correlation table.
+    let conditioned = candidates
+        .first()
+        .and_then(|c| condition_run(&trace, c.kind).ok())
+        .map(|(t, _)| t);
+    let shown: &Trace = conditioned.as_ref().unwrap_or(&trace);
     let mut plots = MeasuredPlots::default();
     let name = format!("measured {label}");
     match candidates.first().map(|c| c.id.as_str()) {
-        Some(WEAVE_CASE) => match weave_hysteresis(&trace, plan, &name) {
+        Some(WEAVE_CASE) => match weave_hysteresis(shown, plan, &name) {
             Ok((series, window)) => {
                 plots.hysteresis = Some(series);
                 plots.hysteresis_window = Some(window);
@@ -87,8 +97,8 @@ pub fn prepare(
             Err(why) => plots.hysteresis_refusal = Some(why),
         },
         Some(RAMP_CASE) => {
-            plots.ramp_swt_vs_ay = xy_series(&trace, ch::AY_G, ch::SWT_NM, &name);
-            plots.ramp_swt_vs_swa = xy_series(&trace, ch::SWA_DEG, ch::SWT_NM, &name);
+            plots.ramp_swt_vs_ay = xy_series(shown, ch::AY_G, ch::SWT_NM, &name);
+            plots.ramp_swt_vs_swa = xy_series(shown, ch::SWA_DEG, ch::SWT_NM, &name);
         }
         _ => {}
     }

@@ -8,7 +8,7 @@ pub mod mapping;
 pub mod mdf;
 
 use crate::setup::limits::MAX_TRACE_BYTES;
-use crate::sim::trace::{CsvError, Trace, ch};
+use crate::sim::trace::{CsvError, Trace, ch, interpolate_linear, median_step};
 use mapping::{ChannelMap, TARGETS};
 
 /// Why a measured file could not become a trace.
@@ -141,7 +141,7 @@ pub fn assemble(signals: &[Signal], map: &ChannelMap, label: &str) -> Result<Tra
         let raw = if same_axis {
             signal.values.clone()
         } else {
-            interpolate(&signal.t_s, &signal.values, &grid)
+            interpolate_linear(&signal.t_s, &signal.values, &grid)
         };
         let data = raw.into_iter().map(|v| v * scale + offset).collect();
         columns.push(((*target).to_owned(), data));
@@ -218,27 +218,6 @@ fn common_grid(used: &[(&str, &Signal, f64, f64)], label: &str) -> Result<Vec<f6
     }
     // Multiplied, not accumulated, so the grid does not drift over a long run.
     Ok((0..n).map(|k| start + k as f64 * step_s).collect())
-}
-
-fn median_step(t: &[f64]) -> f64 {
-    let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-    steps.sort_by(f64::total_cmp);
-    steps[steps.len() / 2]
-}
-
-/// Linear interpolation of `(t, v)` at each of `grid` (all within `t`'s span).
-fn interpolate(t: &[f64], v: &[f64], grid: &[f64]) -> Vec<f64> {
-    let mut out = Vec::with_capacity(grid.len());
-    let mut j = 0;
-    for &x in grid {
-        while j + 2 < t.len() && t[j + 1] < x {
-            j += 1;
-        }
-        let (t0, t1) = (t[j], t[j + 1]);
-        let w = ((x - t0) / (t1 - t0)).clamp(0.0, 1.0);
-        out.push(v[j] + w * (v[j + 1] - v[j]));
-    }
-    out
 }
 
 /// The signals of a CSV file: every column but the time column, on the time column (`t_s`, or

@@ -130,6 +130,15 @@ impl Butterworth {
     /// at an offset does not ring. Refuses on non-finite input or fewer than `pad_len() + 1`
     /// samples.
     pub fn filtfilt(&self, x: &[f64]) -> BlockResult<Vec<f64>> {
+        self.filtfilt_anchored(x, 1)
+    }
+
+    /// [`Self::filtfilt`] with each end reflected about the mean of its `anchor` end samples
+    /// instead of the end sample alone. On measured data the end sample carries its noise,
+    /// and odd reflection keeps it: the filtered record would start at a noise spike. The mean
+    /// of a stretch as long as the filter's time constant starts it at the signal. `anchor`
+    /// 1 is plain `filtfilt`; it is clamped to the record's length.
+    pub fn filtfilt_anchored(&self, x: &[f64], anchor: usize) -> BlockResult<Vec<f64>> {
         require_finite("filter input", x)?;
         let pad = self.pad_len();
         let n = x.len();
@@ -139,7 +148,13 @@ impl Butterworth {
             )));
         }
         let mut ext = Vec::with_capacity(n + 2 * pad);
-        let (first, last) = (x[0], x[n - 1]);
+        let k = anchor.clamp(1, n);
+        let mean = |s: &[f64]| s.iter().sum::<f64>() / s.len() as f64;
+        let (first, last) = if k == 1 {
+            (x[0], x[n - 1])
+        } else {
+            (mean(&x[..k]), mean(&x[n - k..]))
+        };
         ext.extend((1..=pad).rev().map(|i| 2.0 * first - x[i]));
         ext.extend_from_slice(x);
         ext.extend((1..=pad).map(|i| 2.0 * last - x[n - 1 - i]));

@@ -12,6 +12,7 @@
 //! | A5 first passage, A7 ramp regression, interpolation | [`ramp`] |
 //! | A6 ETFE, bandwidth, resonance, H1 Welch | [`freq`] |
 //! | Butterworth, `filtfilt`, moving average | [`filter`] |
+//! | offsets, uniform grid and low-pass of measured runs (§2.3) | [`conditioning`] |
 //! | FMVSS 126 S7.11 post-processing | [`fmvss`] |
 //! | SWD steering profile generator | [`swd_profile`] |
 //! | loop-smoothness checks (MODEL.md §6.3b) | [`smoothness`] |
@@ -20,6 +21,7 @@
 //! | the reported row of one metric (value or refusal, target, within) | [`report`] |
 
 pub mod catalogue;
+pub mod conditioning;
 pub mod filter;
 pub mod fmvss;
 pub mod freq;

@@ -1,9 +1,11 @@
-//! Kriging (Gaussian process), EGO ask/tell, cost J, weights, studies, sensitivity.
+//! Kriging (Gaussian process), EGO ask/tell, cost J, weights, studies, sensitivity, and the
+//! fit of model parameters to measured runs.
 
 pub mod acquisition;
 pub mod design;
 pub mod ego;
 pub mod ego_types;
+pub mod fit;
 pub mod gp;
 pub mod problems;
 

@@ -1,5 +1,6 @@
 //! A recorded run: uniformly sampled, named channels with the unit in each name, as they appear
-//! in the CSV. Metrics read only this, so they run unchanged on measured data.
+//! in the CSV. Metrics read only this, so they run unchanged on measured data. Also the time-axis
+//! helpers (median step, linear interpolation) that the readers of measured data share.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -265,4 +266,28 @@ impl Trace {
         }
         Ok(())
     }
+}
+
+/// The median of the steps of a time axis (at least two samples): the nominal interval of a
+/// record whose logger drops or repeats the odd sample.
+pub fn median_step(t: &[f64]) -> f64 {
+    let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    steps.sort_by(f64::total_cmp);
+    steps[steps.len() / 2]
+}
+
+/// Linear interpolation of `(t, v)` at each of `grid`, which lies within `t`'s span and
+/// increases (`t` increases strictly and has at least two samples).
+pub fn interpolate_linear(t: &[f64], v: &[f64], grid: &[f64]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(grid.len());
+    let mut j = 0;
+    for &x in grid {
+        while j + 2 < t.len() && t[j + 1] < x {
+            j += 1;
+        }
+        let (t0, t1) = (t[j], t[j + 1]);
+        let w = ((x - t0) / (t1 - t0)).clamp(0.0, 1.0);
+        out.push(v[j] + w * (v[j + 1] - v[j]));
+    }
+    out
 }
