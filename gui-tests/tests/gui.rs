@@ -1126,3 +1126,64 @@ fn measured_run_core_of_an_unplotted_case_gets_the_table_after_the_full_pass() {
         "the damping gain moves T1 of OC-080"
     );
 }
+
+#[test]
+fn dcm_synthetic_export_and_import_from_the_file_menu_round_trip_and_undo() {
+    let dir = temp_dir("dcm");
+    let mut h = harness(app_with(synthetic(1), &dir));
+    h.run_steps(2);
+    // The File menu asks for the two dialogs (never opened in tests) …
+    for item in ["Export calibration (DCM)…", "Import calibration (DCM)…"] {
+        h.get_by_label("File").click();
+        h.run_steps(2);
+        h.get_by_label(item).click();
+        h.run_steps(2);
+    }
+    assert_eq!(
+        h.state().requested_dialogs(),
+        &[DialogPurpose::ExportDcm, DialogPurpose::ImportDcm]
+    );
+    // … whose answers go here.
+    let exported = dir.join("working.dcm");
+    h.state_mut().export_dcm_to(&exported);
+    h.run_steps(2);
+    h.get_by_label_contains("Exported 10 characteristics");
+    let text = std::fs::read_to_string(&exported).expect("the DCM file was written");
+    assert!(text.starts_with("KONSERVIERUNG_FORMAT 2.0"), "{text}");
+    // A tuner's edit in the calibration tool: the active damping gain becomes 1.75.
+    let block = text
+        .find("FESTWERT EPAS_ActDamp_Gain_C")
+        .expect("the damping gain block");
+    let wert = block + text[block..].find("WERT 1").expect("its value");
+    let edited = format!(
+        "{}WERT 1.75{}",
+        &text[..wert],
+        &text[wert + "WERT 1".len()..]
+    );
+    let edited_path = dir.join("edited.dcm");
+    std::fs::write(&edited_path, edited).expect("write the edited DCM");
+    let before = h.state().setup().clone();
+    h.state_mut().import_dcm_from(&edited_path);
+    h.run_steps(2);
+    assert_eq!(h.state().setup().ecu.active_damping.gain, 1.75);
+    assert!(h.state().has_unsaved_changes());
+    h.get_by_label_contains("Imported 10 of the 10 characteristics of edited.dcm");
+    run_until(&mut h, "the re-evaluation", Duration::from_secs(30), |h| {
+        h.state().evaluated_setup() == Some(h.state().setup())
+    });
+    // Undo returns to the setup before the import.
+    h.get_by_label("Undo").click();
+    h.run_steps(2);
+    assert_eq!(h.state().setup(), &before);
+    // A file that does not parse is an error, and the setup stays as it is.
+    let broken = dir.join("broken.dcm");
+    std::fs::write(
+        &broken,
+        "KONSERVIERUNG_FORMAT 2.0\nFESTWERT X\n   WERT abc\nEND\n",
+    )
+    .expect("write the broken DCM");
+    h.state_mut().import_dcm_from(&broken);
+    h.run_steps(2);
+    h.get_by_label_contains("Could not import the calibration");
+    assert_eq!(h.state().setup(), &before);
+}

@@ -29,6 +29,7 @@ use super::plot_data::{PlotData, PreparedEvaluation};
 use super::undo::UndoStack;
 use super::worker::{EvalWorker, JobPlan, Pass, WorkerEvent};
 
+mod calibration;
 mod window;
 
 /// The metric whose value is shown in the header (the paper's "friction feel").
@@ -1034,6 +1035,8 @@ impl TunerApp {
             DialogPurpose::ExportEvaluationJson => self.export_json_to(&path),
             DialogPurpose::ExportTracesCsv => self.export_traces_to(&path),
             DialogPurpose::OpenMeasurement => self.open_measurement(&path),
+            DialogPurpose::ExportDcm => self.export_dcm_to(&path),
+            DialogPurpose::ImportDcm => self.import_dcm_from(&path),
             DialogPurpose::OpenBaseline => match load_setup(&path) {
                 Ok(setup) => {
                     self.baseline.setup = setup;
@@ -1082,6 +1085,7 @@ impl TunerApp {
             DialogPurpose::OpenMeasurement => {
                 self.measurement.as_ref().map(|m| m.loaded.path.clone())
             }
+            DialogPurpose::ExportDcm => self.preset_path.as_ref().map(|p| p.with_extension("dcm")),
             _ => self.preset_path.clone(),
         };
         if let Err(e) = self.files.request(purpose, suggested.as_deref(), ctx) {

@@ -21,6 +21,10 @@ pub enum DialogPurpose {
     OpenBaseline,
     /// A measured run (CSV, MDF4) to set beside its simulated case.
     OpenMeasurement,
+    /// A DCM file to write the working calibration to.
+    ExportDcm,
+    /// A DCM file to apply to the working setup.
+    ImportDcm,
 }
 
 impl DialogPurpose {
@@ -32,6 +36,8 @@ impl DialogPurpose {
             DialogPurpose::ExportTracesCsv => "Choose a folder for the trace CSV files",
             DialogPurpose::OpenBaseline => "Open a preset as the baseline",
             DialogPurpose::OpenMeasurement => "Open a measured run (CSV or MDF4)",
+            DialogPurpose::ExportDcm => "Export the calibration as DCM 2.0",
+            DialogPurpose::ImportDcm => "Import a DCM calibration",
         }
     }
 }
@@ -118,6 +124,13 @@ impl FileDialogs {
                     DialogPurpose::ExportTracesCsv => dialog.pick_folder(),
                     DialogPurpose::OpenMeasurement => dialog
                         .add_filter("measured run (CSV, MDF4)", &["csv", "mf4", "mdf"])
+                        .add_filter("all files", &["*"])
+                        .pick_file(),
+                    DialogPurpose::ExportDcm => dialog
+                        .add_filter("DCM calibration", &["dcm", "DCM"])
+                        .save_file(),
+                    DialogPurpose::ImportDcm => dialog
+                        .add_filter("DCM calibration", &["dcm", "DCM"])
                         .add_filter("all files", &["*"])
                         .pick_file(),
                 };

@@ -64,6 +64,23 @@ impl TunerApp {
                     ui.close();
                 }
                 ui.separator();
+                if ui
+                    .add_enabled(dialog_free, egui::Button::new("Export calibration (DCM)…"))
+                    .on_hover_text("the ECU tables and gains as DCM 2.0, for INCA and CANape")
+                    .clicked()
+                {
+                    self.request_dialog(DialogPurpose::ExportDcm, &ctx);
+                }
+                if ui
+                    .add_enabled(dialog_free, egui::Button::new("Import calibration (DCM)…"))
+                    .on_hover_text(
+                        "apply a DCM file's characteristics that the preset's calibration names map",
+                    )
+                    .clicked()
+                {
+                    self.request_dialog(DialogPurpose::ImportDcm, &ctx);
+                }
+                ui.separator();
                 let has_full = self.full_result.is_some();
                 if ui
                     .add_enabled(
