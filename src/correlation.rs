@@ -60,13 +60,16 @@ pub struct RunParams {
     pub sign: f64,
 }
 
+/// The metrics of one run by id, each a value or why it was refused.
+pub type RunMetrics = BTreeMap<&'static str, Result<crate::metrics::report::MetricValue, Refusal>>;
+
 /// The metrics of one run: the weave, ramp, sweep or SWD block of the catalogue. Sweeps use the
 /// Welch H1 estimator, made for measured data with noise, on both sides of a correlation.
 pub fn run_metrics(
     trace: &Trace,
     params: &RunParams,
     metric_options: &MetricOptions,
-) -> BTreeMap<&'static str, Result<crate::metrics::report::MetricValue, crate::metrics::Refusal>> {
+) -> RunMetrics {
     let extracted = match params.kind {
         ManoeuvreKind::Weave => weave_metrics(trace, params.freq_hz, params.speed_kph, None),
         ManoeuvreKind::RampSteer => {
@@ -107,10 +110,7 @@ pub fn conditioned_metrics(
     trace: &Trace,
     params: &RunParams,
     metric_options: &MetricOptions,
-) -> (
-    BTreeMap<&'static str, Result<crate::metrics::report::MetricValue, Refusal>>,
-    Result<Option<Conditioning>, Refusal>,
-) {
+) -> (RunMetrics, Result<Option<Conditioning>, Refusal>) {
     match condition_run(trace, params.kind) {
         Ok((conditioned, c)) => (run_metrics(&conditioned, params, metric_options), Ok(c)),
         Err(why) => {

@@ -1149,7 +1149,7 @@ fn dcm_synthetic_export_and_import_from_the_file_menu_round_trip_and_undo() {
     h.run_steps(2);
     h.get_by_label_contains("Exported 10 characteristics");
     let text = std::fs::read_to_string(&exported).expect("the DCM file was written");
-    assert!(text.starts_with("KONSERVIERUNG_FORMAT 2.0"), "{text}");
+    assert!(text.contains("\nKONSERVIERUNG_FORMAT 2.0\n"), "{text}");
     // A tuner's edit in the calibration tool: the active damping gain becomes 1.75.
     let block = text
         .find("FESTWERT EPAS_ActDamp_Gain_C")

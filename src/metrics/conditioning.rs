@@ -83,7 +83,8 @@ pub fn condition(trace: &Trace) -> BlockResult<(Trace, Conditioning)> {
     }
     let mut notes = Vec::new();
     let step_s = median_step(t);
-    if !(step_s > 0.0) {
+    // Every sample is finite (checked above), so `<=` is the whole of "not increasing".
+    if step_s <= 0.0 {
         return Err(Refusal::new("`t_s` does not increase"));
     }
     let uniform = t
@@ -205,7 +206,8 @@ fn resample(trace: &Trace, t: &[f64], step_s: f64) -> BlockResult<Vec<(String, V
     // count, which may be astronomic, is converted to an integer).
     let n_f = ((t[t.len() - 1] - t[0]) / step_s + 1e-9).floor() + 1.0;
     let n = n_f as usize;
-    if !(n_f <= 4.0 * t.len() as f64) {
+    // Finite inputs: an overflow gives +inf, which this comparison refuses too.
+    if n_f > 4.0 * t.len() as f64 {
         return Err(Refusal::new(format!(
             "`t_s` is too irregular to resample: the median step {step_s} s would give {n_f:.0} \
              samples for a record of {}",
