@@ -1,7 +1,7 @@
 //! Command-line parsing (clap) and the headless subcommands. Every error is reported once, here,
 //! with its exit code: 2 for bad input, 1 for a runtime failure.
 
-use std::io::Write as _;
+use std::io::{IsTerminal as _, Write as _};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -37,6 +37,9 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Open the tuning GUI (the default with no subcommand).
+    #[command(
+        after_help = "Example:\n  epas-tuner gui --preset presets/sedan.json --measured oc100.mf4"
+    )]
     Gui {
         #[arg(long)]
         preset: Option<PathBuf>,
@@ -46,6 +49,9 @@ enum Command {
         measured: Option<PathBuf>,
     },
     /// Run the whole test plan and report the 32 metrics against their targets.
+    #[command(
+        after_help = "Example:\n  epas-tuner evaluate --preset presets/sedan.json --json --out sedan-report.json"
+    )]
     Evaluate {
         #[arg(long)]
         preset: Option<PathBuf>,
@@ -57,11 +63,15 @@ enum Command {
         out: Option<PathBuf>,
     },
     /// List the expanded test plan.
+    #[command(after_help = "Example:\n  epas-tuner cases --preset presets/sedan.json")]
     Cases {
         #[arg(long)]
         preset: Option<PathBuf>,
     },
     /// Simulate one manoeuvre (or one plan case) and write its time series as CSV.
+    #[command(
+        after_help = "Examples:\n  epas-tuner simulate --case OC-100-ay3 --csv oc100.csv --mf4 oc100.mf4\n  epas-tuner simulate --manoeuvre weave --speed-kph 100 --amplitude-deg 20 --freq-hz 0.2 --csv weave.csv"
+    )]
     Simulate {
         #[arg(long)]
         preset: Option<PathBuf>,
@@ -151,6 +161,29 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// The CI gate: evaluate the preset and exit 3 when a metric weighted in the cost is
+    /// outside its target or refused, a case fails, or (with --baseline) a metric moved by
+    /// more than its tolerance. 0 when it passes, 1 when the run broke, 2 on bad input.
+    ///
+    /// Example: epas-tuner check --preset tuned.json --baseline presets/sedan.json --junit
+    /// check.xml
+    Check {
+        #[arg(long)]
+        preset: Option<PathBuf>,
+        /// A baseline preset (evaluated) or a saved `evaluate --json` report.
+        #[arg(long)]
+        baseline: Option<PathBuf>,
+        /// Write the verdict as JUnit XML (one test case per metric and per plan case).
+        #[arg(long, value_name = "FILE")]
+        junit: Option<PathBuf>,
+        /// A metric regresses when it moves by more than this percentage of its baseline value
+        /// (or 1 % of its target band, whichever is larger).
+        #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
+        tolerance_pct: f64,
+        /// Print the whole verdict as JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Fit vehicle and steering parameters to measured runs: EGO on factors of the preset's
     /// values (spec: params with label, paths, min, max; evaluations; seed), minimising the
     /// correlation's RMS of relative metric differences. Writes the fitted preset and
@@ -183,6 +216,9 @@ enum Command {
         json: bool,
     },
     /// One-at-a-time sensitivity of every metric to the ECU functions (seed eq. 3, Figure 12).
+    #[command(
+        after_help = "Example:\n  epas-tuner sensitivity --preset presets/sedan.json --steps 5 --json"
+    )]
     Sensitivity {
         #[arg(long)]
         preset: Option<PathBuf>,
@@ -197,6 +233,9 @@ enum Command {
     },
     /// Run an EGO study (default: the seed's three-step process on T9, T10, T1) and write the
     /// tuned preset.
+    #[command(
+        after_help = "Example:\n  epas-tuner optimise --preset presets/sedan.json --out tuned.json"
+    )]
     Optimise {
         #[arg(long)]
         preset: Option<PathBuf>,
@@ -239,6 +278,8 @@ enum MeasureManoeuvre {
 enum Failure {
     BadInput(anyhow::Error),
     Runtime(anyhow::Error),
+    /// `check` ran and its gate failed (exit 3): the verdict is already printed.
+    CheckFailed,
     /// The reader of stdout went away (`epas-tuner cases | head -1`): Unix tools stop quietly
     /// with success, everything written to files is complete, so this is not an error.
     ClosedOutput,
@@ -274,6 +315,7 @@ macro_rules! out {
 type CliResult = Result<(), Failure>;
 
 // After the output macros, which they use.
+mod check;
 mod dcm;
 mod fit;
 mod measured;
@@ -338,6 +380,19 @@ pub fn run() -> i32 {
             duration_s,
             csv.as_deref(),
             mf4.as_deref(),
+        ),
+        Some(Command::Check {
+            preset,
+            baseline,
+            junit,
+            tolerance_pct,
+            json,
+        }) => check::check_cmd(
+            preset.as_deref(),
+            baseline.as_deref(),
+            junit.as_deref(),
+            tolerance_pct,
+            json,
         ),
         Some(Command::Fit {
             preset,
@@ -407,6 +462,7 @@ pub fn run() -> i32 {
             eprintln!("error: {}", error_text(&e));
             1
         }
+        Err(Failure::CheckFailed) => 3,
     }
 }
 
@@ -1001,9 +1057,17 @@ fn sensitivity_cmd(
         base_dir: base_dir(preset),
         ..EvalOptions::default()
     };
+    // On a terminal the count updates in place; into a pipe or a log, one line per step (a
+    // carriage return there ran every count together: "1/35 evaluations2/35 evaluations").
+    let terminal = std::io::stderr().is_terminal();
     let table = run_sensitivity(&setup, &spec, &options, &|done, total| {
         if !json {
-            eprint!("\r{done}/{total} evaluations");
+            // Progress is a courtesy: a closed stderr must not stop the sweep.
+            let _ = if terminal {
+                write!(std::io::stderr(), "\r{done}/{total} evaluations")
+            } else {
+                writeln!(std::io::stderr(), "{done}/{total} evaluations")
+            };
         }
     })
     .map_err(|e| match e {
@@ -1015,7 +1079,9 @@ fn sensitivity_cmd(
         outln!("{}", serde_json::to_string_pretty(&table).map_err(runtime)?);
         return Ok(());
     }
-    eprintln!();
+    if terminal {
+        let _ = writeln!(std::io::stderr());
+    }
     out!("{:<6}", "metric");
     for row in &table.rows {
         out!(" {:>12}", truncate(row.param.display_name(), 12));

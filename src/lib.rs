@@ -20,10 +20,11 @@
 //!
 //! Dependency direction: `gui`, `main` → `optimise` → `correlation` → `evaluation` →
 //! `manoeuvre` → `metrics` → `sim` → `model` → `setup`; `measured` (files into traces) →
-//! `sim`; and `main` → `calibration` (DCM files for INCA/CANape) → `model` → `setup` (checked
-//! by `tests/layers.rs`). The core never prints and never blocks on I/O.
+//! `sim`; `main` → `check` (the CI gate) → `evaluation`; and `main` → `calibration` (DCM
+//! files for INCA/CANape) → `model` → `setup` (checked by `tests/layers.rs`). The core never prints and never blocks on I/O.
 
 pub mod calibration;
+pub mod check;
 pub mod correlation;
 pub mod evaluation;
 #[cfg(feature = "gui")]

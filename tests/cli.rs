@@ -981,3 +981,54 @@ fn a_plant_step_too_small_to_finish_is_refused() {
         &["options.step_s", "0.00001 ≤ value ≤ 0.001 s", "p.json"],
     );
 }
+
+#[test]
+fn every_command_s_help_shows_an_example_line() {
+    for command in [
+        "gui",
+        "evaluate",
+        "check",
+        "cases",
+        "simulate",
+        "measure",
+        "correlate",
+        "fit",
+        "sensitivity",
+        "optimise",
+        "dcm export",
+        "dcm import",
+    ] {
+        let mut args: Vec<&str> = command.split(' ').collect();
+        args.push("--help");
+        let help = assert_ok(&epas(&args), command);
+        // The example starts at a line "Example:" (or "Examples:") and may wrap.
+        let example: String = help
+            .lines()
+            .skip_while(|l| !l.trim_start().starts_with("Example"))
+            .take(3)
+            .collect::<Vec<_>>()
+            .join(" ");
+        assert!(
+            example.contains(&format!("epas-tuner {command} ")),
+            "`{command} --help` has no example running `epas-tuner {command}`:\n{help}"
+        );
+    }
+}
+
+#[test]
+fn sensitivity_progress_into_a_pipe_is_one_line_per_evaluation() {
+    let dir = TempDir::new("sensitivity-progress");
+    let spec = dir.path("spec.json");
+    fs::write(
+        &spec,
+        r#"{"params": [{"path": "ecu.active_damping.gain", "min": 0.5, "max": 1.5}], "steps": 2}"#,
+    )
+    .unwrap();
+    // The test's stderr is a pipe, as in CI or `2> log`.
+    let out = epas(&["sensitivity", "--spec", spec.to_str().unwrap()]);
+    assert_ok(&out, "sensitivity");
+    let stderr = text(&out.stderr);
+    let lines: Vec<&str> = stderr.lines().collect();
+    assert_eq!(lines, ["1/2 evaluations", "2/2 evaluations"], "{stderr:?}");
+    assert!(!stderr.contains('\r'), "{stderr:?}");
+}

@@ -10,6 +10,7 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
     (
         "setup",
         &[
+            "check",
             "model",
             "sim",
             "metrics",
@@ -22,6 +23,7 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
     (
         "model",
         &[
+            "check",
             "sim",
             "metrics",
             "manoeuvre",
@@ -33,6 +35,7 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
     (
         "sim",
         &[
+            "check",
             "metrics",
             "manoeuvre",
             "evaluation",
@@ -42,14 +45,18 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
             "correlation",
         ],
     ),
-    ("metrics", &["manoeuvre", "evaluation", "optimise", "gui"]),
+    (
+        "metrics",
+        &["check", "manoeuvre", "evaluation", "optimise", "gui"],
+    ),
     (
         "manoeuvre",
-        &["evaluation", "optimise", "gui", "correlation"],
+        &["check", "evaluation", "optimise", "gui", "correlation"],
     ),
     (
         "measured",
         &[
+            "check",
             "metrics",
             "manoeuvre",
             "evaluation",
@@ -58,11 +65,12 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
             "correlation",
         ],
     ),
-    ("evaluation", &["optimise", "gui", "correlation"]),
-    ("correlation", &["optimise", "gui"]),
+    ("evaluation", &["check", "optimise", "gui", "correlation"]),
+    ("correlation", &["check", "optimise", "gui"]),
     (
         "calibration",
         &[
+            "check",
             "sim",
             "metrics",
             "manoeuvre",
