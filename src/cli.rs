@@ -1,7 +1,7 @@
 //! Command-line parsing (clap) and the headless subcommands. Every error is reported once, here,
 //! with its exit code: 2 for bad input, 1 for a runtime failure.
 
-use std::io::{IsTerminal as _, Write as _};
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -32,6 +32,9 @@ use epas_tuner::sim::engine::{Model, RunSpec, SteerInput, simulate};
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
+    /// No progress or notes on stderr (results and errors are still printed).
+    #[arg(long, global = true)]
+    quiet: bool,
 }
 
 #[derive(Debug, Subcommand)]
@@ -319,6 +322,7 @@ mod check;
 mod dcm;
 mod fit;
 mod measured;
+mod progress;
 
 fn bad(e: impl Into<anyhow::Error>) -> Failure {
     Failure::BadInput(e.into())
@@ -338,6 +342,7 @@ pub fn run() -> i32 {
             return if e.use_stderr() { 2 } else { 0 };
         }
     };
+    progress::set_quiet(cli.quiet);
     let result = match cli.command {
         Some(Command::Sensitivity {
             preset,
@@ -536,13 +541,38 @@ fn write_atomic(path: &Path, text: &str) -> anyhow::Result<()> {
     result.with_context(|| format!("cannot write {}", path.display()))
 }
 
+/// [`evaluate`] with its progress on stderr, one step per finished case (the total is known
+/// from the first case on: the full FMVSS series grows once "A" is known).
+fn evaluate_with_progress(
+    setup: &Setup,
+    options: &EvalOptions,
+    label: &str,
+) -> Result<epas_tuner::evaluation::Evaluation, Failure> {
+    let shown: std::sync::OnceLock<progress::Progress> = std::sync::OnceLock::new();
+    let result = evaluate(setup, options, &|p: Progress| match p {
+        Progress::CaseFinished {
+            id,
+            ok,
+            done,
+            total,
+            ..
+        } => shown
+            .get_or_init(|| progress::Progress::new(label, total as u64, "cases"))
+            .set(done as u64, &if ok { id } else { format!("{id} failed") }),
+    });
+    if let Some(p) = shown.get() {
+        p.finish();
+    }
+    result.map_err(runtime)
+}
+
 fn evaluate_cmd(preset: Option<&Path>, json: bool, out: Option<&Path>) -> CliResult {
     let setup = load(preset)?;
     let options = EvalOptions {
         base_dir: base_dir(preset),
         ..EvalOptions::default()
     };
-    let eval = evaluate(&setup, &options, &|_p: Progress| {}).map_err(runtime)?;
+    let eval = evaluate_with_progress(&setup, &options, "evaluate")?;
     let text = serde_json::to_string_pretty(&eval).map_err(runtime)?;
     if let Some(path) = out {
         write_atomic(path, &text).map_err(runtime)?;
@@ -1057,20 +1087,18 @@ fn sensitivity_cmd(
         base_dir: base_dir(preset),
         ..EvalOptions::default()
     };
-    // On a terminal the count updates in place; into a pipe or a log, one line per step (a
-    // carriage return there ran every count together: "1/35 evaluations2/35 evaluations").
-    let terminal = std::io::stderr().is_terminal();
-    let table = run_sensitivity(&setup, &spec, &options, &|done, total| {
-        if !json {
-            // Progress is a courtesy: a closed stderr must not stop the sweep.
-            let _ = if terminal {
-                write!(std::io::stderr(), "\r{done}/{total} evaluations")
-            } else {
-                writeln!(std::io::stderr(), "{done}/{total} evaluations")
-            };
-        }
-    })
-    .map_err(|e| match e {
+    // A bar on a terminal; into a pipe or a log one line per step (a carriage return there
+    // ran every count together: "1/35 evaluations2/35 evaluations").
+    let shown: std::sync::OnceLock<progress::Progress> = std::sync::OnceLock::new();
+    let result = run_sensitivity(&setup, &spec, &options, &|done, total| {
+        shown
+            .get_or_init(|| progress::Progress::new("sensitivity", total as u64, "evaluations"))
+            .set(done as u64, "");
+    });
+    if let Some(p) = shown.get() {
+        p.finish();
+    }
+    let table = result.map_err(|e| match e {
         // The spec named something the preset cannot sweep: the user's input.
         SensitivityError::Invalid(_) => bad(e),
         SensitivityError::Cancelled => runtime(e),
@@ -1078,9 +1106,6 @@ fn sensitivity_cmd(
     if json {
         outln!("{}", serde_json::to_string_pretty(&table).map_err(runtime)?);
         return Ok(());
-    }
-    if terminal {
-        let _ = writeln!(std::io::stderr());
     }
     out!("{:<6}", "metric");
     for row in &table.rows {
@@ -1172,8 +1197,9 @@ fn optimise_cmd(preset: Option<&Path>, study: Option<&Path>, out: &Path, json: b
                 format!("== {step} done: best x {best_x:?}, cost {best_cost:?}")
             }
         };
-        if json {
-            eprintln!("{line}")
+        if progress::quiet() {
+        } else if json {
+            progress::note(&line)
         } else if !stdout_closed.load(Ordering::Relaxed)
             && writeln!(std::io::stdout(), "{line}").is_err()
         {

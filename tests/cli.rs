@@ -1029,6 +1029,62 @@ fn sensitivity_progress_into_a_pipe_is_one_line_per_evaluation() {
     assert_ok(&out, "sensitivity");
     let stderr = text(&out.stderr);
     let lines: Vec<&str> = stderr.lines().collect();
-    assert_eq!(lines, ["1/2 evaluations", "2/2 evaluations"], "{stderr:?}");
-    assert!(!stderr.contains('\r'), "{stderr:?}");
+    assert_eq!(
+        lines,
+        ["sensitivity 1/2 evaluations", "sensitivity 2/2 evaluations"],
+        "{stderr:?}"
+    );
+    assert!(
+        !stderr.contains('\r') && !stderr.contains('\x1b'),
+        "{stderr:?}"
+    );
+
+    // On a terminal (a pseudo-terminal from util-linux `script`, part of every Debian): a bar
+    // redrawn in place, ending full.
+    let log = dir.path("tty.log");
+    let command = format!(
+        "{} sensitivity --spec {} > /dev/null",
+        env!("CARGO_BIN_EXE_epas-tuner"),
+        spec.display()
+    );
+    let status = Command::new("script")
+        .args(["-qec", &command, log.to_str().unwrap()])
+        .stdin(std::process::Stdio::null())
+        .output()
+        .expect("util-linux `script` runs (Debian's bsdutils)");
+    assert_eq!(status.status.code(), Some(0), "{}", text(&status.stderr));
+    let tty = fs::read_to_string(&log).unwrap();
+    assert!(tty.contains("\r\x1b[2K"), "no redraw in place: {tty:?}");
+    assert!(
+        tty.contains("[==============================] 2/2 evaluations"),
+        "no full bar: {tty:?}"
+    );
+    assert!(
+        !tty.contains("sensitivity 1/2 evaluations\n"),
+        "plain lines on a terminal: {tty:?}"
+    );
+
+    // --quiet: nothing on stderr, the table still on stdout.
+    let out = epas(&["sensitivity", "--spec", spec.to_str().unwrap(), "--quiet"]);
+    let stdout = assert_ok(&out, "sensitivity --quiet");
+    assert_eq!(text(&out.stderr), "");
+    assert!(stdout.contains("metric"), "{stdout}");
+}
+
+#[test]
+fn evaluate_progress_is_one_line_per_case_and_quiet_silences_it() {
+    let out = epas(&["evaluate", "--json"]);
+    assert_ok(&out, "evaluate");
+    let stderr = text(&out.stderr);
+    let lines: Vec<&str> = stderr.lines().collect();
+    assert_eq!(lines.len(), 46, "{stderr}");
+    for (i, line) in lines.iter().enumerate() {
+        assert!(
+            line.starts_with(&format!("evaluate {}/46 cases  ", i + 1)),
+            "line {i}: {line}"
+        );
+    }
+    let out = epas(&["evaluate", "--json", "--quiet"]);
+    assert_ok(&out, "evaluate --quiet");
+    assert_eq!(text(&out.stderr), "");
 }

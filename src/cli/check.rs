@@ -8,7 +8,7 @@ use std::path::Path;
 
 use anyhow::anyhow;
 use epas_tuner::check::{BaselineValues, Tolerance, baseline_of, check, junit_xml};
-use epas_tuner::evaluation::{EvalOptions, Progress, evaluate};
+use epas_tuner::evaluation::EvalOptions;
 use epas_tuner::setup::load::load_setup;
 
 use super::{
@@ -55,7 +55,7 @@ fn read_baseline(path: &Path) -> Result<BaselineValues, Failure> {
         base_dir: base_dir(Some(path)),
         ..EvalOptions::default()
     };
-    let evaluation = evaluate(&setup, &options, &|_p: Progress| {}).map_err(runtime)?;
+    let evaluation = super::evaluate_with_progress(&setup, &options, "baseline")?;
     Ok(baseline_of(&evaluation))
 }
 
@@ -74,7 +74,7 @@ pub(super) fn check_cmd(
         base_dir: base_dir(preset),
         ..EvalOptions::default()
     };
-    let evaluation = evaluate(&setup, &options, &|_p: Progress| {}).map_err(runtime)?;
+    let evaluation = super::evaluate_with_progress(&setup, &options, "check")?;
     let label = baseline.map(|p| p.display().to_string());
     let tolerance = Tolerance {
         relative: tolerance_pct / 100.0,

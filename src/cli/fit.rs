@@ -38,7 +38,7 @@ pub(super) fn fit_cmd(
         })
         .collect();
     let labels: Vec<String> = spec.params.iter().map(|p| p.label.clone()).collect();
-    let total = spec.evaluations;
+    let shown = super::progress::Progress::new("fit", spec.evaluations as u64, "evaluations");
     let progress = |it: &FitIteration| {
         let factors: Vec<String> = labels
             .iter()
@@ -53,12 +53,9 @@ pub(super) fn fit_cmd(
         let best = it
             .best_cost
             .map_or("—".to_owned(), |c| format!("{:.3} %", 100.0 * c));
-        // Progress is a courtesy: a closed stderr must not stop the fit or lose its result.
-        let _ = writeln!(
-            std::io::stderr(),
-            "fit {:>3}/{total}  RMS {cost:<10} best {best:<10} {}",
-            it.iteration + 1,
-            factors.join(", ")
+        shown.set(
+            it.iteration as u64 + 1,
+            &format!("RMS {cost:<10} best {best:<10} {}", factors.join(", ")),
         );
     };
     let result = fit(
@@ -68,8 +65,9 @@ pub(super) fn fit_cmd(
         &runs,
         &Default::default(),
         &progress,
-    )
-    .map_err(|e| match e {
+    );
+    shown.finish();
+    let result = result.map_err(|e| match e {
         FitError::Invalid(_) | FitError::Param(_) => bad(anyhow!("{}: {e}", params.display())),
         _ => runtime(e),
     })?;
