@@ -115,7 +115,7 @@ fn a_logger_file_in_radians_at_two_rates_comes_back_through_the_mapping_file() {
         "logger",
     ));
     // The 50 Hz inertial channels are interpolated onto the 100 Hz grid: the metrics move by
-    // that interpolation only (measured: at most 2.3e-4 relative).
+    // that interpolation only (measured: at most 2.8e-4 relative, conditioned as measured data).
     for ((id, a), (_, b)) in from_csv.iter().zip(&from_logger) {
         let (a, b) = (a.unwrap(), b.unwrap_or(f64::NAN));
         assert!(((b - a) / a).abs() < 1e-3, "{id}: csv {a}, logger {b}");
