@@ -179,6 +179,10 @@ enum Command {
         /// Write the verdict as JUnit XML (one test case per metric and per plan case).
         #[arg(long, value_name = "FILE")]
         junit: Option<PathBuf>,
+        /// Write a self-contained HTML report (DIR/index.html: the hysteresis over the
+        /// baseline's, the metric bars against their bands, frequency responses, SWD runs).
+        #[arg(long, value_name = "DIR")]
+        report: Option<PathBuf>,
         /// A metric regresses when it moves by more than this percentage of its baseline value
         /// (or 1 % of its target band, whichever is larger).
         #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
@@ -390,12 +394,14 @@ pub fn run() -> i32 {
             preset,
             baseline,
             junit,
+            report,
             tolerance_pct,
             json,
         }) => check::check_cmd(
             preset.as_deref(),
             baseline.as_deref(),
             junit.as_deref(),
+            report.as_deref(),
             tolerance_pct,
             json,
         ),

@@ -20,7 +20,8 @@
 //!
 //! Dependency direction: `gui`, `main` → `optimise` → `correlation` → `evaluation` →
 //! `manoeuvre` → `metrics` → `sim` → `model` → `setup`; `measured` (files into traces) →
-//! `sim`; `main` → `check` (the CI gate) → `evaluation`; and `main` → `calibration` (DCM
+//! `sim`; `main` → `check` (the CI gate) → `evaluation`; `gui`, `main` → `report` (HTML) →
+//! `plot_data` → `evaluation`; and `main` → `calibration` (DCM
 //! files for INCA/CANape) → `model` → `setup` (checked by `tests/layers.rs`). The core never prints and never blocks on I/O.
 
 pub mod calibration;
@@ -34,5 +35,7 @@ pub mod measured;
 pub mod metrics;
 pub mod model;
 pub mod optimise;
+pub mod plot_data;
+pub mod report;
 pub mod setup;
 pub mod sim;

@@ -228,3 +228,39 @@ fn bad_check_input_is_exit_2_naming_the_option_or_file() {
         &["bad-value.json", "metrics[0].value", "\"high\""],
     );
 }
+
+#[test]
+fn the_report_is_one_self_contained_page_with_six_drawn_plots() {
+    let dir = TempDir::new("check", "report");
+    let report = dir.path("report");
+    let out = check(&["--report", report.to_str().unwrap(), "--quiet"]);
+    assert_gate_failed(&out, "default car with a report");
+    let page = fs::read_to_string(report.join("index.html")).expect("index.html");
+    assert!(page.starts_with("<!DOCTYPE html>"));
+    // Self-contained: no scripts, no external files.
+    for outside in ["<script", "src=", "href=", "http://www.w3.org/1999"] {
+        assert!(
+            !page.contains(outside),
+            "the page refers outside: {outside}"
+        );
+    }
+    let svgs: Vec<&str> = page.split("<svg ").skip(1).collect();
+    assert_eq!(svgs.len(), 6, "hysteresis, bars, three responses, SWD");
+    for (i, svg) in svgs.iter().enumerate() {
+        assert!(!svg.contains("no data"), "plot {i} has no data");
+        // Every plot draws something: a path with at least 20 points, or the bars' 29 dots.
+        let drawn = svg
+            .split("<path d=\"")
+            .skip(1)
+            .map(|p| p.split('"').next().unwrap_or("").matches('L').count())
+            .max()
+            .unwrap_or(0)
+            .max(svg.matches("<circle").count());
+        assert!(drawn >= 20, "plot {i} draws only {drawn} points");
+    }
+    // The verdict and the three failing seed metrics are in the page.
+    assert!(page.contains("FAILED"));
+    for id in ["<td>T1</td>", "<td>T9</td>", "<td>T10</td>"] {
+        assert!(page.contains(id), "{id}");
+    }
+}

@@ -10,6 +10,8 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
     (
         "setup",
         &[
+            "plot_data",
+            "report",
             "check",
             "model",
             "sim",
@@ -23,6 +25,8 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
     (
         "model",
         &[
+            "plot_data",
+            "report",
             "check",
             "sim",
             "metrics",
@@ -35,6 +39,8 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
     (
         "sim",
         &[
+            "plot_data",
+            "report",
             "check",
             "metrics",
             "manoeuvre",
@@ -47,15 +53,33 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
     ),
     (
         "metrics",
-        &["check", "manoeuvre", "evaluation", "optimise", "gui"],
+        &[
+            "plot_data",
+            "report",
+            "check",
+            "manoeuvre",
+            "evaluation",
+            "optimise",
+            "gui",
+        ],
     ),
     (
         "manoeuvre",
-        &["check", "evaluation", "optimise", "gui", "correlation"],
+        &[
+            "plot_data",
+            "report",
+            "check",
+            "evaluation",
+            "optimise",
+            "gui",
+            "correlation",
+        ],
     ),
     (
         "measured",
         &[
+            "plot_data",
+            "report",
             "check",
             "metrics",
             "manoeuvre",
@@ -65,11 +89,26 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
             "correlation",
         ],
     ),
-    ("evaluation", &["check", "optimise", "gui", "correlation"]),
-    ("correlation", &["check", "optimise", "gui"]),
+    (
+        "evaluation",
+        &[
+            "plot_data",
+            "report",
+            "check",
+            "optimise",
+            "gui",
+            "correlation",
+        ],
+    ),
+    (
+        "correlation",
+        &["plot_data", "report", "check", "optimise", "gui"],
+    ),
     (
         "calibration",
         &[
+            "plot_data",
+            "report",
             "check",
             "sim",
             "metrics",

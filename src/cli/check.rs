@@ -9,6 +9,7 @@ use std::path::Path;
 use anyhow::anyhow;
 use epas_tuner::check::{BaselineValues, Tolerance, baseline_of, check, junit_xml};
 use epas_tuner::evaluation::EvalOptions;
+use epas_tuner::plot_data::PlotData;
 use epas_tuner::setup::load::load_setup;
 
 use super::{
@@ -16,8 +17,8 @@ use super::{
 };
 
 /// The baseline: a saved report (a JSON object with a `metrics` list of `{id, value}`) or a
-/// preset, which is evaluated.
-fn read_baseline(path: &Path) -> Result<BaselineValues, Failure> {
+/// preset, which is evaluated (then its plots are drawn under the checked ones in the report).
+fn read_baseline(path: &Path) -> Result<(BaselineValues, Option<PlotData>), Failure> {
     let label = path.display().to_string();
     let text = std::fs::read_to_string(path)
         .map_err(|e| bad(anyhow!("{label}: cannot read the baseline: {e}")))?;
@@ -48,7 +49,7 @@ fn read_baseline(path: &Path) -> Result<BaselineValues, Failure> {
             };
             values.insert(id.to_owned(), value);
         }
-        return Ok(values);
+        return Ok((values, None));
     }
     let setup = load_setup(path).map_err(bad)?;
     let options = EvalOptions {
@@ -56,20 +57,25 @@ fn read_baseline(path: &Path) -> Result<BaselineValues, Failure> {
         ..EvalOptions::default()
     };
     let evaluation = super::evaluate_with_progress(&setup, &options, "baseline")?;
-    Ok(baseline_of(&evaluation))
+    let plots = PlotData::from_evaluation(&evaluation, &setup);
+    Ok((baseline_of(&evaluation), Some(plots)))
 }
 
 pub(super) fn check_cmd(
     preset: Option<&Path>,
     baseline: Option<&Path>,
     junit: Option<&Path>,
+    report_dir: Option<&Path>,
     tolerance_pct: f64,
     json: bool,
 ) -> CliResult {
     check_range("--tolerance-pct", tolerance_pct, 0.0, false, 100.0, "%")?;
     let setup = load(preset)?;
     // The baseline first: a bad baseline file is reported before the evaluation runs.
-    let baseline_values = baseline.map(read_baseline).transpose()?;
+    let (baseline_values, baseline_plots) = match baseline.map(read_baseline).transpose()? {
+        Some((values, plots)) => (Some(values), plots),
+        None => (None, None),
+    };
     let options = EvalOptions {
         base_dir: base_dir(preset),
         ..EvalOptions::default()
@@ -88,6 +94,17 @@ pub(super) fn check_cmd(
     );
     if let Some(path) = junit {
         write_atomic(path, &junit_xml(&report)).map_err(runtime)?;
+    }
+    if let Some(dir) = report_dir {
+        std::fs::create_dir_all(dir).map_err(|e| {
+            runtime(anyhow!(
+                "{}: cannot create the report folder: {e}",
+                dir.display()
+            ))
+        })?;
+        let plots = PlotData::from_evaluation(&evaluation, &setup);
+        let page = epas_tuner::report::html(&report, &plots, baseline_plots.as_ref());
+        write_atomic(&dir.join("index.html"), &page).map_err(runtime)?;
     }
     if json {
         outln!(

@@ -20,7 +20,8 @@ pub mod messages;
 pub mod optimise_view;
 pub mod panels;
 pub mod persist;
-pub mod plot_data;
+/// The plot data lives in the core (`crate::plot_data`), shared with the HTML report.
+pub use crate::plot_data;
 pub mod undo;
 pub mod worker;
 

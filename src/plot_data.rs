@@ -1,6 +1,7 @@
 //! Plot-ready data derived from an [`Evaluation`]: downsampled series and the frequency response.
-//! Built once on the worker thread when a result arrives, never per frame, and free of egui so
-//! it can be unit-tested.
+//! Free of any drawing library, so the GUI (built once on its worker thread when a result
+//! arrives, never per frame) and the HTML report of `check` draw the same data, and it can be
+//! unit-tested.
 
 use std::sync::Arc;
 
@@ -402,7 +403,7 @@ mod tests {
 
     #[test]
     fn plot_data_uses_the_plan_frequency_and_keeps_the_reason() {
-        let setup = crate::gui::backend::default_setup().expect("embedded preset");
+        let setup = crate::setup::load::default_setup().expect("embedded preset");
         let case = |trace: Trace| crate::evaluation::CaseOutcome {
             id: WEAVE_CASE.into(),
             manoeuvre: "weave".into(),
