@@ -310,10 +310,10 @@ pub fn html(report: &CheckReport, plots: &PlotData, baseline: Option<&PlotData>)
     } else {
         "<span class=\"fail\">FAILED</span>"
     };
-    let _ = write!(
+    let _ = writeln!(
         page,
         "<h1>epas-tuner check: {verdict}</h1><p>Preset <b>{}</b>{}; {} of {} metrics and {} of {} \
-         cases fail; J = {}.</p>\n",
+         cases fail; J = {}.</p>",
         escape(&report.preset),
         report.baseline.as_ref().map_or(String::new(), |b| format!(
             ", baseline <b>{}</b>",
