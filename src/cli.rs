@@ -562,9 +562,11 @@ fn evaluate_with_progress(
             done,
             total,
             ..
-        } => shown
-            .get_or_init(|| progress::Progress::new(label, total as u64, "cases"))
-            .set(done as u64, &if ok { id } else { format!("{id} failed") }),
+        } => {
+            let p = shown.get_or_init(|| progress::Progress::new(label, total as u64, "cases"));
+            p.set_total(total as u64);
+            p.set(done as u64, &if ok { id } else { format!("{id} failed") });
+        }
     });
     if let Some(p) = shown.get() {
         p.finish();

@@ -3,7 +3,7 @@
 //! "sensitivity 3/35 evaluations", never escape codes), nothing with `--quiet`.
 
 use std::io::{IsTerminal as _, Write as _};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
@@ -37,7 +37,8 @@ pub(super) struct Progress {
     output: Output,
     label: String,
     what: String,
-    total: u64,
+    /// May grow while the work runs (the full FMVSS series knows its length late).
+    total: AtomicU64,
 }
 
 impl Progress {
@@ -62,7 +63,16 @@ impl Progress {
             output,
             label: label.to_owned(),
             what: what.to_owned(),
-            total,
+            total: AtomicU64::new(total),
+        }
+    }
+
+    /// The work turned out to have `total` steps.
+    pub(super) fn set_total(&self, total: u64) {
+        if self.total.swap(total, Ordering::Relaxed) != total
+            && let Output::Bar(bar) = &self.output
+        {
+            bar.set_length(total);
         }
     }
 
@@ -83,7 +93,7 @@ impl Progress {
                     std::io::stderr(),
                     "{} {done}/{} {}{sep}{detail}",
                     self.label,
-                    self.total,
+                    self.total.load(Ordering::Relaxed),
                     self.what
                 );
             }
@@ -91,10 +101,16 @@ impl Progress {
         }
     }
 
-    /// Removes the bar (the lines stay as they are).
+    /// Leaves the bar's final state on the terminal, drawn even if the refresh limit skipped
+    /// the last step: full when every step finished, where the work stopped otherwise (the
+    /// lines stay as they are).
     pub(super) fn finish(&self) {
         if let Output::Bar(bar) = &self.output {
-            bar.finish_and_clear();
+            if bar.position() >= self.total.load(Ordering::Relaxed) {
+                bar.finish();
+            } else {
+                bar.abandon();
+            }
         }
     }
 }
