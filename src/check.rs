@@ -213,8 +213,8 @@ fn band_text(min: Option<f64>, max: Option<f64>) -> String {
 }
 
 /// Text with the five XML special characters escaped (attribute-safe), and control characters
-/// other than tab and newline dropped (XML 1.0 cannot carry them).
-fn xml_escape(text: &str) -> String {
+/// other than tab and newline dropped (XML 1.0 cannot carry them). The HTML report uses it too.
+pub fn xml_escape(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     for c in text.chars() {
         match c {

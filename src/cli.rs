@@ -8,19 +8,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use anyhow::{Context as _, anyhow};
 use clap::{Parser, Subcommand, ValueEnum};
 
-use epas_tuner::correlation::{RunParams, condition_run, conditioned_metrics};
-use epas_tuner::evaluation::{
-    EvalOptions, Evaluation, MetricResult, Progress, evaluate, report_metrics,
-};
+use epas_tuner::evaluation::{EvalOptions, Evaluation, MetricResult, Progress, evaluate};
 use epas_tuner::manoeuvre::inputs::{Hold, Ramp, Weave};
-use epas_tuner::manoeuvre::plan::ManoeuvreKind;
 use epas_tuner::manoeuvre::plan::{expand, run_plan};
 use epas_tuner::metrics::realism::RealismReport;
-use epas_tuner::metrics::smoothness::{Smoothness, SmoothnessSpec, Status, check_case};
-use epas_tuner::metrics::swd_profile::{SWD_FREQ_HZ, SteerDirection};
 use epas_tuner::setup::load::{default_setup, load_setup};
 use epas_tuner::setup::{Setup, limits};
-use epas_tuner::sim::ch;
 use epas_tuner::sim::engine::{Model, RunSpec, SteerInput, simulate};
 
 #[derive(Debug, Parser)]
@@ -274,7 +267,7 @@ enum SimManoeuvre {
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
-enum MeasureManoeuvre {
+pub(crate) enum MeasureManoeuvre {
     Weave,
     Ramp,
     Sweep,
@@ -448,7 +441,7 @@ pub fn run() -> i32 {
             sweep_end_hz,
             deadband_torque_nm,
             json,
-        }) => measure_cmd(
+        }) => measured::measure_cmd(
             csv.as_deref(),
             mdf.as_deref(),
             &channels,
@@ -901,158 +894,6 @@ fn check_freq(name: &str, v: f64) -> CliResult {
         limits::MAX_FREQ_HZ,
         "Hz",
     )
-}
-
-#[allow(clippy::too_many_arguments)]
-fn measure_cmd(
-    csv: Option<&Path>,
-    mdf: Option<&Path>,
-    channels: &[String],
-    channel_map: Option<&Path>,
-    manoeuvre: MeasureManoeuvre,
-    speed_kph: Option<f64>,
-    freq_hz: f64,
-    sweep_end_hz: f64,
-    deadband_torque_nm: Option<f64>,
-    json: bool,
-) -> CliResult {
-    if let Some(v) = speed_kph {
-        check_speed("--speed-kph", v)?;
-    }
-    let mut metric_options = default_setup().map_err(runtime)?.metric_options;
-    if let Some(t) = deadband_torque_nm {
-        check_range("--deadband-torque-nm", t, 0.0, true, 20.0, "N·m")?;
-        metric_options.deadband_torque_nm = t;
-    }
-    let map = measured::channel_map(channels, channel_map)?;
-    let (file, trace) = match (csv, mdf) {
-        (Some(path), _) => (path, measured::read_measured_csv(path, &map)?),
-        (None, Some(path)) => (path, measured::read_measured_mdf(path, &map)?),
-        (None, None) => return Err(bad(anyhow!("one of --csv or --mdf is required"))),
-    };
-    let swd_sign = || {
-        trace
-            .get(ch::SWA_DEG)
-            .and_then(|s| s.iter().find(|v| v.abs() > 5.0))
-            .map_or(1.0, |v| v.signum())
-    };
-    // The loop-smoothness check of the measured run: reported, never a refusal, because a
-    // measured car's ripple is a finding about that car, not a fault of the tool.
-    let smoothness_spec = match manoeuvre {
-        MeasureManoeuvre::Weave => {
-            check_freq("--freq-hz", freq_hz)?;
-            SmoothnessSpec::Weave { freq_hz }
-        }
-        MeasureManoeuvre::Ramp => SmoothnessSpec::Ramp,
-        MeasureManoeuvre::Sweep => {
-            check_freq("--sweep-end-hz", sweep_end_hz)?;
-            SmoothnessSpec::Sweep {
-                end_hz: sweep_end_hz,
-            }
-        }
-        MeasureManoeuvre::Swd => SmoothnessSpec::SineWithDwell {
-            freq_hz: SWD_FREQ_HZ,
-            direction: if swd_sign() >= 0.0 {
-                SteerDirection::Left
-            } else {
-                SteerDirection::Right
-            },
-        },
-    };
-    let params = RunParams {
-        kind: match manoeuvre {
-            MeasureManoeuvre::Weave => ManoeuvreKind::Weave,
-            MeasureManoeuvre::Ramp => ManoeuvreKind::RampSteer,
-            MeasureManoeuvre::Sweep => ManoeuvreKind::FrequencySweep,
-            MeasureManoeuvre::Swd => ManoeuvreKind::SineWithDwell,
-        },
-        speed_kph,
-        freq_hz,
-        sweep_end_hz,
-        sign: swd_sign(),
-    };
-    let (map, conditioning) = conditioned_metrics(&trace, &params, &metric_options);
-    // The smoothness of the run as the metrics saw it (sensor noise filtered, METRICS.md 2.3).
-    let smoothness = match condition_run(&trace, params.kind) {
-        Ok((conditioned, _)) => check_case(smoothness_spec, &conditioned),
-        Err(_) => check_case(smoothness_spec, &trace),
-    };
-    let conditioning_text = describe_conditioning(&conditioning);
-    let rows: Vec<MetricResult> = report_metrics(&map, &Default::default())
-        .into_iter()
-        .filter(|m| map.contains_key(m.id.as_str()))
-        .collect();
-    if json {
-        outln!(
-            "{}",
-            serde_json::to_string_pretty(&serde_json::json!({
-                "file": file.display().to_string(),
-                "format": if mdf.is_some() { "mdf4" } else { "csv" },
-                "metrics": rows,
-                "smoothness": smoothness,
-                "conditioning": match &conditioning {
-                    Ok(c) => serde_json::to_value(c).map_err(runtime)?,
-                    Err(why) => serde_json::json!({ "refused": why.reason }),
-                },
-            }))
-            .map_err(runtime)?
-        );
-    } else {
-        outln!("{conditioning_text}");
-        print_table(&rows)?;
-        outln!("loop smoothness: {}", describe_smoothness(&smoothness));
-    }
-    Ok(())
-}
-
-/// One line on what conditioning (METRICS.md 2.3) did to a measured run.
-pub(crate) fn describe_conditioning(
-    c: &Result<
-        Option<epas_tuner::metrics::conditioning::Conditioning>,
-        epas_tuner::metrics::Refusal,
-    >,
-) -> String {
-    match c {
-        Err(why) => format!("conditioning: refused ({why}); every metric is refused"),
-        Ok(None) => {
-            "conditioning: none (a sine with dwell is zeroed and filtered by FMVSS 126 S7.11)"
-                .to_owned()
-        }
-        Ok(Some(c)) => {
-            let mut text = format!("conditioning: {} Hz zero-phase low-pass", c.lowpass_hz);
-            if let Some(step) = c.resampled_step_s {
-                text.push_str(&format!(", resampled onto a uniform {step} s grid"));
-            }
-            if let Some(start) = c.input_start_s {
-                let offsets: Vec<String> = c
-                    .offsets
-                    .iter()
-                    .map(|(name, v)| format!("{name} {v:+.4}"))
-                    .collect();
-                text.push_str(&format!(
-                    "; offsets (mean of the 1 s before the input at {start:.3} s) removed: {}",
-                    offsets.join(", ")
-                ));
-            }
-            for note in &c.notes {
-                text.push_str(&format!("; {note}"));
-            }
-            text
-        }
-    }
-}
-
-/// One line for a smoothness verdict: the figures, then the reason or note if any.
-fn describe_smoothness(s: &Smoothness) -> String {
-    let figures: Vec<String> = s.checks.iter().map(|c| c.describe()).collect();
-    let mut out = match s.status {
-        Status::Passed => format!("passed ({})", figures.join(", ")),
-        Status::Failed | Status::NotChecked => s.reason.clone().unwrap_or_default(),
-    };
-    if let Some(note) = &s.note {
-        out.push_str(&format!(" [{note}]"));
-    }
-    out
 }
 
 /// Reads a JSON file into `T`, naming the file and the field path of any problem.

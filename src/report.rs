@@ -5,7 +5,7 @@
 
 use std::fmt::Write as _;
 
-use crate::check::{CheckReport, MetricCheck};
+use crate::check::{CheckReport, MetricCheck, xml_escape as escape};
 use crate::plot_data::{PlotData, Series};
 
 /// Plot size in SVG user units (CSS pixels).
@@ -27,13 +27,6 @@ struct Line<'a> {
     colour: &'a str,
     label: String,
     dashed: bool,
-}
-
-fn escape(text: &str) -> String {
-    text.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
 }
 
 /// Round tick steps (1, 2, 5 × 10ⁿ) giving about `count` ticks over `[lo, hi]`.

@@ -13,7 +13,8 @@ use epas_tuner::plot_data::PlotData;
 use epas_tuner::setup::load::load_setup;
 
 use super::{
-    CliResult, Failure, bad, base_dir, check_range, load, runtime, stdout_failure, write_atomic,
+    CliResult, Failure, bad, base_dir, check_range, load, runtime, stdout_failure, truncate,
+    write_atomic,
 };
 
 /// The baseline: a saved report (a JSON object with a `metrics` list of `{id, value}`) or a
@@ -146,8 +147,4 @@ pub(super) fn check_cmd(
     } else {
         Err(Failure::CheckFailed)
     }
-}
-
-fn truncate(s: &str, n: usize) -> String {
-    s.chars().take(n).collect()
 }
