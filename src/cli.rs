@@ -250,6 +250,57 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Evaluate many setups: one JSON line per setup in, one result line per setup out,
+    /// appended as each finishes. Lines are `{"id": "...", "set": {"PATH": number, ...}}`
+    /// (parameter paths patched on --preset) or `{"id": "...", "preset": {...}}` (a whole
+    /// preset). Rerun with the same --out to resume: ids already there are skipped.
+    #[command(
+        after_help = "Example:\n  epas-tuner batch --preset presets/sedan.json --in doe.jsonl --out doe.results.jsonl --threads 2"
+    )]
+    Batch {
+        /// The setups, JSON Lines.
+        #[arg(long = "in", value_name = "FILE.jsonl")]
+        input: PathBuf,
+        /// The results, JSON Lines: `{"id", "cost", "metrics": {"T1": value|null, ...},
+        /// "censored", "refused", "failed_cases", "error"}`, in the order they finish.
+        #[arg(long, value_name = "FILE.jsonl")]
+        out: PathBuf,
+        /// The base preset that `set` lines patch (default: the embedded one).
+        #[arg(long)]
+        preset: Option<PathBuf>,
+        /// Evaluations in flight, and threads for their cases (default: every core).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// One calibration over sampled vehicle variants (rack friction, tyres, mass, ...): per
+    /// metric min / p5 / median / p95 / max and the share of variants within target. The spec
+    /// gives each parameter a distribution (uniform, or normal truncated to bounds), sampled
+    /// by a seeded Latin hypercube; default: the production scatter of presets/variants.json.
+    #[command(
+        after_help = "Example:\n  epas-tuner robustness --preset tuned.json --spec presets/variants.json --samples 1000 --out robustness.json"
+    )]
+    Robustness {
+        #[arg(long)]
+        preset: Option<PathBuf>,
+        /// The variants (JSON: params with paths, distribution, factor, min, max, mean, sd;
+        /// samples; seed).
+        #[arg(long)]
+        spec: Option<PathBuf>,
+        /// Variants (overrides the spec).
+        #[arg(long)]
+        samples: Option<usize>,
+        /// Latin hypercube seed (overrides the spec).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Write the whole report (every variant's sample and metrics) as JSON.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Evaluations in flight, and threads for their cases (default: every core).
+        #[arg(long)]
+        threads: Option<usize>,
+        #[arg(long)]
+        json: bool,
+    },
     /// Calibration files for INCA / CANape: export the ECU tables and gains as DCM 2.0, or
     /// apply a DCM file to a preset.
     #[command(
@@ -315,11 +366,13 @@ macro_rules! out {
 type CliResult = Result<(), Failure>;
 
 // After the output macros, which they use.
+mod batch;
 mod check;
 mod dcm;
 mod fit;
 mod measured;
 mod progress;
+mod robustness;
 
 fn bad(e: impl Into<anyhow::Error>) -> Failure {
     Failure::BadInput(e.into())
@@ -354,6 +407,29 @@ pub fn run() -> i32 {
             json,
         }) => optimise_cmd(preset.as_deref(), study.as_deref(), &out, json),
         Some(Command::Dcm(command)) => dcm::dcm_cmd(command),
+        Some(Command::Robustness {
+            preset,
+            spec,
+            samples,
+            seed,
+            out,
+            threads,
+            json,
+        }) => robustness::robustness_cmd(
+            preset.as_deref(),
+            spec.as_deref(),
+            samples,
+            seed,
+            out.as_deref(),
+            threads,
+            json,
+        ),
+        Some(Command::Batch {
+            input,
+            out,
+            preset,
+            threads,
+        }) => batch::batch_cmd(&input, &out, preset.as_deref(), threads),
         None => gui(None, None),
         Some(Command::Gui { preset, measured }) => gui(preset, measured),
         Some(Command::Evaluate { preset, json, out }) => {

@@ -18,12 +18,14 @@
 //! metrics::extract ──▶ 32 × (value | refusal with reason) ──▶ Evaluation { metrics, cost J }
 //! ```
 //!
-//! Dependency direction: `gui`, `main` → `optimise` → `correlation` → `evaluation` →
+//! Dependency direction: `gui`, `main` → `optimise` → `correlation`, `batch` (many evaluations
+//! in flight) → `evaluation` →
 //! `manoeuvre` → `metrics` → `sim` → `model` → `setup`; `measured` (files into traces) →
 //! `sim`; `main` → `check` (the CI gate) → `evaluation`; `gui`, `main` → `report` (HTML) →
 //! `plot_data` → `evaluation`; and `main` → `calibration` (DCM
 //! files for INCA/CANape) → `model` → `setup` (checked by `tests/layers.rs`). The core never prints and never blocks on I/O.
 
+pub mod batch;
 pub mod calibration;
 pub mod check;
 pub mod correlation;

@@ -1,7 +1,7 @@
 //! The dependency arrows of DESIGN.md §2 point down: `evaluation` → `manoeuvre` → `metrics` →
-//! `sim` → `model` → `setup`, and `calibration` → `model` → `setup`. A lower layer that names
-//! an upper one in a `crate::` path (or a `use`) breaks the layering; this test reads the
-//! sources and fails on any such reference.
+//! `sim` → `model` → `setup`, `batch` → `evaluation`, and `calibration` → `model` → `setup`.
+//! A lower layer that names an upper one in a `crate::` path (or a `use`) breaks the
+//! layering; this test reads the sources and fails on any such reference.
 
 use std::path::{Path, PathBuf};
 
@@ -20,6 +20,7 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
             "evaluation",
             "optimise",
             "gui",
+            "batch",
         ],
     ),
     (
@@ -34,6 +35,7 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
             "evaluation",
             "optimise",
             "gui",
+            "batch",
         ],
     ),
     (
@@ -47,6 +49,7 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
             "evaluation",
             "optimise",
             "gui",
+            "batch",
             "measured",
             "correlation",
         ],
@@ -61,6 +64,7 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
             "evaluation",
             "optimise",
             "gui",
+            "batch",
         ],
     ),
     (
@@ -72,6 +76,7 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
             "evaluation",
             "optimise",
             "gui",
+            "batch",
             "correlation",
         ],
     ),
@@ -86,6 +91,7 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
             "evaluation",
             "optimise",
             "gui",
+            "batch",
             "correlation",
         ],
     ),
@@ -97,12 +103,13 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
             "check",
             "optimise",
             "gui",
+            "batch",
             "correlation",
         ],
     ),
     (
         "correlation",
-        &["plot_data", "report", "check", "optimise", "gui"],
+        &["plot_data", "report", "check", "optimise", "gui", "batch"],
     ),
     (
         "calibration",
@@ -116,7 +123,19 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
             "evaluation",
             "optimise",
             "gui",
+            "batch",
             "measured",
+            "correlation",
+        ],
+    ),
+    (
+        "batch",
+        &[
+            "plot_data",
+            "report",
+            "check",
+            "optimise",
+            "gui",
             "correlation",
         ],
     ),

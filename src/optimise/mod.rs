@@ -8,6 +8,7 @@ pub mod ego_types;
 pub mod fit;
 pub mod gp;
 pub mod problems;
+pub mod robustness;
 
 pub use ego::{
     Ego, EgoConfig, EgoError, Infill, InitialDesign, IterationReport, StopReason, Suggestion,

@@ -283,6 +283,21 @@ mod tests {
     use crate::setup::load::default_setup;
 
     #[test]
+    fn setting_a_number_leaves_every_other_number_bit_for_bit() {
+        // The edit goes through JSON text; serde_json's default float reader may round the last
+        // bit differently from the writer, which moved T3, T6 and T10 of a batch line in their
+        // 16th digit against `evaluate` of the same preset (`float_roundtrip` reads exactly).
+        let s = default_setup().expect("default");
+        let same = set_params(&s, &[]).expect("no edit");
+        let text = |s: &Setup| serde_json::to_string(s).expect("serialises");
+        assert_eq!(text(&same), text(&s));
+        let edited = set_param(&s, "ecu.active_damping.gain", 1.25).expect("valid");
+        let mut expected = s.clone();
+        expected.ecu.active_damping.gain = 1.25;
+        assert_eq!(text(&edited), text(&expected));
+    }
+
+    #[test]
     fn numbers_that_constrain_each_other_move_together_in_one_set() {
         let s = default_setup().expect("default");
         let (coulomb, stat) = ("steering.friction.coulomb_n", "steering.friction.static_n");

@@ -1,0 +1,293 @@
+//! `epas-tuner batch`: evaluates every line of a JSON Lines input and appends one result line
+//! per input to the output as each finishes. Owns the files: reading the input lazily,
+//! resuming an output a killed run left (its ids are skipped, a torn last line is cut off),
+//! reporting bad lines with their line number, and the progress.
+
+use std::collections::HashSet;
+use std::fs::{File, OpenOptions};
+use std::io::{BufRead as _, BufReader, Write as _};
+use std::path::Path;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use anyhow::{Context as _, anyhow};
+use epas_tuner::batch::{BatchContext, Job, Record, for_each_concurrent, parse_line, record_ids};
+use epas_tuner::evaluation::EvalOptions;
+
+use super::{CliResult, Failure, bad, base_dir, load, progress, runtime};
+
+/// Most evaluations in flight (and rayon threads) `--threads` accepts.
+const MAX_THREADS: usize = 256;
+
+/// The number of threads to use: `--threads`, else every core.
+pub(super) fn thread_count(threads: Option<usize>) -> Result<usize, Failure> {
+    match threads {
+        Some(n) if (1..=MAX_THREADS).contains(&n) => Ok(n),
+        Some(n) => Err(bad(anyhow!(
+            "--threads {n}: expected 1 ≤ value ≤ {MAX_THREADS} threads"
+        ))),
+        None => Ok(std::thread::available_parallelism().map_or(1, usize::from)),
+    }
+}
+
+/// Sizes rayon's pool (the cases of each evaluation run on it). Only the first call of a
+/// process can size it; the CLI runs one command per process, so that is this one.
+pub(super) fn size_pool(threads: usize) -> CliResult {
+    match rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build_global()
+    {
+        Ok(()) => Ok(()),
+        Err(e) => Err(runtime(anyhow!("cannot start {threads} threads: {e}"))),
+    }
+}
+
+pub(super) fn batch_cmd(
+    input: &Path,
+    out: &Path,
+    preset: Option<&Path>,
+    threads: Option<usize>,
+) -> CliResult {
+    let threads = thread_count(threads)?;
+    if same_file(input, out) {
+        return Err(bad(anyhow!(
+            "--out {}: the same file as --in; results go to a file of their own",
+            out.display()
+        )));
+    }
+    let base = load(preset)?;
+    let (done_ids, resumed) = resume(out)?;
+    let to_run = count_jobs(input, &done_ids)?;
+    let mut output = OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(out)
+        .with_context(|| format!("{}: cannot open for appending", out.display()))
+        .map_err(runtime)?;
+    size_pool(threads)?;
+
+    let context = BatchContext {
+        base,
+        options: EvalOptions {
+            base_dir: base_dir(preset),
+            ..EvalOptions::default()
+        },
+        preset_dir: base_dir(Some(input)),
+        input_label: input.display().to_string(),
+    };
+    let bar = progress::Progress::new("batch", to_run as u64, "evaluations");
+    if resumed > 0 {
+        progress::note(&format!(
+            "batch: {resumed} ids already in {}, skipped",
+            out.display()
+        ));
+    }
+
+    let bad_lines = AtomicUsize::new(0);
+    let skipped = AtomicUsize::new(0);
+    let reader = BufReader::new(
+        File::open(input)
+            .with_context(|| format!("{}: cannot read", input.display()))
+            .map_err(bad)?,
+    );
+    let seen: Mutex<HashSet<String>> = Mutex::new(HashSet::new());
+    let jobs = read_jobs(reader, input, &done_ids, &seen, &bad_lines, &skipped);
+
+    let started = Instant::now();
+    let (mut written, mut with_error) = (0usize, 0usize);
+    let mut write_failure: Option<anyhow::Error> = None;
+    let cancel = context.options.cancel.clone();
+    let work = |job: Job| context.run(&job);
+    for_each_concurrent(jobs, threads, &work, &mut |result| {
+        let record: Record = match result {
+            Ok(r) => r,
+            // Only a failed write cancels; that failure is reported below.
+            Err(_) => return,
+        };
+        if write_failure.is_some() {
+            return;
+        }
+        // One write of the whole line: a kill leaves whole lines, or a torn last one that a
+        // resume cuts off.
+        let mut line = record.to_line();
+        line.push('\n');
+        if let Err(e) = output.write_all(line.as_bytes()) {
+            write_failure = Some(anyhow::Error::new(e).context(format!(
+                "{}: cannot append the result of `{}`",
+                out.display(),
+                record.id
+            )));
+            cancel.cancel();
+            return;
+        }
+        written += 1;
+        let detail = match &record.error {
+            Some(_) => {
+                with_error += 1;
+                format!("{} error", record.id)
+            }
+            None => record.id.clone(),
+        };
+        bar.set(
+            (written + bad_lines.load(Ordering::Relaxed)) as u64,
+            &detail,
+        );
+    });
+    bar.finish();
+    if let Some(e) = write_failure {
+        return Err(runtime(e));
+    }
+    output
+        .sync_all()
+        .with_context(|| format!("{}: cannot sync", out.display()))
+        .map_err(runtime)?;
+    let wall_s = started.elapsed().as_secs_f64();
+    let bad_count = bad_lines.load(Ordering::Relaxed);
+    progress::note(&format!(
+        "batch: {written} evaluated ({with_error} with an error), {} already done, {bad_count} \
+         bad lines; {wall_s:.1} s, {:.2} evaluations/s on {threads} threads",
+        skipped.load(Ordering::Relaxed),
+        if wall_s > 0.0 {
+            written as f64 / wall_s
+        } else {
+            0.0
+        }
+    ));
+    if bad_count > 0 {
+        return Err(bad(anyhow!(
+            "{}: {bad_count} lines could not be read (listed above); every other line has its result in {}",
+            input.display(),
+            out.display()
+        )));
+    }
+    Ok(())
+}
+
+/// The input's lines as jobs, read as they are needed. A line that cannot be read (not UTF-8,
+/// not JSON, no id, an id seen before) is reported with its number and counted; ids already in
+/// the output are skipped.
+fn read_jobs<'a>(
+    reader: BufReader<File>,
+    input: &'a Path,
+    done_ids: &'a HashSet<String>,
+    seen: &'a Mutex<HashSet<String>>,
+    bad_lines: &'a AtomicUsize,
+    skipped: &'a AtomicUsize,
+) -> impl Iterator<Item = Job> + Send + 'a {
+    let report = move |line: usize, why: &str| {
+        bad_lines.fetch_add(1, Ordering::Relaxed);
+        // On stderr even with --quiet: it is an error of the input, not progress.
+        eprintln!("error: {}:{line}: {why}", input.display());
+    };
+    reader
+        .split(b'\n')
+        .enumerate()
+        .filter_map(move |(k, bytes)| {
+            let line = k + 1;
+            let bytes = match bytes {
+                Ok(b) => b,
+                Err(e) => {
+                    report(line, &format!("cannot read: {e}"));
+                    return None;
+                }
+            };
+            let Ok(text) = String::from_utf8(bytes) else {
+                report(line, "not UTF-8 text");
+                return None;
+            };
+            match parse_line(line, &text) {
+                Ok(None) => None,
+                Err(e) => {
+                    report(line, &e.to_string());
+                    None
+                }
+                Ok(Some(job)) => {
+                    if done_ids.contains(&job.id) {
+                        skipped.fetch_add(1, Ordering::Relaxed);
+                        return None;
+                    }
+                    // A poisoned set only means a reader panicked; its data is still whole.
+                    let mut seen = seen.lock().unwrap_or_else(|p| p.into_inner());
+                    if !seen.insert(job.id.clone()) {
+                        report(
+                            line,
+                            &format!("`id` {:?} is used by an earlier line", job.id),
+                        );
+                        return None;
+                    }
+                    Some(job)
+                }
+            }
+        })
+}
+
+/// The lines of the input a run will report on: every non-blank line whose id is not in the
+/// output yet (bad lines count: each is one step of progress, reported as it is met).
+fn count_jobs(input: &Path, done_ids: &HashSet<String>) -> Result<usize, Failure> {
+    let file = File::open(input)
+        .with_context(|| format!("--in {}: cannot read", input.display()))
+        .map_err(bad)?;
+    let mut n = 0;
+    for (k, bytes) in BufReader::new(file).split(b'\n').enumerate() {
+        let bytes = bytes
+            .with_context(|| format!("--in {}: cannot read", input.display()))
+            .map_err(bad)?;
+        let text = String::from_utf8_lossy(&bytes);
+        match parse_line(k + 1, &text) {
+            Ok(None) => {}
+            Ok(Some(job)) if done_ids.contains(&job.id) => {}
+            _ => n += 1,
+        }
+    }
+    Ok(n)
+}
+
+/// The ids an earlier run already wrote to `out`, after cutting off a torn last line; and how
+/// many there are.
+fn resume(out: &Path) -> Result<(HashSet<String>, usize), Failure> {
+    let text = match std::fs::read(out) {
+        Ok(bytes) => bytes,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((HashSet::new(), 0)),
+        Err(e) => {
+            return Err(runtime(
+                anyhow::Error::new(e).context(format!("--out {}: cannot read", out.display())),
+            ));
+        }
+    };
+    // Only a torn last line can be cut mid-character; the complete lines are UTF-8.
+    let complete_len = text.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    let complete = std::str::from_utf8(&text[..complete_len])
+        .map_err(|e| bad(anyhow!("--out {}: not UTF-8 text ({e})", out.display())))?;
+    let ids = record_ids(complete).map_err(|e| {
+        bad(anyhow!(
+            "--out {}: {e}; is it a batch output?",
+            out.display()
+        ))
+    })?;
+    if complete_len < text.len() {
+        let file = OpenOptions::new()
+            .write(true)
+            .open(out)
+            .with_context(|| format!("--out {}: cannot open", out.display()))
+            .map_err(runtime)?;
+        file.set_len(complete_len as u64)
+            .with_context(|| format!("--out {}: cannot cut off the torn last line", out.display()))
+            .map_err(runtime)?;
+        progress::note(&format!(
+            "batch: {}: cut off a torn last line ({} bytes) that a killed run left",
+            out.display(),
+            text.len() - complete_len
+        ));
+    }
+    let count = ids.len();
+    Ok((ids.into_iter().collect(), count))
+}
+
+/// Whether two paths name one existing file (a missing output is never the input).
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    }
+}

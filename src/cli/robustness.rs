@@ -1,0 +1,142 @@
+//! `epas-tuner robustness`: one calibration over sampled vehicle variants, printed as a table
+//! of each metric's spread and share within target, or as JSON, and optionally written whole
+//! (every variant's sample and metrics) to a file the GUI can open.
+
+use std::io::Write as _;
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::anyhow;
+use epas_tuner::evaluation::{EvalOptions, evaluate};
+use epas_tuner::optimise::robustness::{RobustnessError, RobustnessSpec, run_robustness};
+
+use super::batch::{size_pool, thread_count};
+use super::{
+    CliResult, bad, base_dir, load, progress, read_json, runtime, stdout_failure, write_atomic,
+};
+
+#[allow(clippy::too_many_arguments)]
+pub(super) fn robustness_cmd(
+    preset: Option<&Path>,
+    spec_path: Option<&Path>,
+    samples: Option<usize>,
+    seed: Option<u64>,
+    out: Option<&Path>,
+    threads: Option<usize>,
+    json: bool,
+) -> CliResult {
+    let setup = load(preset)?;
+    let mut spec: RobustnessSpec = match spec_path {
+        Some(p) => read_json(p)?,
+        None => RobustnessSpec::production().map_err(runtime)?,
+    };
+    if let Some(n) = samples {
+        spec.samples = n;
+    }
+    if let Some(s) = seed {
+        spec.seed = s;
+    }
+    let spec_label = spec_path.map_or("the production variants".to_owned(), |p| {
+        p.display().to_string()
+    });
+    spec.check(&setup)
+        .map_err(|e| bad(anyhow!("{spec_label}: {e}")))?;
+    let threads = thread_count(threads)?;
+    size_pool(threads)?;
+    let options = EvalOptions {
+        base_dir: base_dir(preset),
+        ..EvalOptions::default()
+    };
+    let bar = progress::Progress::new("robustness", spec.samples as u64, "variants");
+    let started = Instant::now();
+    let result = run_robustness(
+        &setup,
+        &spec,
+        &evaluate,
+        &options,
+        threads,
+        &mut |done, _| {
+            bar.set(done as u64, "");
+        },
+    );
+    bar.finish();
+    let report = result.map_err(|e| match e {
+        RobustnessError::Invalid(_) => bad(anyhow!("{spec_label}: {e}")),
+        RobustnessError::Cancelled => runtime(e),
+    })?;
+    let wall_s = started.elapsed().as_secs_f64();
+    progress::note(&format!(
+        "robustness: {} variants in {wall_s:.1} s ({:.2} evaluations/s on {threads} threads), \
+         {} failed",
+        report.samples,
+        report.samples as f64 / wall_s.max(1e-9),
+        report.failed
+    ));
+    let text = serde_json::to_string_pretty(&report).map_err(runtime)?;
+    if let Some(path) = out {
+        write_atomic(path, &text).map_err(runtime)?;
+    }
+    if json {
+        outln!("{text}");
+        return Ok(());
+    }
+    outln!(
+        "{} variants (seed {}) of: {}",
+        report.samples,
+        report.seed,
+        report.params.join(", ")
+    );
+    outln!(
+        "{:<4} {:<12} {:>10} {:>10} {:>10} {:>10} {:>10} {:>8} {:>19}",
+        "id",
+        "unit",
+        "min",
+        "p5",
+        "median",
+        "p95",
+        "max",
+        "within",
+        "target"
+    );
+    let num = |v: Option<f64>| v.map_or_else(|| "-".to_owned(), super::fmt_value);
+    for m in &report.metrics {
+        let within = m
+            .within_share
+            .map_or_else(String::new, |s| format!("{:.0} %", 100.0 * s));
+        let target = match (m.target_min, m.target_max) {
+            (None, None) => String::new(),
+            (lo, hi) => {
+                super::fmt_target(lo.unwrap_or(f64::NEG_INFINITY), hi.unwrap_or(f64::INFINITY))
+            }
+        };
+        outln!(
+            "{:<4} {:<12} {:>10} {:>10} {:>10} {:>10} {:>10} {:>8} {:>19}",
+            m.id,
+            m.unit,
+            num(m.spread.min),
+            num(m.spread.p5),
+            num(m.spread.median),
+            num(m.spread.p95),
+            num(m.spread.max),
+            within,
+            target
+        );
+        if m.refused > 0 {
+            outln!(
+                "     └ refused in {} of {} variants",
+                m.refused,
+                report.samples
+            );
+        }
+    }
+    let c = &report.cost;
+    outln!(
+        "cost J over the variants: median {}, p95 {}, max {} ({} of {} with a cost)",
+        num(c.median),
+        num(c.p95),
+        num(c.max),
+        c.values,
+        report.samples
+    );
+    Ok(())
+}
