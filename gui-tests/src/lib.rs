@@ -49,7 +49,10 @@ const ALL_CASES: [(&str, &str, &str, f64); 6] = [
 pub fn synthetic_friction_feel(setup: &Setup) -> f64 {
     let a = setup.ecu.bst.curves.iter().map(|c| c.a).sum::<f64>()
         / setup.ecu.bst.curves.len().max(1) as f64;
-    0.6 + 0.35 * setup.ecu.active_damping.gain + 0.5 * a
+    // Rack friction counts too (zero at the default 250 N), so robustness variants spread it.
+    0.6 + 0.35 * setup.ecu.active_damping.gain
+        + 0.5 * a
+        + 0.002 * (setup.steering.friction.coulomb_n - 250.0)
 }
 
 fn evaluate(

@@ -15,7 +15,9 @@ use epas_tuner::gui::backend::{Backend, StopReason, StudyKind, default_setup, sa
 use epas_tuner::gui::files::DialogPurpose;
 use epas_tuner::gui::optimise_view::{SINGLE_STUDY_LABEL, THREE_STEP_LABEL};
 use epas_tuner::gui::panels::correlation::{CORRELATION_TITLE, RMS_LABEL};
-use epas_tuner::gui::panels::metric_bars::{MEASURED_LEGEND, METRIC_BARS_TITLE, format_value};
+use epas_tuner::gui::panels::metric_bars::{
+    MEASURED_LEGEND, METRIC_BARS_TITLE, WHISKERS_LEGEND, format_value,
+};
 use epas_tuner::gui::panels::params::BST_PLOT_TITLE;
 use epas_tuner::gui::panels::plots::HYSTERESIS_TITLE;
 use epas_tuner::gui::persist::{AppPaths, Autosave, MainView};
@@ -516,6 +518,55 @@ fn sensitivity_synthetic_table_runs_from_the_button() {
         value.is_some_and(|v| v > 0.0),
         "friction feel rises with damping: {value:?}"
     );
+}
+
+#[test]
+fn robustness_synthetic_run_draws_whiskers_that_fade_after_an_edit() {
+    let dir = temp_dir("robustness");
+    let mut h = harness(app_with(synthetic(0), &dir));
+    h.run_steps(2);
+    assert!(h.query_by_label(WHISKERS_LEGEND).is_none());
+    h.get_by_label("Run robustness").click();
+    run_until(
+        &mut h,
+        "the robustness spread",
+        Duration::from_secs(60),
+        |h| h.state().robustness().spread.is_some(),
+    );
+    h.run_steps(2);
+    h.get_by_label(WHISKERS_LEGEND);
+    h.get_by_label("whiskers: p5–p95 over 30 variants");
+    let setup = h.state().setup().clone();
+    let base = epas_tuner_gui_tests::synthetic_friction_feel(&setup);
+    let (p5, p95) = h
+        .state()
+        .robustness()
+        .whiskers(&setup)
+        .and_then(|(w, stale)| {
+            assert!(!stale);
+            w.get("T1").copied()
+        })
+        .expect("T1 has whiskers");
+    // Rack friction ×[0.8, 1.2] on 250 N moves the synthetic friction feel by ±0.1 N·m; a
+    // normal with sd 0.1 puts p5 and p95 near ∓1.645 sd, i.e. about ∓0.08 N·m.
+    assert!(p5 < base && base < p95, "{p5} < {base} < {p95}");
+    assert!(
+        (base - 0.1..base - 0.06).contains(&p5) && (base + 0.06..base + 0.1).contains(&p95),
+        "T1 p5 {p5}, p95 {p95} around {base}"
+    );
+    // After an edit the whiskers belong to an earlier setup.
+    h.get_by_role_and_label(Role::Slider, FRICTION_COMP_SLIDER)
+        .set_value_accesskit(1.6);
+    h.run_steps(3);
+    let edited = h.state().setup().clone();
+    assert_ne!(edited, setup);
+    assert!(
+        h.state()
+            .robustness()
+            .whiskers(&edited)
+            .is_some_and(|(_, stale)| stale)
+    );
+    h.get_by_label("whiskers: p5–p95 over 30 variants (of an earlier setup)");
 }
 
 #[test]

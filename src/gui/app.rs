@@ -17,12 +17,13 @@ use super::measurement::{JobAnswer, LoadedMeasurement, MeasurementJobs, ShownCor
 use super::messages::{Messages, messages_panel_ui, toasts_ui};
 use super::optimise_view::{OptimiseState, optimise_view_ui};
 use super::panels::correlation::{CorrelationView, correlation_ui};
-use super::panels::metric_bars::{ShownMetric, format_value, metric_bars_ui};
+use super::panels::metric_bars::{ShownMetric, Whiskers, format_value, metric_bars_ui};
 use super::panels::params::{
     BstPlotCache, active_damping_ui, active_return_ui, bst_editor_ui, compensator_ui,
     friction_compensation_ui, inertia_compensation_ui, steering_ui, vehicle_ui,
 };
 use super::panels::plots::{frequency_response_ui, hysteresis_plot_ui, ramp_plots_ui, swd_plot_ui};
+use super::panels::robustness::{RobustnessAction, RobustnessState, robustness_controls_ui};
 use super::panels::sensitivity::{SensitivityState, sensitivity_view_ui};
 use super::persist::{AppPaths, Autosave, MainView, PersistedState};
 use super::plot_data::{PlotData, PreparedEvaluation};
@@ -155,6 +156,7 @@ pub struct TunerApp {
     invalid: Vec<Problem>,
     optimise: OptimiseState,
     sensitivity: SensitivityState,
+    robustness: RobustnessState,
     files: FileDialogs,
     messages: Messages,
     state: PersistedState,
@@ -243,6 +245,7 @@ impl TunerApp {
             invalid: Vec::new(),
             optimise,
             sensitivity: SensitivityState::default(),
+            robustness: RobustnessState::default(),
             files: FileDialogs::new(options.native_dialogs),
             messages,
             state,
@@ -358,6 +361,19 @@ impl TunerApp {
     /// The sensitivity view's state.
     pub fn sensitivity(&self) -> &SensitivityState {
         &self.sensitivity
+    }
+
+    /// The robustness run's state (variants, progress, the last spread).
+    pub fn robustness(&self) -> &RobustnessState {
+        &self.robustness
+    }
+
+    /// Starts a robustness run over `samples` variants of the working setup, as the "Run
+    /// robustness" button does.
+    pub fn start_robustness(&mut self, samples: usize, ctx: &egui::Context) -> Result<(), String> {
+        self.robustness.samples = samples;
+        self.robustness
+            .start(&self.setup, self.backend.robustness.clone(), ctx)
     }
 
     /// The persisted app state.
@@ -548,6 +564,7 @@ impl TunerApp {
         self.measurement_jobs.cancel_compare();
         self.optimise.stop();
         self.sensitivity.stop();
+        self.robustness.stop();
     }
 
     fn after_history_move(&mut self) {
@@ -773,6 +790,7 @@ impl TunerApp {
         }
         self.optimise.poll(&mut self.messages);
         self.sensitivity.poll(&mut self.messages);
+        self.robustness.poll(&mut self.messages);
         match self.files.poll() {
             Some(Ok(answer)) => self.on_dialog_answer(answer.purpose, answer.path),
             Some(Err(e)) => self.messages.error(e),

@@ -5,7 +5,8 @@
 //!   [`save_setup_atomic`], [`default_setup`];
 //! * studies: `crate::optimise::study` (a single EGO study or the seed's three-step process) →
 //!   [`EgoStudy`], reporting steps and iterations as [`StudyProgress`];
-//! * sensitivity (seed eq. 3, Figure 12): `crate::optimise::sensitivity` → [`SweepSensitivity`].
+//! * sensitivity (seed eq. 3, Figure 12): `crate::optimise::sensitivity` → [`SweepSensitivity`];
+//! * robustness over vehicle variants: `crate::optimise::robustness` → [`VariantRobustness`].
 //!
 //! The evaluation is the real [`crate::evaluation::evaluate`] ([`Backend::core`]); tests inject
 //! a synthetic one through [`Backend::with_evaluate`].
@@ -46,6 +47,7 @@ pub struct Backend {
     pub evaluate: EvaluateFn,
     pub study: Arc<dyn StudyRunner>,
     pub sensitivity: Arc<dyn SensitivityRunner>,
+    pub robustness: Arc<dyn RobustnessRunner>,
 }
 
 impl Backend {
@@ -61,6 +63,9 @@ impl Backend {
                 evaluate: evaluate.clone(),
             }),
             sensitivity: Arc::new(SweepSensitivity {
+                evaluate: evaluate.clone(),
+            }),
+            robustness: Arc::new(VariantRobustness {
                 evaluate: evaluate.clone(),
             }),
             evaluate,
@@ -667,6 +672,76 @@ impl SensitivityRunner for SweepSensitivity {
             param_labels: spec.params.iter().map(|p| p.label(setup)).collect(),
             metrics,
             values,
+        })
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Robustness over vehicle variants
+// ---------------------------------------------------------------------------------------------
+
+/// What the metric bars draw of a robustness run: the p5–p95 of each metric that had values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobustnessSpread {
+    pub samples: usize,
+    pub p5_p95: std::collections::BTreeMap<String, (f64, f64)>,
+}
+
+/// Runs `samples` variants of the production scatter; `progress(done, total)` per variant.
+pub trait RobustnessRunner: Send + Sync {
+    fn run(
+        &self,
+        setup: &Setup,
+        samples: usize,
+        cancel: &Cancel,
+        progress: &dyn Fn(usize, usize),
+    ) -> Result<RobustnessSpread, String>;
+}
+
+/// [`crate::optimise::robustness`] over the production scatter (presets/variants.json) with
+/// the backend's evaluation, as many variants in flight as the background pool has threads.
+pub struct VariantRobustness {
+    pub evaluate: EvaluateFn,
+}
+
+impl RobustnessRunner for VariantRobustness {
+    fn run(
+        &self,
+        setup: &Setup,
+        samples: usize,
+        cancel: &Cancel,
+        progress: &dyn Fn(usize, usize),
+    ) -> Result<RobustnessSpread, String> {
+        use crate::optimise::robustness::{RobustnessSpec, run_robustness};
+        let mut spec = RobustnessSpec::production().map_err(|e| e.to_string())?;
+        spec.samples = samples;
+        let options = EvalOptions {
+            cancel: cancel.clone(),
+            ..EvalOptions::default()
+        };
+        let workers = rayon::current_num_threads();
+        let report = relay_on_this_thread(
+            |send| {
+                run_robustness(
+                    setup,
+                    &spec,
+                    &*self.evaluate,
+                    &options,
+                    workers,
+                    &mut |done, total| send((done, total)),
+                )
+            },
+            |(done, total)| progress(done, total),
+        )?
+        .map_err(|e| e.to_string())?;
+        let p5_p95 = report
+            .metrics
+            .iter()
+            .filter_map(|m| Some((m.id.clone(), (m.spread.p5?, m.spread.p95?))))
+            .collect();
+        Ok(RobustnessSpread {
+            samples: report.samples,
+            p5_p95,
         })
     }
 }

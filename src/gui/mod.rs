@@ -70,6 +70,14 @@ pub fn run_gui(
     run_gui_with(setup, preset_path, measured, AppOptions::desktop())
 }
 
+/// Threads of the background pool: one core fewer than the machine has (one on a single core).
+pub fn background_threads() -> usize {
+    std::thread::available_parallelism()
+        .map_or(1, usize::from)
+        .saturating_sub(1)
+        .max(1)
+}
+
 /// [`run_gui`] with explicit wiring (another backend, other state paths).
 pub fn run_gui_with(
     setup: Setup,
@@ -77,6 +85,12 @@ pub fn run_gui_with(
     measured: Option<PathBuf>,
     app_options: AppOptions,
 ) -> Result<(), eframe::Error> {
+    // The background work (evaluations, studies, sensitivity, robustness) runs on rayon's
+    // global pool: cores − 1 threads leave the UI thread a core of its own. A pool the
+    // embedding program already sized stays as it is.
+    let _ = rayon::ThreadPoolBuilder::new()
+        .num_threads(background_threads())
+        .build_global();
     let mut viewport = egui::ViewportBuilder::default()
         .with_title("epas-tuner")
         .with_app_id("epas-tuner")

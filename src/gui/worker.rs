@@ -365,6 +365,46 @@ fn run_pass(
     }
 }
 
+/// A message of a background job ([`spawn_job`]): its progress, then its result.
+pub enum JobMessage<T> {
+    Progress(usize, usize),
+    Done(Result<T, String>),
+}
+
+/// Runs `work` on a thread named `name`, handing it a `progress(done, total)` callback; every
+/// message repaints `ctx`. A panic in `work` becomes an error result naming `what`.
+pub fn spawn_job<T: Send + 'static>(
+    name: &str,
+    what: &'static str,
+    ctx: &egui::Context,
+    work: impl FnOnce(&dyn Fn(usize, usize)) -> Result<T, String> + Send + 'static,
+) -> Result<Receiver<JobMessage<T>>, String> {
+    let (tx, rx) = mpsc::channel();
+    let ctx = ctx.clone();
+    std::thread::Builder::new()
+        .name(name.to_owned())
+        .spawn(move || {
+            let progress = |done, total| {
+                // The app holds the receiver; it is gone only once the window closed, and then
+                // nobody waits for this message.
+                let _ = tx.send(JobMessage::Progress(done, total));
+                ctx.request_repaint();
+            };
+            let outcome = std::panic::catch_unwind(AssertUnwindSafe(|| work(&progress)));
+            let result = outcome.unwrap_or_else(|panic| {
+                Err(format!(
+                    "the {what} worker panicked: {}",
+                    panic_message(panic.as_ref())
+                ))
+            });
+            // As above: no receiver means no window to show it in.
+            let _ = tx.send(JobMessage::Done(result));
+            ctx.request_repaint();
+        })
+        .map_err(|e| format!("could not start the {what} thread: {e}"))?;
+    Ok(rx)
+}
+
 /// The text of a caught panic payload.
 pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
     if let Some(s) = payload.downcast_ref::<&str>() {

@@ -380,6 +380,8 @@ impl TunerApp {
             problem: self.measurement.as_ref().and_then(|m| m.problem.as_deref()),
             loading,
         });
+        let mut robustness_samples = self.robustness.samples;
+        let mut robustness_action = None;
         match self.state.view {
             MainView::Feel => {
                 egui::ScrollArea::vertical()
@@ -413,11 +415,22 @@ impl TunerApp {
                                 egui::vec2((width - plot_width).max(200.0), 0.0),
                                 top_down,
                                 |ui| {
+                                    robustness_action = robustness_controls_ui(
+                                        ui,
+                                        &self.robustness,
+                                        &mut robustness_samples,
+                                        &self.setup,
+                                    );
+                                    let whiskers = self
+                                        .robustness
+                                        .whiskers(&self.setup)
+                                        .map(|(p5_p95, stale)| Whiskers { p5_p95, stale });
                                     metric_bars_ui(
                                         ui,
                                         &self.metrics,
                                         baseline_evaluation.as_deref(),
                                         measured_markers,
+                                        whiskers,
                                         &self.setup.targets,
                                     );
                                 },
@@ -474,6 +487,16 @@ impl TunerApp {
                     &mut self.messages,
                 );
             }
+        }
+        self.robustness.samples = robustness_samples;
+        match robustness_action {
+            Some(RobustnessAction::Run) => {
+                if let Err(e) = self.start_robustness(robustness_samples, ui.ctx()) {
+                    self.messages.error(e);
+                }
+            }
+            Some(RobustnessAction::Stop) => self.robustness.stop(),
+            None => {}
         }
     }
 

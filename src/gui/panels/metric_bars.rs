@@ -1,7 +1,8 @@
 //! Metric bars against their target ranges, as in the seed paper's Figures 7, 9 and 10: per
 //! metric a grey target band, a baseline marker and a current marker coloured by in or out of
-//! range, and with a measurement open, a measured marker (a diamond). Grouped like the
-//! figures: torque, response, roll control / steady state / limit.
+//! range, with a measurement open, a measured marker (a diamond), and after a robustness run
+//! whiskers from p5 to p95 over the vehicle variants. Grouped like the figures: torque,
+//! response, roll control / steady state / limit.
 
 use std::collections::BTreeMap;
 
@@ -31,6 +32,17 @@ pub struct MeasuredMarkers {
 
 /// Legend text of the measured marker (tests look for it).
 pub const MEASURED_LEGEND: &str = "measured";
+
+/// Legend text of the robustness whiskers (tests look for it).
+pub const WHISKERS_LEGEND: &str = "p5–p95 over variants";
+
+/// The p5–p95 of each metric over a robustness run's variants, and whether they belong to an
+/// older setup than the one shown (then drawn faded).
+#[derive(Debug, Clone, Copy)]
+pub struct Whiskers<'a> {
+    pub p5_p95: &'a BTreeMap<String, (f64, f64)>,
+    pub stale: bool,
+}
 
 /// The figure group a metric id belongs to.
 fn group_of(id: &str) -> usize {
@@ -65,6 +77,7 @@ pub fn metric_bars_ui(
     metrics: &[ShownMetric],
     baseline: Option<&Evaluation>,
     measured: Option<&MeasuredMarkers>,
+    whiskers: Option<Whiskers>,
     targets: &BTreeMap<String, Target>,
 ) {
     ui.strong(METRIC_BARS_TITLE);
@@ -76,6 +89,9 @@ pub fn metric_bars_ui(
         legend_swatch_ui(ui, OUTSIDE_COLOUR, "current, outside");
         if measured.is_some() {
             legend_swatch_ui(ui, MEASURED_COLOUR, MEASURED_LEGEND);
+        }
+        if whiskers.is_some() {
+            legend_swatch_ui(ui, ui.visuals().text_color(), WHISKERS_LEGEND);
         }
     });
     let rows: Vec<ShownMetric> = if metrics.is_empty() {
@@ -123,11 +139,15 @@ pub fn metric_bars_ui(
                                     .get(&shown.result.id)
                                     .map(|v| (*v, m.case.as_str()))
                             });
+                            let spread = whiskers.and_then(|w| {
+                                w.p5_p95.get(&shown.result.id).map(|&r| (r, w.stale))
+                            });
                             metric_row_ui(
                                 ui,
                                 shown,
                                 baseline_value,
                                 measured_value,
+                                spread,
                                 targets,
                                 bar_width,
                             );
@@ -149,6 +169,7 @@ fn metric_row_ui(
     shown: &ShownMetric,
     baseline_value: Option<f64>,
     measured_value: Option<(f64, &str)>,
+    spread: Option<((f64, f64), bool)>,
     targets: &BTreeMap<String, Target>,
     bar_width: f32,
 ) {
@@ -183,6 +204,8 @@ fn metric_row_ui(
         baseline_value,
         m.value,
         measured_value.map(|(v, _)| v),
+        spread.map(|((p5, _), _)| p5),
+        spread.map(|((_, p95), _)| p95),
     ]
     .into_iter()
     .flatten()
@@ -229,6 +252,22 @@ fn metric_row_ui(
                 ],
                 egui::Stroke::new(3.0, BASELINE_COLOUR),
             );
+        }
+        if let Some(((p5, p95), stale)) = spread {
+            // A whisker through the bar's middle with end ticks: where the variants' metric
+            // lies, against the band, under the markers of the nominal car.
+            let colour = ui.visuals().text_color();
+            let colour = if stale {
+                colour.gamma_multiply(0.35)
+            } else {
+                colour
+            };
+            let stroke = egui::Stroke::new(1.5, colour);
+            let (a, b, y) = (x_of(p5), x_of(p95), rect.center().y);
+            painter.line_segment([egui::pos2(a, y), egui::pos2(b, y)], stroke);
+            for x in [a, b] {
+                painter.line_segment([egui::pos2(x, y - 4.0), egui::pos2(x, y + 4.0)], stroke);
+            }
         }
         if let Some((v, _)) = measured_value {
             // A diamond outline: it stays readable under and over the current marker's dot.
@@ -283,8 +322,16 @@ fn metric_row_ui(
     let measured_text = measured_value.map_or_else(String::new, |(v, case)| {
         format!(", measured {} ({case})", format_value(v))
     });
+    let spread_text = spread.map_or_else(String::new, |((p5, p95), stale)| {
+        let old = if stale { " (of an earlier setup)" } else { "" };
+        format!(
+            ", variants p5 {} … p95 {}{old}",
+            format_value(p5),
+            format_value(p95)
+        )
+    });
     response.on_hover_text(format!(
-        "{}: {target_text}, {baseline_text}{measured_text}",
+        "{}: {target_text}, {baseline_text}{measured_text}{spread_text}",
         m.id
     ));
 

@@ -5,6 +5,7 @@ pub mod correlation;
 pub mod metric_bars;
 pub mod params;
 pub mod plots;
+pub mod robustness;
 pub mod sensitivity;
 
 /// Colour of the current setup's curves and markers.

@@ -2,25 +2,19 @@
 //! sensitivity of every metric to every chosen parameter), coloured by sign and size, run in
 //! the background from a button.
 
-use std::panic::AssertUnwindSafe;
 use std::sync::Arc;
-use std::sync::mpsc::{self, Receiver};
+use std::sync::mpsc::Receiver;
 
 use crate::evaluation::Cancel;
 use crate::setup::Setup;
 
 use crate::gui::backend::{SensitivityRunner, SensitivitySpec, SensitivityTable, TunableParam};
 use crate::gui::messages::Messages;
-use crate::gui::worker::panic_message;
-
-enum SensitivityMessage {
-    Progress(usize, usize),
-    Done(Result<SensitivityTable, String>),
-}
+use crate::gui::worker::{JobMessage, spawn_job};
 
 struct SensitivityRun {
     cancel: Cancel,
-    rx: Receiver<SensitivityMessage>,
+    rx: Receiver<JobMessage<SensitivityTable>>,
 }
 
 /// What the sensitivity view keeps.
@@ -91,34 +85,14 @@ impl SensitivityState {
         if spec.params.is_empty() {
             return Err("sensitivity: tick at least one parameter".into());
         }
-        let (tx, rx) = mpsc::channel();
         let cancel = Cancel::default();
-        let (setup, thread_cancel, ctx) = (setup.clone(), cancel.clone(), ctx.clone());
-        std::thread::Builder::new()
-            .name("epas-gui-sensitivity".into())
-            .spawn(move || {
-                let progress_tx = tx.clone();
-                let progress_ctx = ctx.clone();
-                let outcome = std::panic::catch_unwind(AssertUnwindSafe(|| {
-                    runner.run(&setup, &spec, &thread_cancel, &|done, total| {
-                        // The app holds the receiver; it is gone only once the window closed, and then
-                        // nobody waits for this message.
-                        let _ = progress_tx.send(SensitivityMessage::Progress(done, total));
-                        progress_ctx.request_repaint();
-                    })
-                }));
-                let result = outcome.unwrap_or_else(|panic| {
-                    Err(format!(
-                        "the sensitivity worker panicked: {}",
-                        panic_message(panic.as_ref())
-                    ))
-                });
-                // The app holds the receiver; it is gone only once the window closed, and then
-                // nobody waits for this message.
-                let _ = tx.send(SensitivityMessage::Done(result));
-                ctx.request_repaint();
-            })
-            .map_err(|e| format!("could not start the sensitivity thread: {e}"))?;
+        let (setup, thread_cancel) = (setup.clone(), cancel.clone());
+        let rx = spawn_job(
+            "epas-gui-sensitivity",
+            "sensitivity",
+            ctx,
+            move |progress| runner.run(&setup, &spec, &thread_cancel, progress),
+        )?;
         self.run = Some(SensitivityRun { cancel, rx });
         self.progress = (0, 0);
         Ok(())
@@ -137,12 +111,12 @@ impl SensitivityState {
         let mut finished = false;
         while let Ok(message) = run.rx.try_recv() {
             match message {
-                SensitivityMessage::Progress(done, total) => self.progress = (done, total),
-                SensitivityMessage::Done(Ok(table)) => {
+                JobMessage::Progress(done, total) => self.progress = (done, total),
+                JobMessage::Done(Ok(table)) => {
                     self.table = Some(table);
                     finished = true;
                 }
-                SensitivityMessage::Done(Err(e)) => {
+                JobMessage::Done(Err(e)) => {
                     messages.error(e);
                     finished = true;
                 }
