@@ -10,7 +10,7 @@
 #
 # Run as root on Debian (apt-get, and the daemons run as root). Uses only the loopback. The
 # daemons are stopped by their pid files on exit, failure or not; the folder is removed on
-# success and kept (its path printed) on failure, for its logs.
+# success (unless SLURM_SELFTEST_KEEP is set) and kept, its path printed, on failure for its logs.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 started=$(date +%s)
@@ -78,8 +78,10 @@ cleanup() {
       kill -9 "$pid" 2>/dev/null
     fi
   done
-  if [ "$status" -eq 0 ]; then
+  if [ "$status" -eq 0 ] && [ -z "${SLURM_SELFTEST_KEEP:-}" ]; then
     rm -rf "$tmp"
+  elif [ "$status" -eq 0 ]; then
+    echo "selftest: kept $tmp (SLURM_SELFTEST_KEEP)"
   else
     for log in "$tmp"/log/*.log; do
       [ -f "$log" ] && { echo "--- last lines of $log" >&2; tail -n 15 "$log" >&2; }
@@ -108,6 +110,8 @@ munged --key-file="$tmp/munge/munge.key" --socket="$tmp/munge/munge.socket" \
 host=$(hostname -s)
 # No cgroups in a container: processes are tracked through /proc and tasks are not bound.
 # config_overrides: the node is the 2 CPUs written here, whatever the hardware reports.
+# jobcomp/filetxt keeps each finished job's state; a short MinJobAge makes sbatch --wait poll
+# every 8 s rather than every 32 s (it polls at most every MinJobAge / 2).
 cat >"$SLURM_CONF" <<EOF
 ClusterName=selftest
 SlurmctldHost=$host(127.0.0.1)
@@ -128,7 +132,9 @@ ProctrackType=proctrack/linuxproc
 TaskPlugin=task/none
 JobAcctGatherType=jobacct_gather/none
 AccountingStorageType=accounting_storage/none
-JobCompType=jobcomp/none
+JobCompType=jobcomp/filetxt
+JobCompLoc=$tmp/log/jobcomp.txt
+MinJobAge=10
 MpiDefault=none
 SwitchType=switch/none
 SelectType=select/cons_tres
@@ -198,13 +204,18 @@ grep -q 'input.jsonl:8: not valid JSON' "$job/submit.log" ||
 
 array_id=$(sed -n 's/^submit: job array \([0-9]*\),.*/\1/p' "$job/submit.log")
 [ -n "$array_id" ] || fail "no job array id in submit.sh's output"
-# Slurm's view of the 8 tasks: the shard holding the unreadable line fails with batch's exit 2.
-tasks=$(scontrol show job -o "$array_id" |
-  sed -n 's/.*ArrayTaskId=\([0-9]*\) .*JobState=\([A-Z]*\) .*ExitCode=\([0-9:]*\).*/\1 \2 \3/p' | sort -n)
+# Slurm's record of the 8 tasks (the job completion log outlives MinJobAge): the shard holding
+# the unreadable line fails with batch's exit 2.
+tasks=$(awk -v id="$array_id" '{
+    delete f
+    for (i = 1; i <= NF; i++) { split($i, kv, "="); f[kv[1]] = substr($i, length(kv[1]) + 2) }
+    if (f["ArrayJobId"] == id)
+      print f["ArrayTaskId"], f["JobState"], f["ExitCode"], substr(f["StartTime"], 12) "-" substr(f["EndTime"], 12)
+  }' "$tmp/log/jobcomp.txt" | sort -n)
 while read -r task; do echo "  task $task"; done <<<"$tasks"
 [ "$(echo "$tasks" | wc -l)" -eq 8 ] || fail "expected 8 array tasks, Slurm lists: $tasks"
-if [ "$(grep -c ' COMPLETED 0:0$' <<<"$tasks")" -ne 7 ] ||
-  [ "$(grep -c ' FAILED 2:0$' <<<"$tasks")" -ne 1 ]; then
+if [ "$(grep -c ' COMPLETED 0:0 ' <<<"$tasks")" -ne 7 ] ||
+  [ "$(grep -c ' FAILED 2:0 ' <<<"$tasks")" -ne 1 ]; then
   fail "expected 7 tasks COMPLETED and 1 FAILED with exit 2"
 fi
 
