@@ -154,6 +154,12 @@ if missing:
         print(f"  shard {k} ({s.name}.jsonl, task {k}): {status}; log {s.log}", file=sys.stderr)
         if lost:
             print(f"    no result for: {ids}", file=sys.stderr)
+        try:
+            tail = [t.rstrip() for t in open(s.log, encoding="utf-8", errors="replace") if t.strip()][-3:]
+        except FileNotFoundError:
+            tail = ["(no log: the task has not run)"]
+        for t in tail:
+            print(f"    log: {t}", file=sys.stderr)
         if getattr(s, "problem", None):
             print(f"    {s.problem}", file=sys.stderr)
     print("  submit again with the same options to rerun only these shards (finished ids are kept)",
@@ -171,7 +177,7 @@ errors = sum(1 for raw in merged if json.loads(raw).get("error") is not None)
 print(f"merge: {len(merged)} results of {n_shards} shards written to {out} in input order "
       f"({errors} with an error)")
 if unreadable:
-    print(f"merge: {len(unreadable)} input lines could not be read, as batch reported them "
+    print(f"merge: {len(unreadable)} input line{'s' if len(unreadable) != 1 else ''} could not be read, as batch reported them "
           f"(no result, as in a local run):", file=sys.stderr)
     for n, why in sorted(unreadable):
         print(f"  {manifest.get('input', 'input')}:{n}: {why}", file=sys.stderr)

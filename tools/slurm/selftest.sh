@@ -242,6 +242,29 @@ cmp "$job/local.ordered.jsonl" "$job/merged.jsonl" ||
 errors=$(grep -c '"error":"' "$job/merged.jsonl" || true)
 [ "$errors" -eq 1 ] || fail "expected 1 error record (wrong-path), found $errors"
 
+say "resume: shard 5 lost its output; the same submit.sh command reruns task 5 alone"
+cp "$job/merged.jsonl" "$job/merged.first.jsonl"
+rm "$job/merged.jsonl.shards/shard-0005.out.jsonl"
+status=0
+tools/slurm/submit.sh --in "$job/input.jsonl" --out "$job/merged.jsonl" --bin "$bin" \
+  --shards 8 --cpus-per-task 1 --wait >"$job/resume.log" 2>&1 || status=$?
+sed 's/^/  | /' "$job/resume.log"
+[ "$status" -eq 2 ] || fail "the resumed submit.sh --wait exited $status, expected 2"
+grep -q '^submit: job array [0-9]*, 1 task ' "$job/resume.log" || fail "the resume did not submit 1 task"
+cmp "$job/merged.first.jsonl" "$job/merged.jsonl" || fail "the resumed merge differs from the first"
+
+say "a task that dies without results fails the merge job, which names it"
+printf '#!/bin/sh\necho "crashed before any result" >&2\nexit 101\n' >"$job/crash"
+chmod +x "$job/crash"
+status=0
+tools/slurm/submit.sh --in "$job/input.jsonl" --out "$job/crashed.jsonl" --bin "$job/crash" \
+  --shards 2 --cpus-per-task 1 --wait >"$job/crash.log" 2>&1 || status=$?
+sed 's/^/  | /' "$job/crash.log"
+[ "$status" -eq 1 ] || fail "submit.sh --wait exited $status on crashed tasks, expected 1"
+[ ! -e "$job/crashed.jsonl" ] || fail "the merge wrote a short file"
+grep -q 'shard 1 (shard-0001.jsonl, task 1): batch exited 101' "$job/crash.log" ||
+  fail "the merge did not name the crashed task 1"
+
 say "merge refuses a shard output that lost a result"
 cp -r "$job/merged.jsonl.shards" "$job/lost"
 sed -i '1d' "$job/lost/shard-0003.out.jsonl"

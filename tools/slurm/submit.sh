@@ -198,7 +198,7 @@ else
     exit 1
   }
   array_id=${array_id%%;*} # --parsable prints JOBID[;CLUSTER]
-  echo "submit: job array $array_id, $n_pending tasks of $cpus CPUs (logs: $work/logs/task-NNNN.log)"
+  echo "submit: job array $array_id, $n_pending task$([ "$n_pending" -eq 1 ] || echo s) of $cpus CPUs (logs: $work/logs/task-NNNN.log)"
 fi
 
 if [ "$merge_job" -eq 0 ]; then
