@@ -157,6 +157,7 @@ fn small_study() -> StudySpec {
         budget: 8,
         seed: 7,
         guard: GuardSpec::default(),
+        robust: None,
     })
 }
 

@@ -182,3 +182,73 @@ fn bad_robustness_specs_are_exit_2_naming_the_field() {
         &["--threads 999"],
     );
 }
+
+/// Robust tuning (`"robust"` in a study): each candidate's cost is the p95 of J over the
+/// variants, recomputed here from single evaluations of each variant, bit for bit; the nominal
+/// car's J is a different number; every variant is counted as an evaluation.
+#[test]
+fn a_robust_study_tells_ego_the_p95_of_j_over_its_variants() {
+    use epas_tuner::optimise::space::{ParamSpec, apply};
+    use epas_tuner::optimise::study::{StudySpec, run_study, weighted_cost};
+    use epas_tuner::setup::load::parse_setup;
+
+    let setup = parse_setup(&small_plan::small_preset_json().to_string(), "small").unwrap();
+    let study: StudySpec = serde_json::from_str(
+        r#"{"kind": "optimisation", "name": "robust", "budget": 4, "seed": 3,
+            "params": [{"path": "ecu.active_damping.gain", "label": "damping", "min": 0.5, "max": 3.0}],
+            "metrics": [{"id": "T1"}],
+            "guard": {"enabled": false},
+            "robust": {"quantile": 0.95, "variants": {"samples": 3, "seed": 2, "params": [
+                {"label": "rack friction", "paths": ["steering.friction.coulomb_n", "steering.friction.static_n"],
+                 "distribution": "normal", "factor": true, "mean": 1.0, "sd": 0.1, "min": 0.8, "max": 1.2}]}}}"#,
+    )
+    .expect("the study reads");
+    let StudySpec::Optimisation(spec) = &study else {
+        panic!("an optimisation")
+    };
+    let robust = spec.robust.as_ref().expect("robust");
+    let result = run_study(&setup, &study, &EvalOptions::default(), &|_| {}).expect("runs");
+    assert_eq!(
+        result.evaluations,
+        4 * (1 + 3),
+        "each candidate: nominal + 3 variants"
+    );
+
+    let first = &result.history[0];
+    let params = vec![ParamSpec::new(
+        "ecu.active_damping.gain",
+        "damping",
+        0.5,
+        3.0,
+        None,
+    )];
+    let candidate = apply(&setup, &params, &first.x).unwrap();
+    let mut js: Vec<f64> = robust
+        .variants
+        .samples()
+        .iter()
+        .map(|s| {
+            let v = robust.variants.variant(&candidate, s).unwrap();
+            let options = EvalOptions {
+                only_groups: Some(vec!["OC-100-ay3".to_owned()]),
+                ..EvalOptions::default()
+            };
+            let e = evaluate(&v, &options, &|_| {}).unwrap();
+            weighted_cost(&e, &setup, &spec.metrics).unwrap()
+        })
+        .collect();
+    js.sort_by(f64::total_cmp);
+    assert!(js[0] < js[2], "the variants differ: {js:?}");
+    assert_eq!(first.cost, quantile(&js, 0.95), "p95 of {js:?}");
+    let nominal = evaluate(&candidate, &EvalOptions::default(), &|_| {}).unwrap();
+    let j_nominal = weighted_cost(&nominal, &setup, &spec.metrics).unwrap();
+    assert_ne!(first.cost, Some(j_nominal));
+
+    // A bad robust spec is an error naming the field.
+    let mut bad = study.clone();
+    if let StudySpec::Optimisation(o) = &mut bad {
+        o.robust.as_mut().unwrap().quantile = 1.5;
+    }
+    let e = run_study(&setup, &bad, &EvalOptions::default(), &|_| {}).unwrap_err();
+    assert!(e.to_string().contains("robust.quantile = 1.5"), "{e}");
+}

@@ -526,6 +526,7 @@ impl StudyRunner for EgoStudy {
                         budget,
                         seed: 1,
                         guard: GuardSpec::default(),
+                        robust: None,
                     }),
                     Box::new(move |_: &str| (step_specs.clone(), budget)),
                 )

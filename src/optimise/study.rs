@@ -90,6 +90,10 @@ pub struct OptimisationSpec {
     /// Guard metrics (default: on).
     #[serde(default)]
     pub guard: GuardSpec,
+    /// Robust tuning: minimise a quantile of J over vehicle variants (default: off, J of the
+    /// nominal car).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robust: Option<RobustSpec>,
 }
 
 /// The seed's three-step process.
@@ -114,6 +118,9 @@ pub struct ThreeStepSpec {
     /// Guard metrics over all steps (default: on); the guard set excludes all of `metrics`.
     #[serde(default)]
     pub guard: GuardSpec,
+    /// Robust tuning in every EGO step (not in the eq. 7 weights, which stay nominal).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robust: Option<RobustSpec>,
 }
 
 impl ThreeStepSpec {
@@ -130,6 +137,7 @@ impl ThreeStepSpec {
             budget_global: 12,
             seed: 1,
             guard: GuardSpec::default(),
+            robust: None,
         }
     }
 }
@@ -291,6 +299,8 @@ struct Runner<'a> {
     /// Guarded metrics with their targets (empty when the guard is off).
     guards: Vec<(String, Target)>,
     guard: GuardReport,
+    /// Robust tuning's variants, when the study asks for it.
+    robust: Option<RobustObjective>,
 }
 
 /// Seed eq. 4 over `metrics`, M_d the middle of each target range; an error when a metric is
@@ -393,6 +403,26 @@ impl Runner<'_> {
     fn evaluate(&mut self, setup: &Setup, metric_ids: &[String]) -> Result<Evaluation, EvalError> {
         self.evaluations += 1;
         (self.evaluator)(setup, &self.options_for(metric_ids), &|_| {})
+    }
+
+    /// The cost a candidate is told to EGO, with its nominal evaluation: J of the nominal car,
+    /// or with robust tuning the quantile of J over the variants.
+    fn cost_of(
+        &mut self,
+        candidate: &Setup,
+        targets_setup: &Setup,
+        ids: &[String],
+        metrics: &[MetricWeight],
+    ) -> Result<(f64, Evaluation), String> {
+        let nominal = self.evaluate(candidate, ids).map_err(|e| e.to_string())?;
+        let j = weighted_cost(&nominal, targets_setup, metrics)?;
+        let Some(robust) = &self.robust else {
+            return Ok((j, nominal));
+        };
+        self.evaluations += robust.variants();
+        let options = self.options_for(ids);
+        let cost = robust.cost(self.evaluator, candidate, targets_setup, &options, metrics)?;
+        Ok((cost, nominal))
     }
 
     /// A guard evaluation of `setup`: on `groups`, or the whole plan for `None`.
@@ -532,10 +562,7 @@ impl Runner<'_> {
             let candidate = apply(setup, params, &x);
             let evaluated = match &candidate {
                 // A cancelled evaluation is caught by the flag check below, before EGO is told.
-                Ok(s) => self
-                    .evaluate(s, &ids)
-                    .map_err(|e| e.to_string())
-                    .and_then(|e| weighted_cost(&e, setup, metrics).map(|c| (c, e))),
+                Ok(s) => self.cost_of(s, setup, &ids, metrics),
                 Err(e) => Err(e.to_string()),
             };
             // Guards: free ones always, the others only where the point would be the new best.
@@ -697,6 +724,7 @@ pub fn run_study_with(
             evaluations: 0,
             rejected: 0,
         },
+        robust: None,
     };
     // A parameter the model ignores (A/B on a table BST) would be "tuned" to a flat, perfect-
     // looking cost: refused up front, naming the path and why.
@@ -706,6 +734,13 @@ pub fn run_study_with(
     };
     for p in params {
         require_used_by_model(setup, &p.path)?;
+    }
+    let robust = match spec {
+        StudySpec::Optimisation(o) => o.robust.as_ref(),
+        StudySpec::ThreeStep(t) => t.robust.as_ref(),
+    };
+    if let Some(r) = robust {
+        runner.robust = Some(RobustObjective::new(r, setup).map_err(StudyError::Invalid)?);
     }
     let (guard, study_metrics): (&GuardSpec, Vec<String>) = match spec {
         StudySpec::Optimisation(o) => (&o.guard, o.metrics.iter().map(|m| m.id.clone()).collect()),
@@ -864,3 +899,7 @@ fn finish(
 
 #[cfg(test)]
 mod tests;
+
+mod robust;
+use robust::RobustObjective;
+pub use robust::{MAX_ROBUST_VARIANTS, RobustSpec};

@@ -113,6 +113,7 @@ fn run_toy(guard: bool, budget: usize) -> (StudyResult, Vec<Option<Vec<String>>>
         budget,
         seed: 3,
         guard: GuardSpec { enabled: guard },
+        robust: None,
     });
     let result = run_study_with(
         &evaluator,
@@ -286,6 +287,7 @@ fn the_guard_holds_in_every_step_of_the_three_step_process() {
         budget_global: 4,
         seed: 5,
         guard: GuardSpec::default(),
+        robust: None,
     });
     let result = run_study_with(
         &evaluator,
@@ -356,6 +358,7 @@ fn a_one_sided_target_cannot_be_a_study_metric() {
         budget: 5,
         seed: 1,
         guard: GuardSpec { enabled: false },
+        robust: None,
     });
     let err = run_study_with(&evaluator, &setup, &spec, &EvalOptions::default(), &|_| {})
         .err()
@@ -387,6 +390,7 @@ fn a_step_without_a_feasible_point_keeps_the_setup() {
         budget: 6,
         seed: 2,
         guard: GuardSpec::default(),
+        robust: None,
     });
     let setup = toy_setup();
     let result =
@@ -434,6 +438,7 @@ fn a_cancellation_during_the_eq7_weights_stops_the_study_instead_of_failing_it()
         budget_global: 4,
         seed: 5,
         guard: GuardSpec { enabled: false },
+        robust: None,
     });
     let result = run_study_with(
         &evaluator,
