@@ -4,6 +4,7 @@
 
 pub mod ecu;
 pub mod steering;
+pub mod trig;
 pub mod tyre;
 pub mod util;
 pub mod vehicle;
