@@ -1,5 +1,6 @@
 //! Integration tests of the EGO optimiser through the public API: the surrogate, the
-//! likelihood gradient, LogEI, determinism across thread counts, and failure handling.
+//! likelihood gradient, LogEI, determinism across thread counts, failure handling, and batches
+//! of proposals (`ask_batch`).
 
 use epas_tuner::optimise::ego::{
     SplitMix64, d_log_h, expected_improvement, log_expected_improvement, log_h,
@@ -7,7 +8,8 @@ use epas_tuner::optimise::ego::{
 use epas_tuner::optimise::gp::LikelihoodData;
 use epas_tuner::optimise::problems::branin;
 use epas_tuner::optimise::{
-    Ego, EgoConfig, EgoError, Gp, Infill, InitialDesign, Kernel, Problem, SuggestionKind,
+    BatchFantasy, Ego, EgoConfig, EgoError, Gp, Infill, InitialDesign, Kernel, Problem,
+    SuggestionKind,
 };
 
 const KERNELS: [Kernel; 2] = [Kernel::SquaredExponential, Kernel::Matern52];
@@ -439,4 +441,155 @@ fn a_basin_covering_the_whole_cube_still_yields_new_points() {
             assert_ne!(a, b, "a point was proposed twice");
         }
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Batches
+
+/// Branin run in rounds of `q`, told in order: bits of x, θ and log EI per evaluation.
+fn batch_trace(config: EgoConfig, q: usize, evals: usize) -> Vec<u64> {
+    let mut ego = Ego::new(config).unwrap();
+    let mut t = Vec::new();
+    while ego.evaluations() < evals {
+        let batch = ego.ask_batch(q.min(evals - ego.evaluations())).unwrap();
+        for s in batch {
+            let r = ego.tell(&s.x, branin(&s.x)).unwrap();
+            t.extend(s.x.iter().map(|v| v.to_bits()));
+            t.extend(r.theta.iter().map(|v| v.to_bits()));
+            t.push(s.log_ei.unwrap_or(0.0).to_bits());
+        }
+    }
+    t
+}
+
+/// Unit-cube Euclidean distance on Branin's box.
+fn branin_unit_dist(a: &[f64], b: &[f64]) -> f64 {
+    let p = Problem::by_name("branin").unwrap();
+    a.iter()
+        .zip(b)
+        .zip(&p.bounds)
+        .map(|((x, y), (lo, hi))| ((x - y) / (hi - lo)).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
+#[test]
+fn a_batch_of_one_is_the_single_ask() {
+    // The existing single-point traces (and so the EGO.md benchmark figures) are unchanged.
+    assert_eq!(batch_trace(branin_config(42), 1, 14), trace(42, 14));
+    assert_eq!(batch_trace(branin_config(7), 1, 20), trace(7, 20));
+}
+
+#[test]
+fn a_batch_of_two_is_two_distinct_points_away_from_the_data() {
+    for fantasy in [BatchFantasy::KrigingBeliever, BatchFantasy::ConstantLiarMin] {
+        let mut c = branin_config(8);
+        c.batch_fantasy = fantasy;
+        let min_distance = c.min_distance;
+        let mut ego = Ego::new(c).unwrap();
+        let mut infill_batches = 0;
+        while ego.evaluations() < 25 {
+            let batch = ego.ask_batch(2).unwrap();
+            assert_eq!(batch.len(), 2);
+            // Asking again before telling returns the same batch; ask() its first point.
+            assert_eq!(ego.ask_batch(2).unwrap(), batch);
+            assert_eq!(ego.ask().unwrap(), batch[0]);
+            let (a, b) = (&batch[0].x, &batch[1].x);
+            assert!(
+                branin_unit_dist(a, b) >= min_distance,
+                "{fantasy:?}: {a:?} and {b:?} coincide"
+            );
+            for r in ego.history() {
+                for s in &batch {
+                    assert!(branin_unit_dist(&r.x, &s.x) >= min_distance);
+                }
+            }
+            if batch.iter().all(|s| s.kind == SuggestionKind::Infill) {
+                infill_batches += 1;
+                // The fantasy at the first point makes the second a real alternative, not the
+                // first point's neighbourhood again.
+                assert!(branin_unit_dist(a, b) > 1e-3, "{fantasy:?}: {a:?} vs {b:?}");
+            }
+            // Told in reverse order: each tell finds its own pending point.
+            for s in batch.iter().rev() {
+                let r = ego.tell(&s.x, branin(&s.x)).unwrap();
+                assert_eq!(r.suggested, Some(s.kind));
+            }
+        }
+        assert!(infill_batches >= 8);
+        let (_, best) = ego.best().unwrap();
+        assert!(best < 0.45, "{fantasy:?}: best {best}");
+    }
+}
+
+#[test]
+fn a_batch_outrunning_the_design_continues_with_an_infill() {
+    // 5 design points in rounds of 2: the third round is the last design point and an infill.
+    let mut ego = Ego::new(branin_config(3)).unwrap();
+    let mut kinds = Vec::new();
+    for _ in 0..4 {
+        let batch = ego.ask_batch(2).unwrap();
+        kinds.push(batch.iter().map(|s| s.kind).collect::<Vec<_>>());
+        for s in &batch {
+            ego.tell(&s.x, branin(&s.x)).unwrap();
+        }
+    }
+    use SuggestionKind::{Infill as I, Initial as D};
+    assert_eq!(kinds, [vec![D, D], vec![D, D], vec![D, I], vec![I, I]]);
+}
+
+#[test]
+fn batch_traces_are_bit_identical_on_one_and_two_threads() {
+    let pool = |n| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap()
+    };
+    let (one, two) = (pool(1), pool(2));
+    for q in [2, 3] {
+        let a = one.install(|| batch_trace(branin_config(42), q, 21));
+        let b = two.install(|| batch_trace(branin_config(42), q, 21));
+        assert_eq!(a, b, "batch {q}: 1 vs 2 threads");
+    }
+}
+
+#[test]
+fn a_batch_respects_the_budget_and_rejects_size_zero() {
+    let mut c = branin_config(0);
+    c.max_evaluations = Some(7);
+    let mut ego = Ego::new(c).unwrap();
+    assert!(matches!(ego.ask_batch(0), Err(EgoError::InvalidConfig(_))));
+    let mut sizes = Vec::new();
+    loop {
+        match ego.ask_batch(3) {
+            Ok(batch) => {
+                sizes.push(batch.len());
+                for s in &batch {
+                    ego.tell(&s.x, branin(&s.x)).unwrap();
+                }
+            }
+            Err(EgoError::Stopped(_)) => break,
+            Err(e) => panic!("{e}"),
+        }
+    }
+    assert_eq!(sizes, [3, 3, 1]);
+    assert_eq!(ego.evaluations(), 7);
+}
+
+#[test]
+fn batch_failures_never_panic() {
+    let mut ego = Ego::new(branin_config(9)).unwrap();
+    for round in 0..8 {
+        let batch = ego.ask_batch(2).unwrap();
+        for (i, s) in batch.iter().enumerate() {
+            if (round + i) % 3 == 0 {
+                ego.tell_failed(&s.x).unwrap();
+            } else {
+                ego.tell(&s.x, branin(&s.x)).unwrap();
+            }
+        }
+    }
+    assert_eq!(ego.evaluations(), 16);
+    assert!(ego.best().is_some());
 }

@@ -4,7 +4,8 @@
 //! design, the kriging refit policy (warm start plus Latin-hypercube starts, periodic full
 //! multistart), the infill criterion (LogEI by default, plain EI or a lower confidence bound),
 //! its search (space-filling candidates, then projected-BFGS refinement), failure handling and
-//! the stop rules. The surrogate itself lives in [`super::gp`].
+//! the stop rules, and batches of proposals (see [`Ego::ask_batch`]). The surrogate itself lives
+//! in [`super::gp`].
 //!
 //! Determinism: the only randomness is one [`SplitMix64`] in the state, drawn on the calling
 //! thread; parallel work (hyper-parameter restarts, candidate scoring, refinements) is collected
@@ -57,7 +58,8 @@ pub struct Ego {
     d: usize,
     rng: SplitMix64,
     design: VecDeque<Vec<f64>>,
-    pending: Option<Pending>,
+    /// Asked but not yet told, in the order they were proposed.
+    pending: Vec<Pending>,
     obs: Vec<Observation>,
     gp: Option<Gp>,
     transform: YTransform,
@@ -138,7 +140,7 @@ impl Ego {
             d,
             rng,
             design: design.into(),
-            pending: None,
+            pending: Vec::new(),
             obs: Vec::new(),
             gp: None,
             transform: YTransform::Identity,
@@ -224,21 +226,72 @@ impl Ego {
             .collect()
     }
 
-    /// The next point to evaluate. Asking again before telling returns the same suggestion.
+    /// The next point to evaluate. Asking again before telling returns the same suggestion
+    /// (the first outstanding one, when a batch is pending).
     pub fn ask(&mut self) -> Result<Suggestion, EgoError> {
+        let mut batch = self.ask_batch(1)?;
+        // ask_batch(1) returns exactly one suggestion or an error.
+        batch.pop().ok_or_else(|| {
+            EgoError::InvalidConfig("internal: ask_batch(1) returned no suggestion".into())
+        })
+    }
+
+    /// Up to `q` points to evaluate together (e.g. in parallel), then [`Self::tell`] (or
+    /// [`Self::tell_failed`]) each, in any order.
+    ///
+    /// The points still outstanding (asked, not told) come first and count towards `q`; new ones
+    /// are proposed until `q` are outstanding, so asking again before telling returns the same
+    /// batch. Fewer than `q` come back when `max_evaluations` leaves less room, or when the EI
+    /// stop rule fires after the first (the rule then stops the next ask). With `q = 1` this is
+    /// exactly [`Self::ask`].
+    ///
+    /// The points of a batch are proposed one after another by the usual rules, each seeing the
+    /// earlier outstanding points as fantasy observations (see [`BatchFantasy`]: by default the
+    /// Kriging believer, y = the surrogate mean there) in a surrogate that keeps the fitted θ and
+    /// redoes only its data part: the fantasies collapse σ around the points already chosen, so
+    /// the next is chosen elsewhere. The minimum distance holds to the outstanding points too.
+    /// The initial design fills a batch first; a batch that outruns the design continues with
+    /// infills on a surrogate of the points told so far. The local/global alternation
+    /// (`local_every`) counts proposals, not batches: with the default `local_every = 2`, a batch
+    /// of 2 is one global and one local step. The stall test reads only told evaluations, so
+    /// every point of a batch sees the same stall state; when stalled, its global points are the
+    /// tabu ones and its local points keep refining the incumbent.
+    pub fn ask_batch(&mut self, q: usize) -> Result<Vec<Suggestion>, EgoError> {
+        if q == 0 {
+            return Err(EgoError::InvalidConfig(
+                "batch size must be ≥ 1, got 0".into(),
+            ));
+        }
         if let Some(s) = &self.stop {
             return Err(EgoError::Stopped(s.clone()));
         }
-        if let Some(max) = self.config.max_evaluations
-            && self.obs.len() >= max
-        {
-            let reason = StopReason::MaxEvaluations(max);
-            self.stop = Some(reason.clone());
-            return Err(EgoError::Stopped(reason));
+        let mut want = q;
+        if let Some(max) = self.config.max_evaluations {
+            if self.obs.len() >= max {
+                let reason = StopReason::MaxEvaluations(max);
+                self.stop = Some(reason.clone());
+                return Err(EgoError::Stopped(reason));
+            }
+            want = want.min(max - self.obs.len());
         }
-        if let Some(p) = &self.pending {
-            return Ok(p.suggestion.clone());
+        while self.pending.len() < want {
+            match self.propose_next() {
+                Ok(p) => self.pending.push(p),
+                // The batch so far is still worth evaluating; the stop holds for the next ask.
+                Err(EgoError::Stopped(_)) if !self.pending.is_empty() => break,
+                Err(e) => return Err(e),
+            }
         }
+        Ok(self
+            .pending
+            .iter()
+            .take(want)
+            .map(|p| p.suggestion.clone())
+            .collect())
+    }
+
+    /// One new suggestion: the next design point, or an infill.
+    fn propose_next(&mut self) -> Result<Pending, EgoError> {
         if let Some(u) = self.design.pop_front() {
             let suggestion = Suggestion {
                 x: self.to_real(&u),
@@ -247,11 +300,10 @@ impl Ego {
                 sigma: None,
                 log_ei: None,
             };
-            self.pending = Some(Pending {
-                suggestion: suggestion.clone(),
+            return Ok(Pending {
+                suggestion,
                 unit: u,
             });
-            return Ok(suggestion);
         }
         if self.model_dirty || self.gp.is_none() {
             self.refit()?;
@@ -264,11 +316,25 @@ impl Ego {
             sigma,
             log_ei,
         };
-        self.pending = Some(Pending {
-            suggestion: suggestion.clone(),
-            unit,
-        });
-        Ok(suggestion)
+        Ok(Pending { suggestion, unit })
+    }
+
+    /// The pending points as fantasy observations (unit point, y in surrogate units) for the
+    /// next proposal of a batch; empty when nothing is pending or no surrogate exists.
+    fn fantasies(&self) -> Vec<(Vec<f64>, f64)> {
+        let Some(gp) = self.gp.as_ref() else {
+            return Vec::new();
+        };
+        self.pending
+            .iter()
+            .filter_map(|p| {
+                let y = match self.config.batch_fantasy {
+                    BatchFantasy::KrigingBeliever => gp.predict(&p.unit).ok()?.0,
+                    BatchFantasy::ConstantLiarMin => gp.y_min(),
+                };
+                y.is_finite().then(|| (p.unit.clone(), y))
+            })
+            .collect()
     }
 
     /// Record an evaluation. A non-finite `y` is recorded as a failure (see [`Self::tell_failed`]).
@@ -290,25 +356,28 @@ impl Ego {
             });
         }
         let mut suggested = None;
-        let unit = match &self.pending {
-            Some(p) if p.suggestion.x.as_slice() == x => {
+        let unit = match self
+            .pending
+            .iter()
+            .position(|p| p.suggestion.x.as_slice() == x)
+        {
+            Some(i) => {
+                let p = self.pending.remove(i);
                 suggested = Some(p.suggestion.kind);
-                p.unit.clone()
+                p.unit
             }
-            _ => unit_of(&self.config.bounds, x)?,
+            None => unit_of(&self.config.bounds, x)?,
         };
-        if suggested.is_some() {
-            self.pending = None;
-        }
         self.obs.push(Observation {
             unit,
             x: x.to_vec(),
             y,
         });
         self.model_dirty = true;
-        // Refit as soon as the design is done, so the report and `model()` show the new surrogate.
+        // Refit as soon as the design (or a batch) is done, so the report and `model()` show the
+        // new surrogate; within a batch the refit waits for its last point.
         let mut full_refit = false;
-        if self.design.is_empty() && self.pending.is_none() {
+        if self.design.is_empty() && self.pending.is_empty() {
             full_refit = self.refit()?;
         }
         let best = self.best();
@@ -526,7 +595,13 @@ impl Ego {
     #[allow(clippy::type_complexity)]
     fn propose(&mut self) -> Result<(Vec<f64>, Option<f64>, Option<f64>, Option<f64>), EgoError> {
         let d = self.d;
-        let existing: Vec<Vec<f64>> = self.obs.iter().map(|o| o.unit.clone()).collect();
+        // Outstanding points of a batch count as data for the distance rule: no duplicates.
+        let existing: Vec<Vec<f64>> = self
+            .obs
+            .iter()
+            .map(|o| o.unit.clone())
+            .chain(self.pending.iter().map(|p| p.unit.clone()))
+            .collect();
         let min_d2 = self.config.min_distance * self.config.min_distance;
         let m = self.config.candidates_per_dim * d;
         let best_unit = self.best_index().map(|i| self.obs[i].unit.clone());
@@ -605,7 +680,7 @@ impl Ego {
                 );
             }
         }
-        let Some(full_gp) = self.gp.as_ref() else {
+        let Some(fitted_gp) = self.gp.as_ref() else {
             // No successful evaluation yet: fill space.
             let pick = cands
                 .iter()
@@ -618,12 +693,33 @@ impl Ego {
                 .0;
             return Ok((cands.swap_remove(pick), None, None, None));
         };
+        // Later points of a batch: the training set plus the outstanding points at their
+        // fantasy values, at the fitted θ (only the data part is redone). Should that not
+        // factor, the fitted model proposes; the distance rule still keeps the points apart.
+        let fantasies = self.fantasies();
+        let training = self.training_set(self.use_log).map(|(mut xs, mut ys, _)| {
+            for (u, y) in &fantasies {
+                xs.push(u.clone());
+                ys.push(*y);
+            }
+            (xs, ys)
+        });
+        let batch_gp = if fantasies.is_empty() {
+            None
+        } else {
+            training.as_ref().and_then(|(xs, ys)| {
+                LikelihoodData::new(self.config.kernel, xs, ys)
+                    .and_then(|data| Gp::with_theta(data, fitted_gp.theta()))
+                    .ok()
+            })
+        };
+        let full_gp = batch_gp.as_ref().unwrap_or(fitted_gp);
         // A tabu step models only the points outside the basin (same θ), so the improvement it
         // seeks is over the best of those. Should that reduced set not form a model (too few or
         // coincident points), the step uses the full model with the basin still barred: that
         // is a weaker escape, not an error.
         let outside_gp = if tabu {
-            self.training_set(self.use_log).and_then(|(xs, ys, _)| {
+            training.as_ref().and_then(|(xs, ys)| {
                 let keep: Vec<usize> = (0..xs.len()).filter(|&i| !in_basin(&xs[i])).collect();
                 let kx: Vec<Vec<f64>> = keep.iter().map(|&i| xs[i].clone()).collect();
                 let ky: Vec<f64> = keep.iter().map(|&i| ys[i]).collect();

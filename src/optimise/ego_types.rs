@@ -30,6 +30,19 @@ pub enum Infill {
     Lcb { kappa: f64 },
 }
 
+/// The fantasy value an outstanding point of a batch gets while the next point is proposed
+/// ([`crate::optimise::Ego::ask_batch`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum BatchFantasy {
+    /// The surrogate mean there (Kriging believer): the landscape stays as modelled, only σ
+    /// collapses around the point.
+    #[default]
+    KrigingBeliever,
+    /// The best observed cost (constant liar, min): more optimistic there, so the next point
+    /// is pushed further away.
+    ConstantLiarMin,
+}
+
 /// Optimiser settings. [`EgoConfig::new`] gives the defaults used by the benchmark.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EgoConfig {
@@ -84,6 +97,9 @@ pub struct EgoConfig {
     /// Jones's rule: stop when the maximum EI falls below this fraction of |best y|
     /// (surrogate units: the log-transformed cost when `log_transform` is on).
     pub ei_stop_fraction: Option<f64>,
+    /// Fantasy value of the outstanding points of a batch (no effect on single asks).
+    #[serde(default)]
+    pub batch_fantasy: BatchFantasy,
 }
 
 impl EgoConfig {
@@ -118,6 +134,7 @@ impl EgoConfig {
             min_distance: 1e-6,
             max_evaluations: None,
             ei_stop_fraction: None,
+            batch_fantasy: BatchFantasy::KrigingBeliever,
         }
     }
 }

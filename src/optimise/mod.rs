@@ -10,8 +10,8 @@ pub mod gp;
 pub mod problems;
 
 pub use ego::{
-    Ego, EgoConfig, EgoError, Infill, InitialDesign, IterationReport, StopReason, Suggestion,
-    SuggestionKind, Surrogate,
+    BatchFantasy, Ego, EgoConfig, EgoError, Infill, InitialDesign, IterationReport, StopReason,
+    Suggestion, SuggestionKind, Surrogate,
 };
 pub use gp::{Gp, GpError, Kernel, LogThetaPrior};
 pub use problems::Problem;
