@@ -7,14 +7,19 @@
 //! is the optimiser's own work for it, objective excluded: the `tell` that refitted the
 //! surrogate it uses plus the `ask` that searched the infill; timed on a one-thread rayon pool.
 //!
-//! `cargo run --release --no-default-features --example ego_bench -- --problem branin --designs ../shared/data/ego-designs [--json]`
+//! With `--batch Q` the optimiser proposes Q points per round ([`Ego::ask_batch`]), told in
+//! order; evaluations to tolerance still count single evaluations, and the rounds to tolerance
+//! (what a parallel evaluator waits for) are reported beside them. The time of a round is its
+//! `ask_batch` plus the `tell` that refitted the surrogate before it.
+//!
+//! `cargo run --release --no-default-features --example ego_bench -- --problem branin --designs ../shared/data/ego-designs [--batch 2] [--json]`
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use clap::{Parser, ValueEnum};
-use epas_tuner::optimise::{Ego, EgoConfig, InitialDesign, Kernel, Problem};
+use epas_tuner::optimise::{BatchFantasy, Ego, EgoConfig, InitialDesign, Kernel, Problem};
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
 enum KernelArg {
@@ -76,10 +81,18 @@ struct Args {
     /// Print one line per seed.
     #[arg(long)]
     verbose: bool,
+    /// Points proposed per round (constant-liar / Kriging-believer batch).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=8))]
+    batch: u64,
+    /// Constant liar (min) fantasies for the batch instead of the Kriging believer.
+    #[arg(long)]
+    constant_liar: bool,
 }
 
 struct RunResult {
     evals_to_tol: Option<usize>,
+    /// Rounds (batches) until the one that reached tolerance, design rounds included.
+    rounds_to_tol: Option<usize>,
     best: f64,
     iter_ms: Vec<f64>,
     ask_ms: Vec<f64>,
@@ -130,54 +143,82 @@ fn run(problem: &Problem, args: &Args, seed: u64, design_unit: &[Vec<f64>]) -> R
     config.local_radius = args.local_radius;
     config.basin_extent_per_dim = args.basin_extent_per_dim;
     config.stall_window = args.stall_window;
+    if args.constant_liar {
+        config.batch_fantasy = BatchFantasy::ConstantLiarMin;
+    }
     let total = design_unit.len() + problem.budget;
     let mut ego = Ego::new(config)?;
     let mut evals_to_tol = None;
+    let mut rounds_to_tol = None;
     let mut best = f64::INFINITY;
     let mut iter_ms = Vec::new();
     let mut ask_times = Vec::new();
     let mut milestones = [None; 3];
     let mut trace = Vec::new();
     let mut last_tell_ms = 0.0;
-    for k in 0..total {
+    let mut k = 0;
+    let mut round = 0;
+    while k < total {
+        let q = (args.batch as usize).min(total - k);
         let t0 = Instant::now();
-        let s = ego.ask()?;
+        let batch = ego.ask_batch(q)?;
         let ask_ms = t0.elapsed().as_secs_f64() * 1e3;
-        if s.kind == epas_tuner::optimise::SuggestionKind::Infill {
+        round += 1;
+        if batch
+            .iter()
+            .any(|s| s.kind == epas_tuner::optimise::SuggestionKind::Infill)
+        {
             iter_ms.push(last_tell_ms + ask_ms);
             ask_times.push(ask_ms);
         }
-        let y = problem.eval(&s.x);
-        let t1 = Instant::now();
-        let report = ego.tell(&s.x, y)?;
-        last_tell_ms = t1.elapsed().as_secs_f64() * 1e3;
-        best = best.min(y);
-        if args.verbose && std::env::var_os("EGO_BENCH_THETA").is_some() && k % 10 == 0 {
-            eprintln!(
-                "  eval {k}: y {y:.4} best {best:.4} theta {:.3?} ll {:?}",
-                report.theta, report.log_likelihood
-            );
-        }
-        for (m, g) in milestones.iter_mut().zip([1.0, 1e-1, 1e-2]) {
-            if m.is_none() && y - problem.f_star <= g {
-                *m = Some(k + 1);
+        for s in &batch {
+            let y = problem.eval(&s.x);
+            let t1 = Instant::now();
+            let report = ego.tell(&s.x, y)?;
+            last_tell_ms = t1.elapsed().as_secs_f64() * 1e3;
+            best = best.min(y);
+            if args.verbose && std::env::var_os("EGO_BENCH_THETA").is_some() && k % 10 == 0 {
+                eprintln!(
+                    "  eval {k}: y {y:.4} best {best:.4} theta {:.3?} ll {:?}",
+                    report.theta, report.log_likelihood
+                );
             }
+            for (m, g) in milestones.iter_mut().zip([1.0, 1e-1, 1e-2]) {
+                if m.is_none() && y - problem.f_star <= g {
+                    *m = Some(k + 1);
+                }
+            }
+            if evals_to_tol.is_none() && problem.solved(y) {
+                evals_to_tol = Some(k + 1);
+                rounds_to_tol = Some(round);
+            }
+            trace.extend(s.x.iter().map(|v| v.to_bits()));
+            trace.push(y.to_bits());
+            trace.extend(report.theta.iter().map(|v| v.to_bits()));
+            k += 1;
         }
-        if evals_to_tol.is_none() && problem.solved(y) {
-            evals_to_tol = Some(k + 1);
-        }
-        trace.extend(s.x.iter().map(|v| v.to_bits()));
-        trace.push(y.to_bits());
-        trace.extend(report.theta.iter().map(|v| v.to_bits()));
     }
     Ok(RunResult {
         evals_to_tol,
+        rounds_to_tol,
         best,
         iter_ms,
         ask_ms: ask_times,
         milestones,
         trace,
     })
+}
+
+fn median_of(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let m = v.len();
+    if m == 0 {
+        f64::NAN
+    } else if m % 2 == 1 {
+        v[m / 2]
+    } else {
+        0.5 * (v[m / 2 - 1] + v[m / 2])
+    }
 }
 
 fn mean_p95(times: &mut [f64]) -> (f64, f64) {
@@ -231,6 +272,7 @@ fn main() -> Result<()> {
     let one = pool(1)?;
     let two = pool(2)?;
     let mut evals = Vec::new();
+    let mut rounds = Vec::new();
     let mut solved = 0usize;
     let mut times = Vec::new();
     // The overhead targets are stated for ≤ 2d+1+60 points: the first 60 iterations.
@@ -238,6 +280,8 @@ fn main() -> Result<()> {
     let mut deterministic = true;
     let design_len = read_design(&files[0].1, problem.dim())?.len();
     let unsolved = design_len + problem.budget + 1;
+    let q = args.batch as usize;
+    let unsolved_rounds = (design_len + problem.budget).div_ceil(q) + 1;
     for (seed, path) in &files {
         let design = read_design(path, problem.dim())?;
         let a = one.install(|| run(&problem, &args, *seed, &design))?;
@@ -254,10 +298,12 @@ fn main() -> Result<()> {
         } else {
             evals.push((design.len() + problem.budget + 1) as f64);
         }
+        rounds.push(a.rounds_to_tol.unwrap_or(unsolved_rounds) as f64);
         if args.verbose {
             eprintln!(
-                "seed {seed:02}: evals {:>4} best {:.6} (gap {:.2e}) mean {:.2} ms (ask {:.2}) identical {same} gaps 1/.1/.01 at {:?}",
+                "seed {seed:02}: evals {:>4} rounds {:>4} best {:.6} (gap {:.2e}) mean {:.2} ms (ask {:.2}) identical {same} gaps 1/.1/.01 at {:?}",
                 a.evals_to_tol.map_or("-".to_string(), |e| e.to_string()),
+                a.rounds_to_tol.map_or("-".to_string(), |e| e.to_string()),
                 a.best,
                 a.best - problem.f_star,
                 a.iter_ms.iter().sum::<f64>() / a.iter_ms.len().max(1) as f64,
@@ -268,13 +314,9 @@ fn main() -> Result<()> {
         times_first60.extend(a.iter_ms.iter().take(60).copied());
         times.extend(a.iter_ms);
     }
-    evals.sort_by(f64::total_cmp);
     let m = evals.len();
-    let median = if m % 2 == 1 {
-        evals[m / 2]
-    } else {
-        0.5 * (evals[m / 2 - 1] + evals[m / 2])
-    };
+    let median = median_of(&mut evals);
+    let median_rounds = median_of(&mut rounds);
     let (cpu_mean, p95) = mean_p95(&mut times);
     let (cpu_mean_60, p95_60) = mean_p95(&mut times_first60);
     let success_rate = solved as f64 / m as f64;
@@ -284,6 +326,8 @@ fn main() -> Result<()> {
             "seeds": m,
             "success_rate": success_rate,
             "median_evaluations": median,
+            "batch": q,
+            "median_rounds": median_rounds,
             "cpu_ms_mean": cpu_mean,
             "cpu_ms_p95": p95,
             "deterministic": deterministic,
@@ -301,7 +345,10 @@ fn main() -> Result<()> {
             100.0 * success_rate
         );
         println!("median evaluations  {median}");
-        println!("cpu ms / iteration  mean {cpu_mean:.2}  p95 {p95:.2}");
+        println!(
+            "median rounds       {median_rounds} (batch {q}, unsolved counts {unsolved_rounds})"
+        );
+        println!("cpu ms / round      mean {cpu_mean:.2}  p95 {p95:.2}");
         println!(
             "  first 60 (≤ {} points)  mean {cpu_mean_60:.2}  p95 {p95_60:.2}",
             design_len + 60
