@@ -157,6 +157,9 @@ fn small_study() -> StudySpec {
         budget: 8,
         seed: 7,
         guard: GuardSpec::default(),
+        // Rounds of 2 evaluated in parallel: the thread-count test then covers the parallel
+        // evaluation, and the cancel test a cancellation inside a round.
+        batch: 2,
     })
 }
 
@@ -185,6 +188,8 @@ fn one_seed_gives_bit_identical_histories_on_one_and_two_threads() {
     };
     assert_eq!(bits(&a), bits(&b));
     assert_eq!(a.history.len(), 8);
+    let rounds: Vec<usize> = a.history.iter().map(|h| h.round).collect();
+    assert_eq!(rounds, [0, 0, 1, 1, 2, 2, 3, 3]);
 }
 
 #[test]

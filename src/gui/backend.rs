@@ -20,8 +20,8 @@ use crate::evaluation::{Cancel, EvalError, EvalOptions, Evaluation, Progress};
 use crate::optimise::sensitivity::run_sensitivity_with;
 use crate::optimise::space::ParamSpec;
 use crate::optimise::study::{
-    GuardSpec, MetricWeight, OptimisationSpec, StudyEvent, StudySpec as CoreStudySpec,
-    ThreeStepSpec, run_study_with, weighted_cost,
+    DEFAULT_BATCH, GuardSpec, MetricWeight, OptimisationSpec, StudyEvent,
+    StudySpec as CoreStudySpec, ThreeStepSpec, run_study_with, weighted_cost,
 };
 use crate::setup::Setup;
 use crate::setup::load::get_param;
@@ -521,6 +521,7 @@ impl StudyRunner for EgoStudy {
                         budget,
                         seed: 1,
                         guard: GuardSpec::default(),
+                        batch: DEFAULT_BATCH,
                     }),
                     Box::new(move |_: &str| (step_specs.clone(), budget)),
                 )

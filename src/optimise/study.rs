@@ -7,7 +7,13 @@
 //! is within it at the start, other than the study's own metrics, must still be within it at
 //! the study's best point. See [`GuardSpec`] for how this is checked without running the
 //! whole plan at every evaluation.
+//!
+//! Batches: each step asks EGO for `batch` points at a time ([`Ego::ask_batch`]) and evaluates
+//! them in parallel (an evaluation's serial phases leave cores idle that a second evaluation
+//! fills); results are collected in index order and told, checked and reported one by one in
+//! that order, so a seed gives the same history on any thread count.
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::ego::{Ego, EgoConfig, EgoError, InitialDesign};
@@ -75,6 +81,33 @@ fn enabled() -> bool {
 /// (METRICS.md §7), and 1.0 is an excursion of a whole range width.
 pub const REFUSED_GUARD_PENALTY: f64 = 1.0;
 
+/// Points per EGO round when a study file does not say. 1, not 2: on the paper's three-step
+/// process a batch of 2 traded outcomes rather than matching them (single T9 stayed at its
+/// start, J 2.98 vs 2.52, which moved the eq. 7 weights; the end T10 came 7.6 points closer to
+/// its target, T1 5.8 and T9 1.3 points further), so 2 is an opt-in (README, "Studies").
+pub const DEFAULT_BATCH: usize = 1;
+
+/// The allowed `batch` values: more points per round than this gains nothing on the machines the
+/// tool targets and leaves EGO proposing mostly on fantasies.
+pub const BATCH_RANGE: std::ops::RangeInclusive<usize> = 1..=8;
+
+fn default_batch() -> usize {
+    DEFAULT_BATCH
+}
+
+/// `batch` of a study file, checked against [`BATCH_RANGE`].
+fn check_batch(batch: usize) -> Result<usize, StudyError> {
+    if BATCH_RANGE.contains(&batch) {
+        Ok(batch)
+    } else {
+        Err(StudyError::Invalid(format!(
+            "batch = {batch}: the points evaluated together per EGO round must be {}–{}",
+            BATCH_RANGE.start(),
+            BATCH_RANGE.end()
+        )))
+    }
+}
+
 /// One EGO optimisation: parameters, weighted metrics, evaluation budget.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -90,6 +123,10 @@ pub struct OptimisationSpec {
     /// Guard metrics (default: on).
     #[serde(default)]
     pub guard: GuardSpec,
+    /// Points EGO proposes per round, evaluated in parallel ([`BATCH_RANGE`], default
+    /// [`DEFAULT_BATCH`]).
+    #[serde(default = "default_batch")]
+    pub batch: usize,
 }
 
 /// The seed's three-step process.
@@ -114,6 +151,10 @@ pub struct ThreeStepSpec {
     /// Guard metrics over all steps (default: on); the guard set excludes all of `metrics`.
     #[serde(default)]
     pub guard: GuardSpec,
+    /// Points EGO proposes per round in every step, evaluated in parallel ([`BATCH_RANGE`],
+    /// default [`DEFAULT_BATCH`]).
+    #[serde(default = "default_batch")]
+    pub batch: usize,
 }
 
 impl ThreeStepSpec {
@@ -130,6 +171,7 @@ impl ThreeStepSpec {
             budget_global: 12,
             seed: 1,
             guard: GuardSpec::default(),
+            batch: DEFAULT_BATCH,
         }
     }
 }
@@ -162,6 +204,9 @@ pub enum StudyError {
 pub struct IterationRecord {
     pub step: String,
     pub iteration: usize,
+    /// The EGO round of the step (0-based): the points of one round were proposed together
+    /// and evaluated in parallel (one point per round with `batch` 1).
+    pub round: usize,
     pub x: Vec<f64>,
     /// The cost told to EGO: J, plus `guard_penalty` when a guard was lost. `None` when the
     /// evaluation failed or a metric was refused (told as a failure).
@@ -460,7 +505,9 @@ impl Runner<'_> {
         metrics: &[MetricWeight],
         budget: usize,
         seed: u64,
+        batch: usize,
     ) -> Result<(StepResult, Setup), StudyError> {
+        let batch = check_batch(batch)?;
         if params.is_empty() || metrics.is_empty() {
             return Err(StudyError::Invalid(format!(
                 "{step}: needs parameters and metrics"
@@ -518,90 +565,117 @@ impl Runner<'_> {
                 .collect(),
         });
         let mut best: Option<(Vec<f64>, f64, Evaluation)> = None;
-        while ego.evaluations() < budget {
+        let options = self.options_for(&ids);
+        let evaluator = self.evaluator;
+        let mut round = 0usize;
+        'rounds: while ego.evaluations() < budget {
             if self.cancel.is_cancelled() {
                 self.stopped = true;
                 break;
             }
-            let suggestion = match ego.ask() {
+            let suggestions = match ego.ask_batch(batch) {
                 Ok(s) => s,
                 Err(EgoError::Stopped(_)) => break,
                 Err(e) => return Err(e.into()),
             };
-            let x = suggestion.x;
-            let candidate = apply(setup, params, &x);
-            let evaluated = match &candidate {
-                // A cancelled evaluation is caught by the flag check below, before EGO is told.
-                Ok(s) => self
-                    .evaluate(s, &ids)
-                    .map_err(|e| e.to_string())
-                    .and_then(|e| weighted_cost(&e, setup, metrics).map(|c| (c, e))),
-                Err(e) => Err(e.to_string()),
-            };
-            // Guards: free ones always, the others only where the point would be the new best.
-            let mut guard_lost = Vec::new();
-            let mut guard_penalty = 0.0;
-            let mut guard_checked = false;
-            if let (Ok((c, e)), Ok(s)) = (&evaluated, &candidate) {
-                (guard_lost, guard_penalty) = lost_guards(&free_guards, Some(e));
-                let would_be_best = best.as_ref().is_none_or(|(_, b, _)| c < b);
-                let known_feasible = start_is_setup && x == start;
-                if guard_lost.is_empty()
-                    && would_be_best
-                    && !checked_guards.is_empty()
-                    && !known_feasible
+            // The round's points evaluate in parallel, collected in index order (each
+            // evaluation is deterministic, so the order of completion does not matter).
+            let evaluated: Vec<(
+                Vec<f64>,
+                Result<Setup, String>,
+                Result<(f64, Evaluation), String>,
+            )> = suggestions
+                .into_par_iter()
+                .map(|suggestion| {
+                    let x = suggestion.x;
+                    let candidate = apply(setup, params, &x).map_err(|e| e.to_string());
+                    let evaluated = match &candidate {
+                        // A cancelled evaluation is caught by the flag check below, before
+                        // EGO is told.
+                        Ok(s) => evaluator(s, &options, &|_| {})
+                            .map_err(|e| e.to_string())
+                            .and_then(|e| weighted_cost(&e, setup, metrics).map(|c| (c, e))),
+                        Err(e) => Err(e.clone()),
+                    };
+                    (x, candidate, evaluated)
+                })
+                .collect();
+            self.evaluations += evaluated
+                .iter()
+                .filter(|(_, candidate, _)| candidate.is_ok())
+                .count();
+            // Then one by one in index order, as a round of one would: the guard re-check
+            // depends on the best so far, which the earlier points of the round may have moved.
+            for (x, candidate, evaluated) in evaluated {
+                // Guards: free ones always, the others only where the point would be the new
+                // best.
+                let mut guard_lost = Vec::new();
+                let mut guard_penalty = 0.0;
+                let mut guard_checked = false;
+                if let (Ok((c, e)), Ok(s)) = (&evaluated, &candidate) {
+                    (guard_lost, guard_penalty) = lost_guards(&free_guards, Some(e));
+                    let would_be_best = best.as_ref().is_none_or(|(_, b, _)| c < b);
+                    let known_feasible = start_is_setup && x == start;
+                    if guard_lost.is_empty()
+                        && would_be_best
+                        && !checked_guards.is_empty()
+                        && !known_feasible
+                    {
+                        guard_checked = true;
+                        // A failed re-check leaves every checked guard refused.
+                        let recheck = self.evaluate_for_guards(s, Some(guard_groups.clone())).ok();
+                        (guard_lost, guard_penalty) =
+                            lost_guards(&checked_guards, recheck.as_ref());
+                    }
+                }
+                if self.cancel.is_cancelled() {
+                    self.stopped = true;
+                    break 'rounds;
+                }
+                let (report, cost, failure, eval) = match evaluated {
+                    Ok((c, e)) => {
+                        let told = c + guard_penalty;
+                        (ego.tell(&x, told)?, Some(told), None, Some(e))
+                    }
+                    Err(why) => (ego.tell_failed(&x)?, None, Some(why), None),
+                };
+                if !guard_lost.is_empty() {
+                    guard_rejected += 1;
+                    self.guard.rejected += 1;
+                } else if let (Some(c), Some(e)) = (cost, &eval)
+                    && best.as_ref().is_none_or(|(_, b, _)| c < *b)
                 {
-                    guard_checked = true;
-                    // A failed re-check leaves every checked guard refused.
-                    let recheck = self.evaluate_for_guards(s, Some(guard_groups.clone())).ok();
-                    (guard_lost, guard_penalty) = lost_guards(&checked_guards, recheck.as_ref());
+                    best = Some((x.clone(), c, e.clone()));
                 }
+                let record = IterationRecord {
+                    step: step.to_string(),
+                    iteration: report.iteration,
+                    round,
+                    x: x.clone(),
+                    cost,
+                    best_cost: best.as_ref().map(|(_, c, _)| *c),
+                    guard_lost,
+                    guard_penalty,
+                    guard_checked,
+                    metrics: ids
+                        .iter()
+                        .map(|id| {
+                            (
+                                id.clone(),
+                                eval.as_ref()
+                                    .and_then(|e| e.metrics.iter().find(|m| &m.id == id))
+                                    .and_then(|m| m.value),
+                            )
+                        })
+                        .collect(),
+                    theta: report.theta.clone(),
+                    failure,
+                };
+                let surrogate = surrogate_grid(&ego, params);
+                self.history.push(record.clone());
+                (self.on_event)(StudyEvent::Iteration { record, surrogate });
             }
-            if self.cancel.is_cancelled() {
-                self.stopped = true;
-                break;
-            }
-            let (report, cost, failure, eval) = match evaluated {
-                Ok((c, e)) => {
-                    let told = c + guard_penalty;
-                    (ego.tell(&x, told)?, Some(told), None, Some(e))
-                }
-                Err(why) => (ego.tell_failed(&x)?, None, Some(why), None),
-            };
-            if !guard_lost.is_empty() {
-                guard_rejected += 1;
-                self.guard.rejected += 1;
-            } else if let (Some(c), Some(e)) = (cost, &eval)
-                && best.as_ref().is_none_or(|(_, b, _)| c < *b)
-            {
-                best = Some((x.clone(), c, e.clone()));
-            }
-            let record = IterationRecord {
-                step: step.to_string(),
-                iteration: report.iteration,
-                x: x.clone(),
-                cost,
-                best_cost: best.as_ref().map(|(_, c, _)| *c),
-                guard_lost,
-                guard_penalty,
-                guard_checked,
-                metrics: ids
-                    .iter()
-                    .map(|id| {
-                        (
-                            id.clone(),
-                            eval.as_ref()
-                                .and_then(|e| e.metrics.iter().find(|m| &m.id == id))
-                                .and_then(|m| m.value),
-                        )
-                    })
-                    .collect(),
-                theta: report.theta.clone(),
-                failure,
-            };
-            let surrogate = surrogate_grid(&ego, params);
-            self.history.push(record.clone());
-            (self.on_event)(StudyEvent::Iteration { record, surrogate });
+            round += 1;
         }
         // Without a (guard-feasible) best the step changes nothing: the setup is kept as it
         // was, not moved to the unproven start point of the box.
@@ -707,6 +781,11 @@ pub fn run_study_with(
     for p in params {
         require_used_by_model(setup, &p.path)?;
     }
+    // A bad batch is the study file's error, found before any evaluation.
+    check_batch(match spec {
+        StudySpec::Optimisation(o) => o.batch,
+        StudySpec::ThreeStep(t) => t.batch,
+    })?;
     let (guard, study_metrics): (&GuardSpec, Vec<String>) = match spec {
         StudySpec::Optimisation(o) => (&o.guard, o.metrics.iter().map(|m| m.id.clone()).collect()),
         StudySpec::ThreeStep(t) => (&t.guard, t.metrics.clone()),
@@ -727,6 +806,7 @@ pub fn run_study_with(
                 &o.metrics,
                 o.budget,
                 o.seed,
+                o.batch,
             )?;
             Ok(StudyResult {
                 tuned,
@@ -767,6 +847,7 @@ fn three_step(
             }],
             t.budget_single,
             t.seed + k as u64,
+            t.batch,
         )?;
         optima.push(step.best_x.clone());
         steps.push(step);
@@ -827,6 +908,7 @@ fn three_step(
         &weights,
         t.budget_multi,
         t.seed + 100,
+        t.batch,
     )?;
     steps.push(step);
     if runner.stopped {
@@ -840,6 +922,7 @@ fn three_step(
         &weights,
         t.budget_global,
         t.seed + 200,
+        t.batch,
     )?;
     steps.push(step);
     finish(runner, tuned, steps, weights)

@@ -94,6 +94,14 @@ fn toy_evaluate(
 }
 
 fn run_toy(guard: bool, budget: usize) -> (StudyResult, Vec<Option<Vec<String>>>) {
+    run_toy_batch(guard, budget, DEFAULT_BATCH).expect("the toy study runs")
+}
+
+fn run_toy_batch(
+    guard: bool,
+    budget: usize,
+    batch: usize,
+) -> Result<(StudyResult, Vec<Option<Vec<String>>>), StudyError> {
     let calls = Mutex::new(Vec::new());
     let evaluator =
         |s: &Setup, o: &EvalOptions, _: &(dyn Fn(Progress) + Sync)| toy_evaluate(&calls, s, o);
@@ -113,6 +121,7 @@ fn run_toy(guard: bool, budget: usize) -> (StudyResult, Vec<Option<Vec<String>>>
         budget,
         seed: 3,
         guard: GuardSpec { enabled: guard },
+        batch,
     });
     let result = run_study_with(
         &evaluator,
@@ -120,9 +129,8 @@ fn run_toy(guard: bool, budget: usize) -> (StudyResult, Vec<Option<Vec<String>>>
         &spec,
         &EvalOptions::default(),
         &|_| {},
-    )
-    .expect("the toy study runs");
-    (result, calls.into_inner().unwrap_or_default())
+    )?;
+    Ok((result, calls.into_inner().unwrap_or_default()))
 }
 
 /// T9 of a tuned setup, on the whole toy plan.
@@ -286,6 +294,7 @@ fn the_guard_holds_in_every_step_of_the_three_step_process() {
         budget_global: 4,
         seed: 5,
         guard: GuardSpec::default(),
+        batch: DEFAULT_BATCH,
     });
     let result = run_study_with(
         &evaluator,
@@ -340,6 +349,51 @@ fn study_files_without_a_guard_key_are_guarded() {
 }
 
 #[test]
+fn a_bad_batch_is_an_error_naming_the_field_value_and_range() {
+    for batch in [0, 9, 1000] {
+        let err = run_toy_batch(true, 8, batch)
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(
+            err.contains(&format!("batch = {batch}")) && err.contains("1–8"),
+            "{err}"
+        );
+    }
+    let text = r#"{"kind": "optimisation", "params": [], "metrics": [], "budget": 10}"#;
+    let spec: StudySpec = serde_json::from_str(text).expect("parses");
+    assert!(matches!(spec, StudySpec::Optimisation(o) if o.batch == DEFAULT_BATCH));
+    let negative = r#"{"kind": "optimisation", "params": [], "metrics": [], "budget": 10,
+        "batch": -1}"#;
+    assert!(serde_json::from_str::<StudySpec>(negative).is_err());
+    assert_eq!(ThreeStepSpec::paper().batch, DEFAULT_BATCH);
+}
+
+#[test]
+fn batches_of_one_and_two_both_find_the_guarded_optimum_and_record_their_rounds() {
+    for batch in [1, 2, 3] {
+        let (result, calls) = run_toy_batch(true, 30, batch).expect("runs");
+        let step = &result.steps[0];
+        let best = step.best_cost.expect("a feasible best");
+        assert!(
+            best >= GUARDED_OPTIMUM_J - 1e-12,
+            "batch {batch}: J = {best}"
+        );
+        assert!(
+            best < 0.21,
+            "batch {batch}: J = {best}, x = {:?}",
+            step.best_x
+        );
+        assert_eq!(result.history.len(), 30);
+        for (i, h) in result.history.iter().enumerate() {
+            assert_eq!((h.iteration, h.round), (i, i / batch), "batch {batch}");
+        }
+        // Every candidate and re-check was one evaluator call, counted once.
+        assert_eq!(calls.len(), result.evaluations);
+    }
+}
+
+#[test]
 fn a_one_sided_target_cannot_be_a_study_metric() {
     let mut setup = toy_setup();
     setup.targets.insert("T1".into(), Target::at_most(3.0, 0.0));
@@ -356,6 +410,7 @@ fn a_one_sided_target_cannot_be_a_study_metric() {
         budget: 5,
         seed: 1,
         guard: GuardSpec { enabled: false },
+        batch: DEFAULT_BATCH,
     });
     let err = run_study_with(&evaluator, &setup, &spec, &EvalOptions::default(), &|_| {})
         .err()
@@ -387,6 +442,7 @@ fn a_step_without_a_feasible_point_keeps_the_setup() {
         budget: 6,
         seed: 2,
         guard: GuardSpec::default(),
+        batch: DEFAULT_BATCH,
     });
     let setup = toy_setup();
     let result =
@@ -434,6 +490,7 @@ fn a_cancellation_during_the_eq7_weights_stops_the_study_instead_of_failing_it()
         budget_global: 4,
         seed: 5,
         guard: GuardSpec { enabled: false },
+        batch: DEFAULT_BATCH,
     });
     let result = run_study_with(
         &evaluator,
