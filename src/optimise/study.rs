@@ -241,6 +241,9 @@ pub struct SurrogateGrid {
 }
 
 /// What a study reports while it runs.
+// One event per evaluation, seconds apart: its size does not matter, and boxing the record
+// would change every receiver's pattern.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
 pub enum StudyEvent {
     StepStarted {
@@ -323,6 +326,14 @@ pub struct StudyResult {
     pub evaluations: usize,
     pub guard: GuardReport,
 }
+
+/// One evaluated point of a round: x, the setup at x (or why it could not be built) and
+/// its cost with the evaluation (or why there is none).
+type RoundPoint = (
+    Vec<f64>,
+    Result<Setup, String>,
+    Result<(f64, Evaluation), String>,
+);
 
 /// Shared run state of a study.
 struct Runner<'a> {
@@ -497,6 +508,8 @@ impl Runner<'_> {
     }
 
     /// One EGO optimisation from `setup`; returns the step result and the setup at its best.
+    // Each argument is one field of the study spec, passed as the three-step process varies it.
+    #[allow(clippy::too_many_arguments)]
     fn optimise(
         &mut self,
         step: &str,
@@ -580,11 +593,7 @@ impl Runner<'_> {
             };
             // The round's points evaluate in parallel, collected in index order (each
             // evaluation is deterministic, so the order of completion does not matter).
-            let evaluated: Vec<(
-                Vec<f64>,
-                Result<Setup, String>,
-                Result<(f64, Evaluation), String>,
-            )> = suggestions
+            let evaluated: Vec<RoundPoint> = suggestions
                 .into_par_iter()
                 .map(|suggestion| {
                     let x = suggestion.x;

@@ -93,7 +93,10 @@ fn toy_evaluate(
     })
 }
 
-fn run_toy(guard: bool, budget: usize) -> (StudyResult, Vec<Option<Vec<String>>>) {
+/// The groups of every evaluator call (`None` = whole plan), in call order.
+type Calls = Vec<Option<Vec<String>>>;
+
+fn run_toy(guard: bool, budget: usize) -> (StudyResult, Calls) {
     run_toy_batch(guard, budget, DEFAULT_BATCH).expect("the toy study runs")
 }
 
@@ -101,7 +104,7 @@ fn run_toy_batch(
     guard: bool,
     budget: usize,
     batch: usize,
-) -> Result<(StudyResult, Vec<Option<Vec<String>>>), StudyError> {
+) -> Result<(StudyResult, Calls), StudyError> {
     let calls = Mutex::new(Vec::new());
     let evaluator =
         |s: &Setup, o: &EvalOptions, _: &(dyn Fn(Progress) + Sync)| toy_evaluate(&calls, s, o);
