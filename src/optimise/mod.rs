@@ -11,8 +11,8 @@ pub mod problems;
 pub mod robustness;
 
 pub use ego::{
-    Ego, EgoConfig, EgoError, Infill, InitialDesign, IterationReport, StopReason, Suggestion,
-    SuggestionKind, Surrogate,
+    BatchFantasy, Ego, EgoConfig, EgoError, Infill, InitialDesign, IterationReport, StopReason,
+    Suggestion, SuggestionKind, Surrogate,
 };
 pub use gp::{Gp, GpError, Kernel, LogThetaPrior};
 pub use problems::Problem;

@@ -7,7 +7,13 @@
 //! is within it at the start, other than the study's own metrics, must still be within it at
 //! the study's best point. See [`GuardSpec`] for how this is checked without running the
 //! whole plan at every evaluation.
+//!
+//! Batches: each step asks EGO for `batch` points at a time ([`Ego::ask_batch`]) and evaluates
+//! them in parallel (an evaluation's serial phases leave cores idle that a second evaluation
+//! fills); results are collected in index order and told, checked and reported one by one in
+//! that order, so a seed gives the same history on any thread count.
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::ego::{Ego, EgoConfig, EgoError, InitialDesign};
@@ -75,6 +81,33 @@ fn enabled() -> bool {
 /// (METRICS.md §7), and 1.0 is an excursion of a whole range width.
 pub const REFUSED_GUARD_PENALTY: f64 = 1.0;
 
+/// Points per EGO round when a study file does not say. 1, not 2: on the paper's three-step
+/// process a batch of 2 traded outcomes rather than matching them (single T9 stayed at its
+/// start, J 2.98 vs 2.52, which moved the eq. 7 weights; the end T10 came 7.6 points closer to
+/// its target, T1 5.8 and T9 1.3 points further), so 2 is an opt-in (README, "Studies").
+pub const DEFAULT_BATCH: usize = 1;
+
+/// The allowed `batch` values: more points per round than this gains nothing on the machines the
+/// tool targets and leaves EGO proposing mostly on fantasies.
+pub const BATCH_RANGE: std::ops::RangeInclusive<usize> = 1..=8;
+
+fn default_batch() -> usize {
+    DEFAULT_BATCH
+}
+
+/// `batch` of a study file, checked against [`BATCH_RANGE`].
+fn check_batch(batch: usize) -> Result<usize, StudyError> {
+    if BATCH_RANGE.contains(&batch) {
+        Ok(batch)
+    } else {
+        Err(StudyError::Invalid(format!(
+            "batch = {batch}: the points evaluated together per EGO round must be {}–{}",
+            BATCH_RANGE.start(),
+            BATCH_RANGE.end()
+        )))
+    }
+}
+
 /// One EGO optimisation: parameters, weighted metrics, evaluation budget.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -94,6 +127,10 @@ pub struct OptimisationSpec {
     /// nominal car).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub robust: Option<RobustSpec>,
+    /// Points EGO proposes per round, evaluated in parallel ([`BATCH_RANGE`], default
+    /// [`DEFAULT_BATCH`]).
+    #[serde(default = "default_batch")]
+    pub batch: usize,
 }
 
 /// The seed's three-step process.
@@ -121,6 +158,10 @@ pub struct ThreeStepSpec {
     /// Robust tuning in every EGO step (not in the eq. 7 weights, which stay nominal).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub robust: Option<RobustSpec>,
+    /// Points EGO proposes per round in every step, evaluated in parallel ([`BATCH_RANGE`],
+    /// default [`DEFAULT_BATCH`]).
+    #[serde(default = "default_batch")]
+    pub batch: usize,
 }
 
 impl ThreeStepSpec {
@@ -138,6 +179,7 @@ impl ThreeStepSpec {
             seed: 1,
             guard: GuardSpec::default(),
             robust: None,
+            batch: DEFAULT_BATCH,
         }
     }
 }
@@ -170,6 +212,9 @@ pub enum StudyError {
 pub struct IterationRecord {
     pub step: String,
     pub iteration: usize,
+    /// The EGO round of the step (0-based): the points of one round were proposed together
+    /// and evaluated in parallel (one point per round with `batch` 1).
+    pub round: usize,
     pub x: Vec<f64>,
     /// The cost told to EGO: J, plus `guard_penalty` when a guard was lost. `None` when the
     /// evaluation failed or a metric was refused (told as a failure).
@@ -204,6 +249,9 @@ pub struct SurrogateGrid {
 }
 
 /// What a study reports while it runs.
+// One event per evaluation, seconds apart: its size does not matter, and boxing the record
+// would change every receiver's pattern.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
 pub enum StudyEvent {
     StepStarted {
@@ -287,6 +335,14 @@ pub struct StudyResult {
     pub guard: GuardReport,
 }
 
+/// One evaluated point of a round: x, the setup at x (or why it could not be built) and
+/// its cost with the evaluation (or why there is none).
+type RoundPoint = (
+    Vec<f64>,
+    Result<Setup, String>,
+    Result<(f64, Evaluation), String>,
+);
+
 /// Shared run state of a study.
 struct Runner<'a> {
     evaluator: Evaluator<'a>,
@@ -301,6 +357,27 @@ struct Runner<'a> {
     guard: GuardReport,
     /// Robust tuning's variants, when the study asks for it.
     robust: Option<RobustObjective>,
+}
+
+/// The cost a candidate is told to EGO, with its nominal evaluation: J of the nominal car, or
+/// with robust tuning the quantile of J over the variants.
+fn candidate_cost(
+    evaluator: Evaluator<'_>,
+    robust: Option<&RobustObjective>,
+    candidate: &Setup,
+    targets_setup: &Setup,
+    options: &EvalOptions,
+    metrics: &[MetricWeight],
+) -> Result<(f64, Evaluation), String> {
+    let nominal = evaluator(candidate, options, &|_| {}).map_err(|e| e.to_string())?;
+    let j = weighted_cost(&nominal, targets_setup, metrics)?;
+    match robust {
+        None => Ok((j, nominal)),
+        Some(r) => Ok((
+            r.cost(evaluator, candidate, targets_setup, options, metrics)?,
+            nominal,
+        )),
+    }
 }
 
 /// Seed eq. 4 over `metrics`, M_d the middle of each target range; an error when a metric is
@@ -390,7 +467,40 @@ fn lost_guards<'g>(
     (lost, penalty)
 }
 
-impl Runner<'_> {
+impl<'a> Runner<'a> {
+    /// A runner for a step that runs beside others: the same evaluator, options, guards and
+    /// robust variants, its own history and counts, events to `on_event`.
+    fn fork<'b>(&self, on_event: &'b (dyn Fn(StudyEvent) + Sync)) -> Runner<'b>
+    where
+        'a: 'b,
+    {
+        Runner {
+            evaluator: self.evaluator,
+            base_options: self.base_options.clone(),
+            cancel: self.cancel.clone(),
+            on_event,
+            history: Vec::new(),
+            evaluations: 0,
+            stopped: false,
+            guards: self.guards.clone(),
+            guard: GuardReport {
+                evaluations: 0,
+                rejected: 0,
+                ..self.guard.clone()
+            },
+            robust: self.robust.clone(),
+        }
+    }
+
+    /// Takes in a forked runner's history and counts, after the steps before it.
+    fn absorb(&mut self, other: Runner<'_>) {
+        self.history.extend(other.history);
+        self.evaluations += other.evaluations;
+        self.guard.evaluations += other.guard.evaluations;
+        self.guard.rejected += other.guard.rejected;
+        self.stopped |= other.stopped;
+    }
+
     fn options_for(&self, metric_ids: &[String]) -> EvalOptions {
         EvalOptions {
             only_groups: Some(groups_for_metrics(metric_ids)),
@@ -403,26 +513,6 @@ impl Runner<'_> {
     fn evaluate(&mut self, setup: &Setup, metric_ids: &[String]) -> Result<Evaluation, EvalError> {
         self.evaluations += 1;
         (self.evaluator)(setup, &self.options_for(metric_ids), &|_| {})
-    }
-
-    /// The cost a candidate is told to EGO, with its nominal evaluation: J of the nominal car,
-    /// or with robust tuning the quantile of J over the variants.
-    fn cost_of(
-        &mut self,
-        candidate: &Setup,
-        targets_setup: &Setup,
-        ids: &[String],
-        metrics: &[MetricWeight],
-    ) -> Result<(f64, Evaluation), String> {
-        let nominal = self.evaluate(candidate, ids).map_err(|e| e.to_string())?;
-        let j = weighted_cost(&nominal, targets_setup, metrics)?;
-        let Some(robust) = &self.robust else {
-            return Ok((j, nominal));
-        };
-        self.evaluations += robust.variants();
-        let options = self.options_for(ids);
-        let cost = robust.cost(self.evaluator, candidate, targets_setup, &options, metrics)?;
-        Ok((cost, nominal))
     }
 
     /// A guard evaluation of `setup`: on `groups`, or the whole plan for `None`.
@@ -482,6 +572,8 @@ impl Runner<'_> {
     }
 
     /// One EGO optimisation from `setup`; returns the step result and the setup at its best.
+    // Each argument is one field of the study spec, passed as the three-step process varies it.
+    #[allow(clippy::too_many_arguments)]
     fn optimise(
         &mut self,
         step: &str,
@@ -490,7 +582,9 @@ impl Runner<'_> {
         metrics: &[MetricWeight],
         budget: usize,
         seed: u64,
+        batch: usize,
     ) -> Result<(StepResult, Setup), StudyError> {
+        let batch = check_batch(batch)?;
         if params.is_empty() || metrics.is_empty() {
             return Err(StudyError::Invalid(format!(
                 "{step}: needs parameters and metrics"
@@ -548,87 +642,114 @@ impl Runner<'_> {
                 .collect(),
         });
         let mut best: Option<(Vec<f64>, f64, Evaluation)> = None;
-        while ego.evaluations() < budget {
+        let options = self.options_for(&ids);
+        let evaluator = self.evaluator;
+        let mut round = 0usize;
+        'rounds: while ego.evaluations() < budget {
             if self.cancel.is_cancelled() {
                 self.stopped = true;
                 break;
             }
-            let suggestion = match ego.ask() {
+            let suggestions = match ego.ask_batch(batch) {
                 Ok(s) => s,
                 Err(EgoError::Stopped(_)) => break,
                 Err(e) => return Err(e.into()),
             };
-            let x = suggestion.x;
-            let candidate = apply(setup, params, &x);
-            let evaluated = match &candidate {
-                // A cancelled evaluation is caught by the flag check below, before EGO is told.
-                Ok(s) => self.cost_of(s, setup, &ids, metrics),
-                Err(e) => Err(e.to_string()),
-            };
-            // Guards: free ones always, the others only where the point would be the new best.
-            let mut guard_lost = Vec::new();
-            let mut guard_penalty = 0.0;
-            let mut guard_checked = false;
-            if let (Ok((c, e)), Ok(s)) = (&evaluated, &candidate) {
-                (guard_lost, guard_penalty) = lost_guards(&free_guards, Some(e));
-                let would_be_best = best.as_ref().is_none_or(|(_, b, _)| c < b);
-                let known_feasible = start_is_setup && x == start;
-                if guard_lost.is_empty()
-                    && would_be_best
-                    && !checked_guards.is_empty()
-                    && !known_feasible
+            // The round's points evaluate in parallel, collected in index order (each
+            // evaluation is deterministic, so the order of completion does not matter).
+            let robust = self.robust.as_ref();
+            let evaluated: Vec<RoundPoint> = suggestions
+                .into_par_iter()
+                .map(|suggestion| {
+                    let x = suggestion.x;
+                    let candidate = apply(setup, params, &x).map_err(|e| e.to_string());
+                    let evaluated = match &candidate {
+                        // A cancelled evaluation is caught by the flag check below, before
+                        // EGO is told.
+                        Ok(s) => candidate_cost(evaluator, robust, s, setup, &options, metrics),
+                        Err(e) => Err(e.clone()),
+                    };
+                    (x, candidate, evaluated)
+                })
+                .collect();
+            // With robust tuning each candidate is also evaluated on every variant.
+            self.evaluations += evaluated
+                .iter()
+                .filter(|(_, candidate, _)| candidate.is_ok())
+                .count()
+                * (1 + robust.map_or(0, RobustObjective::variants));
+            // Then one by one in index order, as a round of one would: the guard re-check
+            // depends on the best so far, which the earlier points of the round may have moved.
+            for (x, candidate, evaluated) in evaluated {
+                // Guards: free ones always, the others only where the point would be the new
+                // best.
+                let mut guard_lost = Vec::new();
+                let mut guard_penalty = 0.0;
+                let mut guard_checked = false;
+                if let (Ok((c, e)), Ok(s)) = (&evaluated, &candidate) {
+                    (guard_lost, guard_penalty) = lost_guards(&free_guards, Some(e));
+                    let would_be_best = best.as_ref().is_none_or(|(_, b, _)| c < b);
+                    let known_feasible = start_is_setup && x == start;
+                    if guard_lost.is_empty()
+                        && would_be_best
+                        && !checked_guards.is_empty()
+                        && !known_feasible
+                    {
+                        guard_checked = true;
+                        // A failed re-check leaves every checked guard refused.
+                        let recheck = self.evaluate_for_guards(s, Some(guard_groups.clone())).ok();
+                        (guard_lost, guard_penalty) =
+                            lost_guards(&checked_guards, recheck.as_ref());
+                    }
+                }
+                if self.cancel.is_cancelled() {
+                    self.stopped = true;
+                    break 'rounds;
+                }
+                let (report, cost, failure, eval) = match evaluated {
+                    Ok((c, e)) => {
+                        let told = c + guard_penalty;
+                        (ego.tell(&x, told)?, Some(told), None, Some(e))
+                    }
+                    Err(why) => (ego.tell_failed(&x)?, None, Some(why), None),
+                };
+                if !guard_lost.is_empty() {
+                    guard_rejected += 1;
+                    self.guard.rejected += 1;
+                } else if let (Some(c), Some(e)) = (cost, &eval)
+                    && best.as_ref().is_none_or(|(_, b, _)| c < *b)
                 {
-                    guard_checked = true;
-                    // A failed re-check leaves every checked guard refused.
-                    let recheck = self.evaluate_for_guards(s, Some(guard_groups.clone())).ok();
-                    (guard_lost, guard_penalty) = lost_guards(&checked_guards, recheck.as_ref());
+                    best = Some((x.clone(), c, e.clone()));
                 }
+                let record = IterationRecord {
+                    step: step.to_string(),
+                    iteration: report.iteration,
+                    round,
+                    x: x.clone(),
+                    cost,
+                    best_cost: best.as_ref().map(|(_, c, _)| *c),
+                    guard_lost,
+                    guard_penalty,
+                    guard_checked,
+                    metrics: ids
+                        .iter()
+                        .map(|id| {
+                            (
+                                id.clone(),
+                                eval.as_ref()
+                                    .and_then(|e| e.metrics.iter().find(|m| &m.id == id))
+                                    .and_then(|m| m.value),
+                            )
+                        })
+                        .collect(),
+                    theta: report.theta.clone(),
+                    failure,
+                };
+                let surrogate = surrogate_grid(&ego, params);
+                self.history.push(record.clone());
+                (self.on_event)(StudyEvent::Iteration { record, surrogate });
             }
-            if self.cancel.is_cancelled() {
-                self.stopped = true;
-                break;
-            }
-            let (report, cost, failure, eval) = match evaluated {
-                Ok((c, e)) => {
-                    let told = c + guard_penalty;
-                    (ego.tell(&x, told)?, Some(told), None, Some(e))
-                }
-                Err(why) => (ego.tell_failed(&x)?, None, Some(why), None),
-            };
-            if !guard_lost.is_empty() {
-                guard_rejected += 1;
-                self.guard.rejected += 1;
-            } else if let (Some(c), Some(e)) = (cost, &eval)
-                && best.as_ref().is_none_or(|(_, b, _)| c < *b)
-            {
-                best = Some((x.clone(), c, e.clone()));
-            }
-            let record = IterationRecord {
-                step: step.to_string(),
-                iteration: report.iteration,
-                x: x.clone(),
-                cost,
-                best_cost: best.as_ref().map(|(_, c, _)| *c),
-                guard_lost,
-                guard_penalty,
-                guard_checked,
-                metrics: ids
-                    .iter()
-                    .map(|id| {
-                        (
-                            id.clone(),
-                            eval.as_ref()
-                                .and_then(|e| e.metrics.iter().find(|m| &m.id == id))
-                                .and_then(|m| m.value),
-                        )
-                    })
-                    .collect(),
-                theta: report.theta.clone(),
-                failure,
-            };
-            let surrogate = surrogate_grid(&ego, params);
-            self.history.push(record.clone());
-            (self.on_event)(StudyEvent::Iteration { record, surrogate });
+            round += 1;
         }
         // Without a (guard-feasible) best the step changes nothing: the setup is kept as it
         // was, not moved to the unproven start point of the box.
@@ -742,6 +863,11 @@ pub fn run_study_with(
     if let Some(r) = robust {
         runner.robust = Some(RobustObjective::new(r, setup).map_err(StudyError::Invalid)?);
     }
+    // A bad batch is the study file's error, found before any evaluation.
+    check_batch(match spec {
+        StudySpec::Optimisation(o) => o.batch,
+        StudySpec::ThreeStep(t) => t.batch,
+    })?;
     let (guard, study_metrics): (&GuardSpec, Vec<String>) = match spec {
         StudySpec::Optimisation(o) => (&o.guard, o.metrics.iter().map(|m| m.id.clone()).collect()),
         StudySpec::ThreeStep(t) => (&t.guard, t.metrics.clone()),
@@ -762,6 +888,7 @@ pub fn run_study_with(
                 &o.metrics,
                 o.budget,
                 o.seed,
+                o.batch,
             )?;
             Ok(StudyResult {
                 tuned,
@@ -789,25 +916,71 @@ fn three_step(
         )));
     }
     let mut steps = Vec::new();
-    // i) Single metric, one optimisation per metric from the same start.
+    // i) Single metric, one optimisation per metric from the same start. The optimisations are
+    // independent, so they run side by side (both cores busy through each one's serial GP
+    // work); each on its own runner, merged in metric order, so history, events and results
+    // are those of running them one after another. The first step's events go out live, the
+    // others' once it is done.
+    let buffers: Vec<std::sync::Mutex<Vec<StudyEvent>>> =
+        t.metrics.iter().map(|_| Default::default()).collect();
+    let buffered: Vec<Box<dyn Fn(StudyEvent) + Sync + '_>> = buffers
+        .iter()
+        .map(|b| {
+            Box::new(move |e: StudyEvent| {
+                // A poisoned buffer means another step panicked; that panic is re-raised below.
+                if let Ok(mut b) = b.lock() {
+                    b.push(e);
+                }
+            }) as Box<dyn Fn(StudyEvent) + Sync>
+        })
+        .collect();
+    let live = runner.on_event;
+    let mut singles: Vec<Runner<'_>> = t
+        .metrics
+        .iter()
+        .enumerate()
+        .map(|(k, _)| {
+            let on_event: &(dyn Fn(StudyEvent) + Sync) = if k == 0 { live } else { &*buffered[k] };
+            runner.fork(on_event)
+        })
+        .collect();
+    let results: Vec<Result<(StepResult, Setup), StudyError>> = singles
+        .par_iter_mut()
+        .zip(t.metrics.par_iter())
+        .enumerate()
+        .map(|(k, (single, id))| {
+            single.optimise(
+                &format!("single {id}"),
+                setup,
+                &t.bst,
+                &[MetricWeight {
+                    id: id.clone(),
+                    weight: 1.0,
+                }],
+                t.budget_single,
+                t.seed + k as u64,
+                t.batch,
+            )
+        })
+        .collect();
     let mut optima: Vec<Vec<f64>> = Vec::new();
-    for (k, id) in t.metrics.iter().enumerate() {
-        let (step, _) = runner.optimise(
-            &format!("single {id}"),
-            setup,
-            &t.bst,
-            &[MetricWeight {
-                id: id.clone(),
-                weight: 1.0,
-            }],
-            t.budget_single,
-            t.seed + k as u64,
-        )?;
+    for (k, (single, result)) in singles.into_iter().zip(results).enumerate() {
+        if k > 0 {
+            let events = buffers[k]
+                .lock()
+                .map(|mut b| std::mem::take(&mut *b))
+                .unwrap_or_default();
+            for e in events {
+                live(e);
+            }
+        }
+        runner.absorb(single);
+        let (step, _) = result?;
         optima.push(step.best_x.clone());
         steps.push(step);
-        if runner.stopped {
-            return finish(runner, setup.clone(), steps, Vec::new());
-        }
+    }
+    if runner.stopped {
+        return finish(runner, setup.clone(), steps, Vec::new());
     }
     // ii) Eq. 7: ω = (dM/dA)_opt / M_opt, by central differences at each metric's optimum.
     let p = &t.bst[t.weight_param];
@@ -862,6 +1035,7 @@ fn three_step(
         &weights,
         t.budget_multi,
         t.seed + 100,
+        t.batch,
     )?;
     steps.push(step);
     if runner.stopped {
@@ -875,6 +1049,7 @@ fn three_step(
         &weights,
         t.budget_global,
         t.seed + 200,
+        t.batch,
     )?;
     steps.push(step);
     finish(runner, tuned, steps, weights)
