@@ -8,7 +8,7 @@
 use std::collections::BTreeMap;
 
 use crate::evaluation::{MetricResult, report_metrics};
-use crate::manoeuvre::plan::{CaseInfo, ManoeuvreKind, expand, run_plan_recording};
+use crate::manoeuvre::plan::{CaseInfo, ManoeuvreKind, expand, run_plan};
 use crate::metrics::Refusal;
 use crate::metrics::catalogue::{
     SwdRun, SweepEstimator, ramp_metrics, reference_angle_metric, swd_metrics, sweep_metrics,
@@ -17,7 +17,7 @@ use crate::metrics::catalogue::{
 use crate::metrics::conditioning::{Conditioning, condition};
 use crate::setup::plan::{CaseGroup, TestPlan};
 use crate::setup::{MetricOptions, Setup};
-use crate::sim::engine::{Model, Recording};
+use crate::sim::engine::Model;
 use crate::sim::{Cancel, Trace, ch};
 
 /// Why a run could not be correlated.
@@ -477,15 +477,7 @@ pub fn simulate_cases(
     let mut groups: Vec<String> = cases.iter().map(|c| c.group.clone()).collect();
     groups.sort();
     groups.dedup();
-    // The metrics are all that is compared: the diagnostic channels would only be filtered.
-    let (runs, _) = run_plan_recording(
-        model,
-        &setup.test_plan,
-        Some(&groups),
-        cancel,
-        &|_| {},
-        Recording::Required,
-    );
+    let (runs, _) = run_plan(model, &setup.test_plan, Some(&groups), cancel, &|_| {});
     let mut out = BTreeMap::new();
     for case in cases {
         let result = match runs.iter().find(|r| r.info.id == case.id) {

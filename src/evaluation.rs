@@ -12,7 +12,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::manoeuvre::plan::{
-    CaseError, CaseInfo, CaseRun, ManoeuvreKind, PreEvents, expand, run_plan_recording,
+    CaseError, CaseInfo, CaseRun, ManoeuvreKind, PreEvents, expand, run_plan,
 };
 use crate::metrics::catalogue::{
     CATALOGUE, Extracted, SwdRun, SweepEstimator, gain_linearity, ramp_metrics, swd_metrics,
@@ -27,7 +27,7 @@ use crate::metrics::swd_profile::SteerDirection;
 use crate::setup::{CaseGroup, Setup, Target, TestPlan};
 pub use crate::sim::Cancel;
 use crate::sim::Trace;
-use crate::sim::engine::{Model, Recording};
+use crate::sim::engine::Model;
 
 /// What happened to one case of the plan.
 #[derive(Debug, Clone, Serialize)]
@@ -127,15 +127,7 @@ pub fn evaluate(
             total: total.max(n),
         });
     };
-    // Only the channels the metrics and the plots read: the diagnostics are `simulate`'s.
-    let (runs, pre) = run_plan_recording(
-        &model,
-        &setup.test_plan,
-        only,
-        &options.cancel,
-        &on_case,
-        Recording::Required,
-    );
+    let (runs, pre) = run_plan(&model, &setup.test_plan, only, &options.cancel, &on_case);
     if options.cancel.is_cancelled() {
         return Err(EvalError::Cancelled);
     }

@@ -10,7 +10,7 @@ use super::inputs::{Ramp, SineWithDwell, Sweep, Weave};
 use crate::metrics::fmvss::fmvss_a_deg;
 use crate::setup::limits::MAX_SWD_RUNS;
 use crate::setup::{AmplitudeSpec, CaseGroup, RampSpec, SwdSeries, SwdSpec, TestPlan};
-use crate::sim::engine::{Model, Recording, RunSpec, SpeedMode, simulate};
+use crate::sim::engine::{Model, RunSpec, SpeedMode, simulate};
 use crate::sim::{Cancel, Trace, ch};
 
 /// Which manoeuvre a case is.
@@ -231,26 +231,13 @@ fn weave_peak_ay(
         .fold(0.0, |m, (_, a)| m.max(a.abs()))
 }
 
-/// Runs the whole plan, recording every channel. `on_case` is called (from worker threads) as
-/// each case finishes.
+/// Runs the whole plan. `on_case` is called (from worker threads) as each case finishes.
 pub fn run_plan(
     model: &Model,
     plan: &TestPlan,
     only_groups: Option<&[String]>,
     cancel: &Cancel,
     on_case: &(dyn Fn(&CaseRun) + Sync),
-) -> (Vec<CaseRun>, PreEvents) {
-    run_plan_recording(model, plan, only_groups, cancel, on_case, Recording::All)
-}
-
-/// [`run_plan`] with the traces holding the channels of `recording`.
-pub fn run_plan_recording(
-    model: &Model,
-    plan: &TestPlan,
-    only_groups: Option<&[String]>,
-    cancel: &Cancel,
-    on_case: &(dyn Fn(&CaseRun) + Sync),
-    recording: Recording,
 ) -> (Vec<CaseRun>, PreEvents) {
     let cases = expand(plan);
     let wanted = needed_groups(plan, only_groups);
@@ -261,7 +248,6 @@ pub fn run_plan_recording(
         assist: true,
         cancel: Some(cancel.clone()),
         record_interval_s: None,
-        recording,
     };
     let finish_as = |info: &CaseInfo, amplitude: Option<f64>, r: Result<Trace, CaseError>| {
         let run = CaseRun {

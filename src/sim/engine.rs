@@ -99,31 +99,6 @@ pub struct RunSpec {
     /// Trace sample interval for this run, instead of the model's `record_interval_s`
     /// (rounded to a whole number of steps, at least one).
     pub record_interval_s: Option<f64>,
-    /// Which channels the trace has.
-    pub recording: Recording,
-}
-
-/// Which channels a run records.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub enum Recording {
-    /// Every channel of [`CHANNELS`]: what `simulate` writes to CSV and MDF.
-    #[default]
-    All,
-    /// The [`ch::REQUIRED`] channels only (the first ten of [`CHANNELS`]): all that the
-    /// metrics, the smoothness check, the plots and the correlation read. An evaluation writes
-    /// its traces at 1 kHz and reads them once, so the seven diagnostics were 41 % of the trace
-    /// memory (pages to fault in and fill) for nothing.
-    Required,
-}
-
-impl Recording {
-    /// The channels recorded, in CSV order.
-    pub fn channels(self) -> &'static [&'static str] {
-        match self {
-            Recording::All => &CHANNELS,
-            Recording::Required => &CHANNELS[..ch::REQUIRED.len()],
-        }
-    }
 }
 
 impl RunSpec {
@@ -136,7 +111,6 @@ impl RunSpec {
             assist: true,
             cancel: None,
             record_interval_s: None,
-            recording: Recording::All,
         }
     }
 }
@@ -294,8 +268,6 @@ pub fn simulate(
     // Sized before allocation: a user's 1e7 s hold must be a refusal, not an allocator abort.
     let duration_s = input.max_duration_s();
     let samples = (duration_s / (h * record_every as f64)).ceil() + 4.0;
-    // Sized for every channel whatever is recorded, so a run is refused alike in `simulate`
-    // and in an evaluation.
     let trace_bytes = samples * (CHANNELS.len() * std::mem::size_of::<f64>()) as f64;
     if !(within(duration_s, 0.0, MAX_RUN_S) && within(trace_bytes, 0.0, MAX_TRACE_BYTES as f64)) {
         return Err(SimError::TooLong {
@@ -306,8 +278,7 @@ pub fn simulate(
         });
     }
     let capacity = samples as usize;
-    let channels = run.recording.channels();
-    let mut trace = Trace::with_channels(channels, capacity);
+    let mut trace = Trace::with_channels(&CHANNELS, capacity);
 
     let geo = &model.steering;
     let veh = &model.vehicle;
@@ -529,7 +500,7 @@ pub fn simulate(
                 body.y_m,
                 road_wheel_mean * DEG_PER_RAD,
             ];
-            for (k, v) in values.iter().take(channels.len()).enumerate() {
+            for (k, v) in values.iter().enumerate() {
                 trace.push(k, *v);
             }
         }
@@ -577,15 +548,4 @@ fn check_state(t_s: f64, body: &BodyState, rack: &RackState, swt_nm: f64) -> Res
         }
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_required_recording_is_the_head_of_every_channel() {
-        assert_eq!(Recording::Required.channels(), &ch::REQUIRED[..]);
-        assert_eq!(Recording::All.channels(), &CHANNELS[..]);
-    }
 }
