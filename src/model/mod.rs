@@ -4,7 +4,6 @@
 
 pub mod ecu;
 pub mod steering;
-pub mod trig;
 pub mod tyre;
 pub mod util;
 pub mod vehicle;
