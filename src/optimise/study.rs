@@ -467,40 +467,7 @@ fn lost_guards<'g>(
     (lost, penalty)
 }
 
-impl<'a> Runner<'a> {
-    /// A runner for a step that runs beside others: the same evaluator, options, guards and
-    /// robust variants, its own history and counts, events to `on_event`.
-    fn fork<'b>(&self, on_event: &'b (dyn Fn(StudyEvent) + Sync)) -> Runner<'b>
-    where
-        'a: 'b,
-    {
-        Runner {
-            evaluator: self.evaluator,
-            base_options: self.base_options.clone(),
-            cancel: self.cancel.clone(),
-            on_event,
-            history: Vec::new(),
-            evaluations: 0,
-            stopped: false,
-            guards: self.guards.clone(),
-            guard: GuardReport {
-                evaluations: 0,
-                rejected: 0,
-                ..self.guard.clone()
-            },
-            robust: self.robust.clone(),
-        }
-    }
-
-    /// Takes in a forked runner's history and counts, after the steps before it.
-    fn absorb(&mut self, other: Runner<'_>) {
-        self.history.extend(other.history);
-        self.evaluations += other.evaluations;
-        self.guard.evaluations += other.guard.evaluations;
-        self.guard.rejected += other.guard.rejected;
-        self.stopped |= other.stopped;
-    }
-
+impl Runner<'_> {
     fn options_for(&self, metric_ids: &[String]) -> EvalOptions {
         EvalOptions {
             only_groups: Some(groups_for_metrics(metric_ids)),
@@ -916,71 +883,26 @@ fn three_step(
         )));
     }
     let mut steps = Vec::new();
-    // i) Single metric, one optimisation per metric from the same start. The optimisations are
-    // independent, so they run side by side (both cores busy through each one's serial GP
-    // work); each on its own runner, merged in metric order, so history, events and results
-    // are those of running them one after another. The first step's events go out live, the
-    // others' once it is done.
-    let buffers: Vec<std::sync::Mutex<Vec<StudyEvent>>> =
-        t.metrics.iter().map(|_| Default::default()).collect();
-    let buffered: Vec<Box<dyn Fn(StudyEvent) + Sync + '_>> = buffers
-        .iter()
-        .map(|b| {
-            Box::new(move |e: StudyEvent| {
-                // A poisoned buffer means another step panicked; that panic is re-raised below.
-                if let Ok(mut b) = b.lock() {
-                    b.push(e);
-                }
-            }) as Box<dyn Fn(StudyEvent) + Sync>
-        })
-        .collect();
-    let live = runner.on_event;
-    let mut singles: Vec<Runner<'_>> = t
-        .metrics
-        .iter()
-        .enumerate()
-        .map(|(k, _)| {
-            let on_event: &(dyn Fn(StudyEvent) + Sync) = if k == 0 { live } else { &*buffered[k] };
-            runner.fork(on_event)
-        })
-        .collect();
-    let results: Vec<Result<(StepResult, Setup), StudyError>> = singles
-        .par_iter_mut()
-        .zip(t.metrics.par_iter())
-        .enumerate()
-        .map(|(k, (single, id))| {
-            single.optimise(
-                &format!("single {id}"),
-                setup,
-                &t.bst,
-                &[MetricWeight {
-                    id: id.clone(),
-                    weight: 1.0,
-                }],
-                t.budget_single,
-                t.seed + k as u64,
-                t.batch,
-            )
-        })
-        .collect();
+    // i) Single metric, one optimisation per metric from the same start.
     let mut optima: Vec<Vec<f64>> = Vec::new();
-    for (k, (single, result)) in singles.into_iter().zip(results).enumerate() {
-        if k > 0 {
-            let events = buffers[k]
-                .lock()
-                .map(|mut b| std::mem::take(&mut *b))
-                .unwrap_or_default();
-            for e in events {
-                live(e);
-            }
-        }
-        runner.absorb(single);
-        let (step, _) = result?;
+    for (k, id) in t.metrics.iter().enumerate() {
+        let (step, _) = runner.optimise(
+            &format!("single {id}"),
+            setup,
+            &t.bst,
+            &[MetricWeight {
+                id: id.clone(),
+                weight: 1.0,
+            }],
+            t.budget_single,
+            t.seed + k as u64,
+            t.batch,
+        )?;
         optima.push(step.best_x.clone());
         steps.push(step);
-    }
-    if runner.stopped {
-        return finish(runner, setup.clone(), steps, Vec::new());
+        if runner.stopped {
+            return finish(runner, setup.clone(), steps, Vec::new());
+        }
     }
     // ii) Eq. 7: ω = (dM/dA)_opt / M_opt, by central differences at each metric's optimum.
     let p = &t.bst[t.weight_param];
