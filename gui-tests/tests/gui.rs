@@ -542,9 +542,9 @@ fn robustness_synthetic_run_draws_whiskers_that_fade_after_an_edit() {
         .state()
         .robustness()
         .whiskers(&setup)
-        .and_then(|(w, stale)| {
-            assert!(!stale);
-            w.get("T1").copied()
+        .and_then(|w| {
+            assert!(!w.stale);
+            w.p5_p95.get("T1").copied()
         })
         .expect("T1 has whiskers");
     // Rack friction ×[0.8, 1.2] on 250 N moves the synthetic friction feel by ±0.1 N·m; a
@@ -564,7 +564,7 @@ fn robustness_synthetic_run_draws_whiskers_that_fade_after_an_edit() {
         h.state()
             .robustness()
             .whiskers(&edited)
-            .is_some_and(|(_, stale)| stale)
+            .is_some_and(|w| w.stale)
     );
     h.get_by_label("whiskers: p5–p95 over 30 variants (of an earlier setup)");
 }

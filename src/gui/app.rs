@@ -17,7 +17,7 @@ use super::measurement::{JobAnswer, LoadedMeasurement, MeasurementJobs, ShownCor
 use super::messages::{Messages, messages_panel_ui, toasts_ui};
 use super::optimise_view::{OptimiseState, optimise_view_ui};
 use super::panels::correlation::{CorrelationView, correlation_ui};
-use super::panels::metric_bars::{ShownMetric, Whiskers, format_value, metric_bars_ui};
+use super::panels::metric_bars::{ShownMetric, format_value, metric_bars_ui};
 use super::panels::params::{
     BstPlotCache, active_damping_ui, active_return_ui, bst_editor_ui, compensator_ui,
     friction_compensation_ui, inertia_compensation_ui, steering_ui, vehicle_ui,

@@ -421,10 +421,7 @@ impl TunerApp {
                                         &mut robustness_samples,
                                         &self.setup,
                                     );
-                                    let whiskers = self
-                                        .robustness
-                                        .whiskers(&self.setup)
-                                        .map(|(p5_p95, stale)| Whiskers { p5_p95, stale });
+                                    let whiskers = self.robustness.whiskers(&self.setup);
                                     metric_bars_ui(
                                         ui,
                                         &self.metrics,

@@ -2,7 +2,6 @@
 //! (presets/variants.json) started from the metric bars, run on a background thread, and the
 //! p5–p95 spread per metric that the bars draw as whiskers over the target band.
 
-use std::collections::BTreeMap;
 use std::sync::Arc;
 use std::sync::mpsc::Receiver;
 
@@ -11,6 +10,7 @@ use crate::setup::Setup;
 
 use crate::gui::backend::{RobustnessRunner, RobustnessSpread};
 use crate::gui::messages::Messages;
+use crate::gui::panels::metric_bars::Whiskers;
 use crate::gui::worker::{JobMessage, spawn_job};
 
 /// Most variants the GUI offers: each is a whole evaluation (the CLI takes more).
@@ -51,10 +51,11 @@ impl RobustnessState {
 
     /// The whiskers to draw for `current`: `(p5, p95)` per metric id, and whether they belong
     /// to an older setup.
-    pub fn whiskers(&self, current: &Setup) -> Option<(&BTreeMap<String, (f64, f64)>, bool)> {
-        self.spread
-            .as_ref()
-            .map(|(s, setup)| (&s.p5_p95, setup != current))
+    pub fn whiskers(&self, current: &Setup) -> Option<Whiskers<'_>> {
+        self.spread.as_ref().map(|(s, setup)| Whiskers {
+            p5_p95: &s.p5_p95,
+            stale: setup != current,
+        })
     }
 
     /// Starts a run over `samples` variants of `setup` on a background thread.
@@ -104,12 +105,12 @@ impl RobustnessState {
                 JobMessage::Done(result) => finished = Some(result),
             }
         }
-        if let Some(result) = finished {
-            if let Some(run) = self.run.take() {
-                match result {
-                    Ok(spread) => self.spread = Some((spread, run.setup)),
-                    Err(e) => messages.error(e),
-                }
+        if let Some(result) = finished
+            && let Some(run) = self.run.take()
+        {
+            match result {
+                Ok(spread) => self.spread = Some((spread, run.setup)),
+                Err(e) => messages.error(e),
             }
         }
     }
