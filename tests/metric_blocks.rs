@@ -38,8 +38,84 @@ fn cycle_window_finds_whole_cycles_and_frequency() {
     // dropping one cycle leaves 7.5 … 27.5 s = 4 whole cycles.
     assert_eq!(w.cycles, 4);
     assert!(rel(w.freq_hz, 0.2) < 1e-9, "freq {}", w.freq_hz);
-    assert_eq!(w.start, 7_500);
+    // The crossing at 7.5 s is on sample 7500: the window starts after it.
+    assert_eq!(w.start, 7_501);
     assert_eq!(w.len(), 20_000);
+}
+
+/// A weave whose crossings fall on samples (whole-millisecond half periods, as the simulated plan
+/// has) must give the same window and the same A3 crossings whatever the sign of the rounding
+/// error on those samples: 1e-15 offsets and 1-ulp amplitudes used to move the window start by
+/// a sample and add or drop the crossing at its edge, which moved T7 by 3e-5 of its value.
+#[test]
+fn crossings_on_samples_do_not_depend_on_rounding() {
+    let (k, h) = (0.08, 0.6);
+    let (t, x, y) = synthetic_loop(k, h);
+    let reference = cycle_window(&t, &x, 0.2, 1, 4).unwrap();
+    let xw = reference.slice(&x).unwrap();
+    let reference_c = branch_crossings(xw, reference.slice(&y).unwrap(), 0.0).unwrap();
+    let mut starts = std::collections::BTreeSet::new();
+    // The rounding error lives on the samples at the crossings (every 2500th): give each of them
+    // ±1e-14 (about what sin(kπ) leaves there), in several sign patterns, with 2-ulp scales of
+    // the whole record.
+    let on_crossings: Vec<usize> = (1..12).map(|k| k * 2500).collect();
+    for pattern in 0u32..8 {
+        for scale in [1.0 - 2.0 * f64::EPSILON, 1.0, 1.0 + 2.0 * f64::EPSILON] {
+            let mut xp: Vec<f64> = x.iter().map(|v| v * scale).collect();
+            for (j, &k) in on_crossings.iter().enumerate() {
+                let sign = if (pattern >> (j % 3)) & 1 == 1 {
+                    1.0
+                } else {
+                    -1.0
+                };
+                xp[k] = sign * 1e-14;
+            }
+            let w = cycle_window(&t, &xp, 0.2, 1, 4).unwrap();
+            starts.insert(w.start);
+            assert_eq!(
+                (w.start, w.end),
+                (reference.start, reference.end),
+                "pattern {pattern}, scale {scale}"
+            );
+            let c = branch_crossings(w.slice(&xp).unwrap(), w.slice(&y).unwrap(), 0.0).unwrap();
+            assert_eq!(
+                (c.n_rising, c.n_falling),
+                (reference_c.n_rising, reference_c.n_falling),
+                "pattern {pattern}, scale {scale}"
+            );
+            assert!((c.width - reference_c.width).abs() < 1e-12);
+        }
+    }
+    assert_eq!(starts.len(), 1);
+    // Four whole cycles between two falling crossings (x = A sin ωt at 7.5 s and 27.5 s): 4 rising
+    // and 3 falling inside.
+    assert_eq!((reference_c.n_rising, reference_c.n_falling), (4, 3));
+    // A slice starting or ending on a crossing sample leaves that crossing out whatever its sign.
+    let (start, end) = (reference.start, reference.end);
+    for sign in [-1.0, 1.0] {
+        let mut xs = x[start - 1..end].to_vec();
+        xs[0] = sign * 1e-14;
+        let c = branch_crossings(&xs, &y[start - 1..end], 0.0).unwrap();
+        assert_eq!(
+            (c.n_rising, c.n_falling),
+            (4, 3),
+            "first sample {:e}",
+            xs[0]
+        );
+    }
+    for sign in [-1.0, 1.0] {
+        let mut xs = xw.to_vec();
+        let ys = reference.slice(&y).unwrap();
+        let last = xs.len() - 1;
+        xs[last] = sign * 1e-15;
+        let c = branch_crossings(&xs, ys, 0.0).unwrap();
+        assert_eq!(
+            (c.n_rising, c.n_falling),
+            (4, 3),
+            "last sample {:e}",
+            xs[last]
+        );
+    }
 }
 
 #[test]

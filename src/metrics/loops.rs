@@ -20,6 +20,10 @@ pub const MIN_RATE_FRACTION: f64 = 0.05;
 pub const MIN_CROSSINGS_PER_BRANCH: usize = 3;
 /// Minimum samples per branch for an A4 fit.
 pub const MIN_SAMPLES_PER_BRANCH: usize = 4;
+/// A crossing within this fraction of a sample interval of a sample is on that sample: far
+/// above the rounding noise of an interpolated crossing (about 1e-12 samples) and far below any
+/// real offset (1e-6 of 1 ms is 1 ns).
+pub const ON_SAMPLE: f64 = 1e-6;
 
 /// An integer-cycle analysis window found by [`cycle_window`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -142,7 +146,10 @@ pub fn cycle_window(
              {freq_hint_hz:.4} Hz"
         )));
     }
-    let start = c0.ceil() as usize;
+    // A crossing on a sample (a simulated weave of whole-millisecond half periods crosses
+    // exactly at one, up to rounding) would otherwise start the window at that sample or the
+    // next by the sign of a 1e-15 rounding error; the window starts after it either way.
+    let start = (c0 + ON_SAMPLE).ceil() as usize;
     let n_samples = (available as f64 / (freq_hz * dt)).round() as usize;
     let end = (start + n_samples).min(x.len());
     Ok(Window {
@@ -223,7 +230,8 @@ pub fn branch_crossings_with(
     let rate_max = check_loop_inputs(x, y)?;
     let min_rate = rule.min_rate_fraction * rate_max;
     let (mut sum_up, mut n_up, mut sum_down, mut n_down) = (0.0, 0usize, 0.0, 0usize);
-    for i in 0..x.len() - 1 {
+    let last = x.len() - 1;
+    for i in 0..last {
         let a = x[i] - x0;
         let b = x[i + 1] - x0;
         if (a < 0.0) == (b < 0.0) || x[i + 1] == x[i] {
@@ -233,6 +241,13 @@ pub fn branch_crossings_with(
             continue;
         }
         let f = (x0 - x[i]) / (x[i + 1] - x[i]);
+        // A crossing on the first or last sample of the slice is on the window's edge: whether
+        // the pair straddles x0 there is the sign of that sample's rounding error, so it is
+        // left out either way (inside the slice each crossing has both of its pairs, and exactly
+        // one of them straddles, whatever the rounding).
+        if (i == 0 && f < ON_SAMPLE) || (i + 1 == last && f > 1.0 - ON_SAMPLE) {
+            continue;
+        }
         let yc = y[i] + f * (y[i + 1] - y[i]);
         if x[i + 1] > x[i] {
             sum_up += yc;
