@@ -50,6 +50,14 @@ impl SteerInput for Hold {
     fn max_duration_s(&self) -> f64 {
         self.duration_s
     }
+    fn straight_until_s(&self) -> f64 {
+        // A zero or negative transition would not give (0, 0) up to the start.
+        if self.transition_s > 0.0 {
+            self.start_s
+        } else {
+            f64::NEG_INFINITY
+        }
+    }
 }
 
 /// Ramp steer (METRICS.md §3.1): straight for `settle_s`, then SWA grows at `rate_dps` until
@@ -117,6 +125,15 @@ impl SteerInput for Ramp {
     fn max_duration_s(&self) -> f64 {
         self.settle_s + self.max_swa_deg / self.rate_dps.max(1e-6) + self.hold_s + 0.01
     }
+    fn straight_until_s(&self) -> f64 {
+        // A ramp that has not stopped returns (0, 0) until the settle ends; one that has
+        // stopped holds its angle.
+        if self.stopped_at.is_some() {
+            f64::NEG_INFINITY
+        } else {
+            self.settle_s
+        }
+    }
 }
 
 /// On-centre weave (METRICS.md §3.3): a sine of `freq_hz` after `settle_s`, with a linear
@@ -159,6 +176,9 @@ impl SteerInput for Weave {
     fn max_duration_s(&self) -> f64 {
         self.end_of_sine_s() + 0.5
     }
+    fn straight_until_s(&self) -> f64 {
+        self.settle_s
+    }
 }
 
 /// Log frequency sweep (METRICS.md §3.2): φ(t) = 2π f0 T / ln(f1/f0)·((f1/f0)^(t/T) − 1),
@@ -195,6 +215,9 @@ impl SteerInput for Sweep {
     }
     fn max_duration_s(&self) -> f64 {
         self.settle_s + self.sweep_s + self.rest_s
+    }
+    fn straight_until_s(&self) -> f64 {
+        self.settle_s
     }
 }
 
@@ -264,6 +287,9 @@ impl SteerInput for SineWithDwell {
     }
     fn max_duration_s(&self) -> f64 {
         self.settle_s + self.steer_duration_s() + self.after_s
+    }
+    fn straight_until_s(&self) -> f64 {
+        self.settle_s
     }
 }
 

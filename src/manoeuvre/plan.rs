@@ -10,7 +10,9 @@ use super::inputs::{Ramp, SineWithDwell, Sweep, Weave};
 use crate::metrics::fmvss::fmvss_a_deg;
 use crate::setup::limits::MAX_SWD_RUNS;
 use crate::setup::{AmplitudeSpec, CaseGroup, RampSpec, SwdSeries, SwdSpec, TestPlan};
-use crate::sim::engine::{Model, RunSpec, SpeedMode, simulate};
+use crate::sim::engine::{
+    Model, RunSpec, SettledStart, SpeedMode, settle, settle_steps, simulate_from,
+};
 use crate::sim::{Cancel, Trace, ch};
 
 /// Which manoeuvre a case is.
@@ -262,6 +264,9 @@ pub fn run_plan(
         finish_as(info, amplitude, r.map_err(CaseError::Failed))
     };
 
+    // Stage 0: the straight-ahead settle every case starts with, once per speed.
+    let settles = Settles::new(model, plan, &cases, &wanted, &run_spec);
+
     // Stage 1: ramps.
     let ramp_runs: Vec<CaseRun> = cases
         .par_iter()
@@ -271,7 +276,8 @@ pub fn run_plan(
                 return finish(c, None, Err("internal: not a ramp".into()));
             };
             let mut input = ramp_input(spec, c.sign);
-            let r = simulate(model, &run_spec(c.speed_kph, SpeedMode::Hold), &mut input)
+            let spec = run_spec(c.speed_kph, SpeedMode::Hold);
+            let r = simulate_from(model, &spec, &mut input, settles.at(c.speed_kph))
                 .map_err(|e| e.to_string());
             let amplitude = input.stopped_at().map(|(_, a)| a.abs().to_degrees());
             finish(c, amplitude, r)
@@ -360,13 +366,14 @@ pub fn run_plan(
                             settle_s: s.settle_s,
                             rest_s: s.rest_s,
                         };
-                        let r = simulate(
+                        let r = simulate_from(
                             model,
                             &RunSpec {
                                 record_interval_s: Some(s.record_interval_s),
                                 ..run_spec(c.speed_kph, SpeedMode::Hold)
                             },
                             &mut input,
+                            settles.at(c.speed_kph),
                         );
                         finish(c, Some(a), r.map_err(|e| e.to_string()))
                     }
@@ -374,8 +381,13 @@ pub fn run_plan(
                 CaseGroup::Weave(s) => match amplitude_for(&s.amplitude) {
                     Err(e) => finish(c, None, Err(e)),
                     Ok(a0) => {
-                        let (a, r) =
-                            run_weave(model, s, a0, &run_spec(c.speed_kph, SpeedMode::Hold));
+                        let (a, r) = run_weave(
+                            model,
+                            s,
+                            a0,
+                            &run_spec(c.speed_kph, SpeedMode::Hold),
+                            settles.at(c.speed_kph),
+                        );
                         finish(c, Some(a), r)
                     }
                 },
@@ -416,7 +428,8 @@ pub fn run_plan(
                             finish(
                                 c,
                                 Some(m * a),
-                                simulate(model, &spec, &mut input).map_err(|e| e.to_string()),
+                                simulate_from(model, &spec, &mut input, settles.at(c.speed_kph))
+                                    .map_err(|e| e.to_string()),
                             )
                         }
                     }
@@ -432,6 +445,56 @@ pub fn run_plan(
     let position = |id: &str| cases.iter().position(|c| c.id == id).unwrap_or(usize::MAX);
     all.sort_by_key(|r| position(&r.info.id));
     (all, pre)
+}
+
+/// The shared settles of a plan's runs: per speed, the longest straight-ahead start that every
+/// wanted case at that speed begins with (its `settle_s`, and for a sine with dwell the steps
+/// before it coasts). A speed whose settle fails has none; its cases then run from rest and
+/// report the failure themselves.
+struct Settles<'m>(Vec<SettledStart<'m>>);
+
+impl<'m> Settles<'m> {
+    fn new(
+        model: &'m Model,
+        plan: &TestPlan,
+        cases: &[CaseInfo],
+        wanted: &[bool],
+        run_spec: &(dyn Fn(f64, SpeedMode) -> RunSpec + Sync),
+    ) -> Self {
+        let h = model.options().step_s;
+        let mut per_speed: Vec<(f64, usize)> = Vec::new();
+        for c in cases.iter().filter(|c| wanted[c.group_index]) {
+            let steps = match &plan.groups[c.group_index] {
+                CaseGroup::RampSteer(s) => settle_steps(h, s.settle_s, None),
+                CaseGroup::FrequencySweep(s) => settle_steps(h, s.settle_s, None),
+                CaseGroup::Weave(s) => settle_steps(h, s.settle_s, None),
+                CaseGroup::SineWithDwell(s) => settle_steps(h, s.settle_s, Some(s.settle_s)),
+            };
+            match per_speed
+                .iter_mut()
+                .find(|(v, _)| v.to_bits() == c.speed_kph.to_bits())
+            {
+                Some((_, n)) => *n = (*n).min(steps),
+                None => per_speed.push((c.speed_kph, steps)),
+            }
+        }
+        Self(
+            per_speed
+                .par_iter()
+                .filter(|(_, steps)| *steps > 0)
+                .filter_map(|&(speed, steps)| {
+                    settle(model, &run_spec(speed, SpeedMode::Hold), steps).ok()
+                })
+                .collect(),
+        )
+    }
+
+    /// The settle at `speed_kph`, if there is one.
+    fn at(&self, speed_kph: f64) -> Option<&SettledStart<'m>> {
+        self.0
+            .iter()
+            .find(|s| s.speed_kph().to_bits() == speed_kph.to_bits())
+    }
 }
 
 /// Replaces the listed multipliers of every `fmvss126_full` SWD group by the series S7.9.4
@@ -496,6 +559,7 @@ fn run_weave(
     s: &crate::setup::WeaveSpec,
     first_guess_deg: f64,
     run: &RunSpec,
+    start: Option<&SettledStart<'_>>,
 ) -> (f64, Result<Trace, String>) {
     let target = s.amplitude.target_ay_g;
     let weave = |amplitude: f64, cycles: u32| Weave {
@@ -508,7 +572,7 @@ fn run_weave(
     let mut amplitude = first_guess_deg;
     let pilot_cycles = s.fade_in_cycles + 1;
     for _ in 0..s.amplitude.correct_iterations {
-        let trace = match simulate(model, run, &mut weave(amplitude, pilot_cycles)) {
+        let trace = match simulate_from(model, run, &mut weave(amplitude, pilot_cycles), start) {
             Ok(t) => t,
             Err(e) => return (amplitude, Err(e.to_string())),
         };
@@ -528,7 +592,7 @@ fn run_weave(
         }
         amplitude *= target / achieved;
     }
-    let trace = match simulate(model, run, &mut weave(amplitude, s.cycles)) {
+    let trace = match simulate_from(model, run, &mut weave(amplitude, s.cycles), start) {
         Ok(t) => t,
         Err(e) => return (amplitude, Err(e.to_string())),
     };

@@ -60,6 +60,12 @@ pub trait SteerInput {
     fn finished(&self, t_s: f64) -> bool;
     /// Upper bound of the run length (for pre-allocating the trace).
     fn max_duration_s(&self) -> f64;
+    /// Until when the input is straight ahead for sure: `sample` returns exactly (0, 0), and
+    /// changes nothing in the input, for every t ≤ this. A run may then start from a shared
+    /// settle ([`SettledStart`]) instead of sampling those steps. The default claims nothing.
+    fn straight_until_s(&self) -> f64 {
+        f64::NEG_INFINITY
+    }
 }
 
 /// What the input may react to.
@@ -253,11 +259,169 @@ const MAX_RACK_M: f64 = 0.25;
 /// Yaw rate beyond which the state is a runaway (a spinning car stays well below 20 rad/s).
 const MAX_YAW_RATE_RAD_S: f64 = 20.0;
 
+/// One recorded row, in `CHANNELS` order.
+type Row = [f64; CHANNELS.len()];
+
+/// Everything a run carries from one step to the next.
+#[derive(Debug, Clone)]
+struct RunState {
+    body: BodyState,
+    rack: RackState,
+    ecu: Ecu,
+    motor: Motor,
+    speed_integral: f64,
+    tan_alpha: [f64; 4],
+    fy_prev: [f64; 4],
+    acc: Accelerations,
+    sensed_torque: f64,
+    delayed_command: f64,
+    prev_input_rate: f64,
+    feedback: Feedback,
+}
+
+/// A run advanced straight ahead through its settle: the state before step `steps` and every
+/// step's row up to it. Cases at one speed share the settle (most of them start with 3 s of
+/// straight driving), so the plan simulates it once per speed and each case continues from
+/// here; the continued run is bit-identical to one simulated from rest, because the state at a
+/// step depends only on the inputs before it, and those were all zero.
+#[derive(Debug, Clone)]
+pub struct SettledStart<'m> {
+    /// The model it was made with: a start is only valid for that model, and the borrow keeps
+    /// the model from changing (or being dropped and its address reused) while the start lives.
+    model: &'m Model,
+    speed_kph: f64,
+    rack_load: RackLoad,
+    assist: bool,
+    steps: usize,
+    state: RunState,
+    rows: Vec<Row>,
+}
+
+impl SettledStart<'_> {
+    /// Steps simulated before the continuation starts.
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+
+    /// Whether `run` with `input` would continue from this start in [`simulate_from`] (and not
+    /// run from rest).
+    pub fn applies_to(&self, model: &Model, run: &RunSpec, input: &dyn SteerInput) -> bool {
+        start_applies(self, model, run, input)
+    }
+
+    /// The speed it was settled at [km/h].
+    pub fn speed_kph(&self) -> f64 {
+        self.speed_kph
+    }
+}
+
+/// The number of leading steps k (at t = k·h) during which a run is straight ahead and at
+/// held speed: t ≤ `straight_until_s` and, when it coasts, t < `coast_from_s`.
+pub fn settle_steps(step_s: f64, straight_until_s: f64, coast_from_s: Option<f64>) -> usize {
+    if !(step_s > 0.0 && straight_until_s.is_finite()) || straight_until_s < 0.0 {
+        return 0;
+    }
+    let fits = |k: usize| {
+        let t = k as f64 * step_s;
+        t <= straight_until_s && coast_from_s.is_none_or(|t_s| t < t_s)
+    };
+    let steps = (straight_until_s / step_s).floor();
+    // A run is at most MAX_RUN_S long and a step at least 1 µs (validated), so no run has a
+    // billion steps; beyond that the count is meaningless and would overflow below.
+    if steps >= 1e9 {
+        return 0;
+    }
+    // The first guess is within a step of the answer; the loops settle the rounding of k·h.
+    let mut n = steps as usize + 1;
+    while n > 0 && !fits(n - 1) {
+        n -= 1;
+    }
+    while fits(n) {
+        n += 1;
+    }
+    n
+}
+
+/// The input during a settle: straight ahead.
+struct Straight;
+
+impl SteerInput for Straight {
+    fn sample(&mut self, _: f64, _: &Feedback) -> (f64, f64) {
+        (0.0, 0.0)
+    }
+    fn finished(&self, _: f64) -> bool {
+        false
+    }
+    fn max_duration_s(&self) -> f64 {
+        0.0
+    }
+    fn straight_until_s(&self) -> f64 {
+        f64::INFINITY
+    }
+}
+
+/// A run longer than the limits is a refusal, checked before its trace is allocated.
+fn check_size(duration_s: f64, trace_bytes: f64) -> Result<(), SimError> {
+    if within(duration_s, 0.0, MAX_RUN_S) && within(trace_bytes, 0.0, MAX_TRACE_BYTES as f64) {
+        Ok(())
+    } else {
+        Err(SimError::TooLong {
+            duration_s,
+            trace_bytes,
+            max_s: MAX_RUN_S,
+            max_bytes: MAX_TRACE_BYTES,
+        })
+    }
+}
+
+/// Simulates the first `steps` steps of `run` straight ahead at held speed, for runs of the same
+/// model, speed, rack load and assist to continue from with [`simulate_from`].
+pub fn settle<'m>(
+    model: &'m Model,
+    run: &RunSpec,
+    steps: usize,
+) -> Result<SettledStart<'m>, SimError> {
+    let duration_s = steps as f64 * model.options.step_s;
+    let trace_bytes = (steps * std::mem::size_of::<Row>()) as f64;
+    check_size(duration_s, trace_bytes)?;
+    let held = RunSpec {
+        speed_mode: SpeedMode::Hold,
+        ..run.clone()
+    };
+    let stepper = Stepper::new(model, &held);
+    let mut state = stepper.initial_state();
+    let mut rows = Vec::with_capacity(steps);
+    stepper.advance(&mut state, &mut Straight, 0, Some(steps), 1, &mut |row| {
+        rows.push(*row)
+    })?;
+    Ok(SettledStart {
+        model,
+        speed_kph: run.speed_kph,
+        rack_load: run.rack_load,
+        assist: run.assist,
+        steps,
+        state,
+        rows,
+    })
+}
+
 /// Runs one manoeuvre and records every `record_interval_s`.
 pub fn simulate(
     model: &Model,
     run: &RunSpec,
     input: &mut dyn SteerInput,
+) -> Result<Trace, SimError> {
+    simulate_from(model, run, input, None)
+}
+
+/// [`simulate`], continuing from a settled start where it applies (same model, speed, rack load
+/// and assist, and `input` straight ahead and the speed held for all of the start's steps);
+/// otherwise from rest. Either way the trace is the same, bit for bit.
+pub fn simulate_from(
+    model: &Model,
+    run: &RunSpec,
+    input: &mut dyn SteerInput,
+    start: Option<&SettledStart<'_>>,
 ) -> Result<Trace, SimError> {
     let h = model.options.step_s;
     let interval = run
@@ -268,255 +432,357 @@ pub fn simulate(
     let duration_s = input.max_duration_s();
     let samples = (duration_s / (h * record_every as f64)).ceil() + 4.0;
     let trace_bytes = samples * (CHANNELS.len() * std::mem::size_of::<f64>()) as f64;
-    if !(within(duration_s, 0.0, MAX_RUN_S) && within(trace_bytes, 0.0, MAX_TRACE_BYTES as f64)) {
-        return Err(SimError::TooLong {
-            duration_s,
-            trace_bytes,
-            max_s: MAX_RUN_S,
-            max_bytes: MAX_TRACE_BYTES,
-        });
-    }
+    check_size(duration_s, trace_bytes)?;
     let capacity = samples as usize;
     let mut trace = Trace::with_channels(&CHANNELS, capacity);
-
-    let geo = &model.steering;
-    let veh = &model.vehicle;
-    let rigid = model.options.steering_model == SteeringModel::Rigid;
-    let linear_tyres = model.options.tyre_model == TyreForceModel::Linear;
-    let on_car = run.rack_load == RackLoad::Vehicle;
-
-    let target_speed = run.speed_kph / 3.6;
-    let mut body = BodyState {
-        vx_mps: target_speed,
-        ..BodyState::default()
-    };
-    let mut rack = RackState::default();
-    let mut ecu = Ecu::new(
-        &model.ecu_params,
-        geo.pinion_radius_m,
-        geo.torsion_bar_stiffness_nm_per_rad,
-        1e-3,
-    );
-    let mut motor = Motor::new(&model.ecu_params.motor, h);
-    let motor_scale = geo.assist_efficiency * geo.motor_ratio_rad_per_m * geo.pinion_radius_m;
-    let torque_constant = model.ecu_params.motor.torque_constant_nm_per_a;
-    let sensor_decay = if model.torque_sensor_filter_s > 0.0 {
-        (-h / model.torque_sensor_filter_s).exp()
-    } else {
-        0.0
+    let mut record = |row: &Row| {
+        for (k, v) in row.iter().enumerate() {
+            trace.push(k, *v);
+        }
     };
 
-    // Speed controller: integral pre-loaded with the steady resistance at the target speed.
-    let sc = &model.speed_controller;
-    let resistance = veh.drag_coefficient * target_speed * target_speed
-        + veh
-            .static_load_n
-            .iter()
-            .enumerate()
-            .map(|(i, fz)| fz * model.tyres[i / 2].rolling_resistance)
-            .sum::<f64>();
-    let mut speed_integral = if sc.ki_n_per_m > 0.0 {
-        resistance / sc.ki_n_per_m
-    } else {
-        0.0
+    let stepper = Stepper::new(model, run);
+    let start = start.filter(|s| start_applies(s, model, run, input));
+    let (mut state, first_step) = match start {
+        Some(s) => {
+            for row in s.rows.iter().step_by(record_every) {
+                record(row);
+            }
+            (s.state.clone(), s.steps)
+        }
+        None => (stepper.initial_state(), 0),
     };
+    stepper.advance(
+        &mut state,
+        input,
+        first_step,
+        None,
+        record_every,
+        &mut record,
+    )?;
+    Ok(trace)
+}
 
-    let mut tan_alpha = [0.0_f64; 4];
-    let mut fy_prev = [0.0_f64; 4];
-    let mut acc = Accelerations::default();
-    let mut sensed_torque = 0.0;
-    let mut delayed_command = 0.0;
-    let mut prev_input_rate = 0.0;
-    let mut feedback = Feedback::default();
+/// Whether `run` with `input` may continue from `start` (see [`simulate_from`]).
+fn start_applies(
+    start: &SettledStart<'_>,
+    model: &Model,
+    run: &RunSpec,
+    input: &dyn SteerInput,
+) -> bool {
+    let h = model.options.step_s;
+    let coast_from_s = match run.speed_mode {
+        SpeedMode::Hold => None,
+        SpeedMode::CoastFrom { t_s } => Some(t_s),
+    };
+    std::ptr::eq(start.model, model)
+        && start.speed_kph.to_bits() == run.speed_kph.to_bits()
+        && start.rack_load == run.rack_load
+        && start.assist == run.assist
+        && start.steps <= settle_steps(h, input.straight_until_s(), coast_from_s)
+        && (0..start.steps).all(|k| !input.finished(k as f64 * h))
+}
 
-    let mut step: usize = 0;
-    loop {
-        let t = step as f64 * h;
-        if input.finished(t) {
-            break;
-        }
-        if step.is_multiple_of(1000) && run.cancel.as_ref().is_some_and(Cancel::is_cancelled) {
-            return Err(SimError::Cancelled);
-        }
-        let (theta_in, theta_in_rate) = input.sample(t, &feedback);
-        let theta_in_acc = if step == 0 {
-            0.0
-        } else {
-            (theta_in_rate - prev_input_rate) / h
-        };
-        prev_input_rate = theta_in_rate;
+/// The constants of one run, and the step that advances its state (MODEL.md §6.1).
+struct Stepper<'a> {
+    model: &'a Model,
+    run: &'a RunSpec,
+    h: f64,
+    rigid: bool,
+    linear_tyres: bool,
+    on_car: bool,
+    target_speed: f64,
+    motor_scale: f64,
+    torque_constant: f64,
+    sensor_decay: f64,
+}
 
-        // 1. Torsion bar and torque sensor.
-        let torsion_bar_nm = if rigid {
-            0.0
-        } else {
-            geo.torsion_bar_torque(theta_in, theta_in_rate, &rack)
-        };
-        sensed_torque = torsion_bar_nm + (sensed_torque - torsion_bar_nm) * sensor_decay;
-
-        // 2. ECU tick: the motor receives the previous tick's command (one-sample delay).
-        let motor_speed = rack.velocity_mps * geo.motor_ratio_rad_per_m;
-        if !rigid && run.assist && step.is_multiple_of(model.ecu_substeps) {
-            motor.command(delayed_command, motor_speed);
-            let out = ecu.tick(&EcuInputs {
-                torque_nm: sensed_torque,
-                pinion_angle_rad: rack.position_m / geo.pinion_radius_m,
-                pinion_rate_rad_s: rack.velocity_mps / geo.pinion_radius_m,
-                speed_mps: body.vx_mps,
-            });
-            delayed_command = out.command_nm / motor_scale;
-        }
-        motor.step();
-        let assist_force = geo.assist_efficiency * geo.motor_ratio_rad_per_m * motor.torque_nm;
-
-        // 3–4. Loads, wheel steer, tyres.
-        let rack_steer = if rigid {
-            theta_in / geo.overall_ratio
-        } else {
-            geo.rack_steer_rad(&rack)
-        };
-        let mut tyre_rack_force = 0.0;
-        let mut road_wheel_mean = rack_steer;
-        if on_car {
-            let loads = if model.options.load_transfer {
-                veh.normal_loads(&body, acc.vx_dot, acc.ay)
+impl<'a> Stepper<'a> {
+    fn new(model: &'a Model, run: &'a RunSpec) -> Self {
+        let geo = &model.steering;
+        Self {
+            model,
+            run,
+            h: model.options.step_s,
+            rigid: model.options.steering_model == SteeringModel::Rigid,
+            linear_tyres: model.options.tyre_model == TyreForceModel::Linear,
+            on_car: run.rack_load == RackLoad::Vehicle,
+            target_speed: run.speed_kph / 3.6,
+            motor_scale: geo.assist_efficiency * geo.motor_ratio_rad_per_m * geo.pinion_radius_m,
+            torque_constant: model.ecu_params.motor.torque_constant_nm_per_a,
+            sensor_decay: if model.torque_sensor_filter_s > 0.0 {
+                (-model.options.step_s / model.torque_sensor_filter_s).exp()
             } else {
-                veh.static_load_n
-            };
-            let (comp_f, comp_r, roll_f, roll_r) = if model.options.compliance_steer {
-                (
-                    veh.compliance_front_rad_per_n,
-                    veh.compliance_rear_rad_per_n,
-                    veh.roll_steer_front,
-                    veh.roll_steer_rear,
-                )
-            } else {
-                (0.0, 0.0, 0.0, 0.0)
-            };
-            let steer = [
-                rack_steer - comp_f * fy_prev[FL] - roll_f * body.roll_rad,
-                rack_steer - comp_f * fy_prev[FR] - roll_f * body.roll_rad,
-                comp_r * fy_prev[RL] + roll_r * body.roll_rad,
-                comp_r * fy_prev[RR] + roll_r * body.roll_rad,
-            ];
-            road_wheel_mean = 0.5 * (steer[FL] + steer[FR]);
+                0.0
+            },
+        }
+    }
 
-            // Drive force on the front axle (FWD); none while coasting.
-            let coasting = matches!(run.speed_mode, SpeedMode::CoastFrom { t_s } if t >= t_s);
-            let drive = if coasting {
+    /// The car at rest in the lateral sense: straight ahead at the target speed.
+    fn initial_state(&self) -> RunState {
+        let model = self.model;
+        let geo = &model.steering;
+        let veh = &model.vehicle;
+        let target_speed = self.target_speed;
+        // Speed controller: integral pre-loaded with the steady resistance at the target speed.
+        let sc = &model.speed_controller;
+        let resistance = veh.drag_coefficient * target_speed * target_speed
+            + veh
+                .static_load_n
+                .iter()
+                .enumerate()
+                .map(|(i, fz)| fz * model.tyres[i / 2].rolling_resistance)
+                .sum::<f64>();
+        RunState {
+            body: BodyState {
+                vx_mps: target_speed,
+                ..BodyState::default()
+            },
+            rack: RackState::default(),
+            ecu: Ecu::new(
+                &model.ecu_params,
+                geo.pinion_radius_m,
+                geo.torsion_bar_stiffness_nm_per_rad,
+                1e-3,
+            ),
+            motor: Motor::new(&model.ecu_params.motor, self.h),
+            speed_integral: if sc.ki_n_per_m > 0.0 {
+                resistance / sc.ki_n_per_m
+            } else {
+                0.0
+            },
+            tan_alpha: [0.0; 4],
+            fy_prev: [0.0; 4],
+            acc: Accelerations::default(),
+            sensed_torque: 0.0,
+            delayed_command: 0.0,
+            prev_input_rate: 0.0,
+            feedback: Feedback::default(),
+        }
+    }
+
+    /// Advances `state` from step `first_step` until the input is finished (or before step
+    /// `until`), handing every `record_every`-th step's row to `record`.
+    fn advance(
+        &self,
+        state: &mut RunState,
+        input: &mut dyn SteerInput,
+        first_step: usize,
+        until: Option<usize>,
+        record_every: usize,
+        record: &mut dyn FnMut(&Row),
+    ) -> Result<(), SimError> {
+        let model = self.model;
+        let run = self.run;
+        let h = self.h;
+        let geo = &model.steering;
+        let veh = &model.vehicle;
+        let sc = &model.speed_controller;
+        let (rigid, linear_tyres, on_car) = (self.rigid, self.linear_tyres, self.on_car);
+        let (target_speed, motor_scale) = (self.target_speed, self.motor_scale);
+        let (torque_constant, sensor_decay) = (self.torque_constant, self.sensor_decay);
+        let RunState {
+            body,
+            rack,
+            ecu,
+            motor,
+            speed_integral,
+            tan_alpha,
+            fy_prev,
+            acc,
+            sensed_torque,
+            delayed_command,
+            prev_input_rate,
+            feedback,
+        } = state;
+
+        let mut step = first_step;
+        loop {
+            let t = step as f64 * h;
+            if until.is_some_and(|n| step >= n) || input.finished(t) {
+                break;
+            }
+            if step.is_multiple_of(1000) && run.cancel.as_ref().is_some_and(Cancel::is_cancelled) {
+                return Err(SimError::Cancelled);
+            }
+            let (theta_in, theta_in_rate) = input.sample(t, feedback);
+            let theta_in_acc = if step == 0 {
                 0.0
             } else {
-                let err = target_speed - body.vx_mps;
-                speed_integral += err * h;
-                (sc.kp_n_per_mps * err + sc.ki_n_per_m * speed_integral)
-                    .clamp(-sc.max_force_n, sc.max_force_n)
+                (theta_in_rate - *prev_input_rate) / h
             };
-
-            let mut sum_fx = -veh.drag_coefficient * body.vx_mps * body.vx_mps.abs();
-            let mut sum_fy = 0.0;
-            let mut sum_mz = 0.0;
-            for i in 0..4 {
-                let axle = &model.tyres[i / 2];
-                let (x_i, y_i) = veh.wheel_xy_m[i];
-                let vx_i = body.vx_mps - body.yaw_rate_rad_s * y_i;
-                let vy_i = body.vy_mps + body.yaw_rate_rad_s * x_i;
-                let (sd, cd) = steer[i].sin_cos();
-                let vcx = vx_i * cd + vy_i * sd;
-                let vcy = -vx_i * sd + vy_i * cd;
-                let tan_kin = vcy / vcx.abs().max(axle.vx_low_mps);
-                let fz = loads[i];
-                // The force at t comes from the relaxed slip at t; the lag then advances it
-                // with the exact exponential for the step's kinematic slip. Using the state
-                // before its update keeps the scheme consistent with the rest of the
-                // semi-implicit step, and it converges (the on-centre torque moves 0.15 %
-                // from h = 1 to 0.5 ms, against 1 % when the updated slip was used).
-                let slip = if model.options.relaxation {
-                    let sigma = axle.mf.relaxation_length_m(fz).max(1e-3);
-                    let slip = tan_alpha[i];
-                    tan_alpha[i] =
-                        crate::model::tyre::relax_tan_alpha(slip, tan_kin, vcx.abs(), sigma, h);
-                    slip
-                } else {
-                    tan_kin
-                };
-                let (fy, mz) = if linear_tyres {
-                    (model.linear_stiffness[i] * slip, 0.0)
-                } else {
-                    let f = axle.mf.forces(fz, slip);
-                    (f.fy_n, f.mz_nm)
-                };
-                let fx = if i < 2 { 0.5 * drive } else { 0.0 }
-                    - axle.rolling_resistance * fz * vcx.signum();
-                fy_prev[i] = fy;
-                let fxb = fx * cd - fy * sd;
-                let fyb = fx * sd + fy * cd;
-                sum_fx += fxb;
-                sum_fy += fyb;
-                sum_mz += x_i * fyb - y_i * fxb + mz;
-                if i < 2 {
-                    let side = if i == FL { 1.0 } else { -1.0 };
-                    tyre_rack_force += geo.kingpin_moment(side, fy, mz, fx, fz, steer[i]);
-                }
-            }
-            tyre_rack_force /= geo.steering_arm_m;
-            let body_forces = BodyForces {
-                fx_n: sum_fx,
-                fy_n: sum_fy,
-                mz_nm: sum_mz,
-            };
-            acc = veh.accelerations(&body, &body_forces, model.options.load_transfer);
-        } else if let RackLoad::Spring { stiffness_n_per_m } = run.rack_load {
-            tyre_rack_force = -stiffness_n_per_m * rack.position_m;
-        }
-
-        // Record the state at t with this step's accelerations.
-        if step.is_multiple_of(record_every) {
-            let column = &model.column;
-            let rim_nm = if column.enabled {
-                torsion_bar_nm
-                    + column.steering_wheel_inertia_kgm2 * theta_in_acc
-                    + column.friction_nm * (theta_in_rate / column.friction_velocity_rad_s).tanh()
-                    + column.damping_nms_per_rad * theta_in_rate
+            *prev_input_rate = theta_in_rate;
+            // 1. Torsion bar and torque sensor.
+            let torsion_bar_nm = if rigid {
+                0.0
             } else {
-                torsion_bar_nm
+                geo.torsion_bar_torque(theta_in, theta_in_rate, rack)
             };
-            let values = [
-                t,
-                theta_in * DEG_PER_RAD,
-                rim_nm,
-                acc.ay / G,
-                body.yaw_rate_rad_s * DEG_PER_RAD,
-                body.vx_mps * 3.6,
-                body.roll_rad * DEG_PER_RAD,
-                body.vy_mps.atan2(body.vx_mps.abs().max(0.1)) * DEG_PER_RAD,
-                rack.position_m * 1e3,
-                motor.torque_nm * motor_scale,
-                rim_nm,
-                motor.torque_nm,
-                motor_speed,
-                motor.torque_nm / torque_constant,
-                tyre_rack_force,
-                body.y_m,
-                road_wheel_mean * DEG_PER_RAD,
-            ];
-            for (k, v) in values.iter().enumerate() {
-                trace.push(k, *v);
+            *sensed_torque = torsion_bar_nm + (*sensed_torque - torsion_bar_nm) * sensor_decay;
+
+            // 2. ECU tick: the motor receives the previous tick's command (one-sample delay).
+            let motor_speed = rack.velocity_mps * geo.motor_ratio_rad_per_m;
+            if !rigid && run.assist && step.is_multiple_of(model.ecu_substeps) {
+                motor.command(*delayed_command, motor_speed);
+                let out = ecu.tick(&EcuInputs {
+                    torque_nm: *sensed_torque,
+                    pinion_angle_rad: rack.position_m / geo.pinion_radius_m,
+                    pinion_rate_rad_s: rack.velocity_mps / geo.pinion_radius_m,
+                    speed_mps: body.vx_mps,
+                });
+                *delayed_command = out.command_nm / motor_scale;
             }
-        }
-        feedback.ay_g = acc.ay / G;
+            motor.step();
+            let assist_force = geo.assist_efficiency * geo.motor_ratio_rad_per_m * motor.torque_nm;
 
-        // 5–6. Rack and body, semi-implicit Euler.
-        if !rigid {
-            geo.step_rack(&mut rack, torsion_bar_nm, assist_force, tyre_rack_force, h);
-        }
-        if on_car {
-            veh.integrate(&mut body, &acc, h);
-        }
+            // 3–4. Loads, wheel steer, tyres.
+            let rack_steer = if rigid {
+                theta_in / geo.overall_ratio
+            } else {
+                geo.rack_steer_rad(rack)
+            };
+            let mut tyre_rack_force = 0.0;
+            let mut road_wheel_mean = rack_steer;
+            if on_car {
+                let loads = if model.options.load_transfer {
+                    veh.normal_loads(body, acc.vx_dot, acc.ay)
+                } else {
+                    veh.static_load_n
+                };
+                let (comp_f, comp_r, roll_f, roll_r) = if model.options.compliance_steer {
+                    (
+                        veh.compliance_front_rad_per_n,
+                        veh.compliance_rear_rad_per_n,
+                        veh.roll_steer_front,
+                        veh.roll_steer_rear,
+                    )
+                } else {
+                    (0.0, 0.0, 0.0, 0.0)
+                };
+                let steer = [
+                    rack_steer - comp_f * fy_prev[FL] - roll_f * body.roll_rad,
+                    rack_steer - comp_f * fy_prev[FR] - roll_f * body.roll_rad,
+                    comp_r * fy_prev[RL] + roll_r * body.roll_rad,
+                    comp_r * fy_prev[RR] + roll_r * body.roll_rad,
+                ];
+                road_wheel_mean = 0.5 * (steer[FL] + steer[FR]);
 
-        check_state(t, &body, &rack, torsion_bar_nm)?;
-        step += 1;
+                // Drive force on the front axle (FWD); none while coasting.
+                let coasting = matches!(run.speed_mode, SpeedMode::CoastFrom { t_s } if t >= t_s);
+                let drive = if coasting {
+                    0.0
+                } else {
+                    let err = target_speed - body.vx_mps;
+                    *speed_integral += err * h;
+                    (sc.kp_n_per_mps * err + sc.ki_n_per_m * *speed_integral)
+                        .clamp(-sc.max_force_n, sc.max_force_n)
+                };
+
+                let mut sum_fx = -veh.drag_coefficient * body.vx_mps * body.vx_mps.abs();
+                let mut sum_fy = 0.0;
+                let mut sum_mz = 0.0;
+                for i in 0..4 {
+                    let axle = &model.tyres[i / 2];
+                    let (x_i, y_i) = veh.wheel_xy_m[i];
+                    let vx_i = body.vx_mps - body.yaw_rate_rad_s * y_i;
+                    let vy_i = body.vy_mps + body.yaw_rate_rad_s * x_i;
+                    let (sd, cd) = steer[i].sin_cos();
+                    let vcx = vx_i * cd + vy_i * sd;
+                    let vcy = -vx_i * sd + vy_i * cd;
+                    let tan_kin = vcy / vcx.abs().max(axle.vx_low_mps);
+                    let fz = loads[i];
+                    // The force at t comes from the relaxed slip at t; the lag then advances it
+                    // with the exact exponential for the step's kinematic slip. Using the state
+                    // before its update keeps the scheme consistent with the rest of the
+                    // semi-implicit step, and it converges (the on-centre torque moves 0.15 %
+                    // from h = 1 to 0.5 ms, against 1 % when the updated slip was used).
+                    let slip = if model.options.relaxation {
+                        let sigma = axle.mf.relaxation_length_m(fz).max(1e-3);
+                        let slip = tan_alpha[i];
+                        tan_alpha[i] =
+                            crate::model::tyre::relax_tan_alpha(slip, tan_kin, vcx.abs(), sigma, h);
+                        slip
+                    } else {
+                        tan_kin
+                    };
+                    let (fy, mz) = if linear_tyres {
+                        (model.linear_stiffness[i] * slip, 0.0)
+                    } else {
+                        let f = axle.mf.forces(fz, slip);
+                        (f.fy_n, f.mz_nm)
+                    };
+                    let fx = if i < 2 { 0.5 * drive } else { 0.0 }
+                        - axle.rolling_resistance * fz * vcx.signum();
+                    fy_prev[i] = fy;
+                    let fxb = fx * cd - fy * sd;
+                    let fyb = fx * sd + fy * cd;
+                    sum_fx += fxb;
+                    sum_fy += fyb;
+                    sum_mz += x_i * fyb - y_i * fxb + mz;
+                    if i < 2 {
+                        let side = if i == FL { 1.0 } else { -1.0 };
+                        tyre_rack_force += geo.kingpin_moment(side, fy, mz, fx, fz, steer[i]);
+                    }
+                }
+                tyre_rack_force /= geo.steering_arm_m;
+                let body_forces = BodyForces {
+                    fx_n: sum_fx,
+                    fy_n: sum_fy,
+                    mz_nm: sum_mz,
+                };
+                *acc = veh.accelerations(body, &body_forces, model.options.load_transfer);
+            } else if let RackLoad::Spring { stiffness_n_per_m } = run.rack_load {
+                tyre_rack_force = -stiffness_n_per_m * rack.position_m;
+            }
+
+            // Record the state at t with this step's accelerations.
+            if step.is_multiple_of(record_every) {
+                let column = &model.column;
+                let rim_nm = if column.enabled {
+                    torsion_bar_nm
+                        + column.steering_wheel_inertia_kgm2 * theta_in_acc
+                        + column.friction_nm
+                            * (theta_in_rate / column.friction_velocity_rad_s).tanh()
+                        + column.damping_nms_per_rad * theta_in_rate
+                } else {
+                    torsion_bar_nm
+                };
+                let values = [
+                    t,
+                    theta_in * DEG_PER_RAD,
+                    rim_nm,
+                    acc.ay / G,
+                    body.yaw_rate_rad_s * DEG_PER_RAD,
+                    body.vx_mps * 3.6,
+                    body.roll_rad * DEG_PER_RAD,
+                    body.vy_mps.atan2(body.vx_mps.abs().max(0.1)) * DEG_PER_RAD,
+                    rack.position_m * 1e3,
+                    motor.torque_nm * motor_scale,
+                    rim_nm,
+                    motor.torque_nm,
+                    motor_speed,
+                    motor.torque_nm / torque_constant,
+                    tyre_rack_force,
+                    body.y_m,
+                    road_wheel_mean * DEG_PER_RAD,
+                ];
+                record(&values);
+            }
+            feedback.ay_g = acc.ay / G;
+
+            // 5–6. Rack and body, semi-implicit Euler.
+            if !rigid {
+                geo.step_rack(rack, torsion_bar_nm, assist_force, tyre_rack_force, h);
+            }
+            if on_car {
+                veh.integrate(body, acc, h);
+            }
+
+            check_state(t, body, rack, torsion_bar_nm)?;
+            step += 1;
+        }
+        Ok(())
     }
-    Ok(trace)
 }
 
 fn check_state(t_s: f64, body: &BodyState, rack: &RackState, swt_nm: f64) -> Result<(), SimError> {
