@@ -3,7 +3,9 @@
 //! and advances it by one step; `sim` orders the calls.
 
 pub mod ecu;
+pub mod exp;
 pub mod steering;
+pub mod trig;
 pub mod tyre;
 pub mod util;
 pub mod vehicle;

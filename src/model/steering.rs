@@ -156,7 +156,7 @@ impl LuGre {
         } else {
             v.signum() * g / self.sigma0
         };
-        let decay = (-self.sigma0 * v.abs() * step_s / g).exp();
+        let decay = super::exp::exp(-self.sigma0 * v.abs() * step_s / g);
         let z_new = z_ss + (z_old - z_ss) * decay;
         *z = z_new;
         let z_rate = (z_new - z_old) / step_s;
@@ -169,5 +169,5 @@ impl LuGre {
 #[inline]
 fn gauss(x: f64) -> f64 {
     let x2 = x * x;
-    if x2 > 36.8 { 0.0 } else { (-x2).exp() }
+    if x2 > 36.8 { 0.0 } else { super::exp::exp(-x2) }
 }

@@ -18,6 +18,7 @@
 
 use std::f64::consts::FRAC_2_PI;
 
+use super::trig::{cos, sin};
 use crate::setup::{MfCoefficients, MfVersion};
 
 /// Keeps By finite when Cy·Dy → 0. Tiny on purpose: Chrono's +0.1 visibly lowers By.
@@ -231,7 +232,7 @@ impl MfTyre {
             // sin(2 atan x) = 2x/(1+x²): saves two transcendental calls on the common path.
             2.0 * x / (1.0 + x * x)
         } else {
-            (self.kya_exp * x.atan()).sin()
+            sin(self.kya_exp * x.atan())
         };
         self.kya_scale * sine
     }
@@ -320,7 +321,7 @@ impl MfTyre {
         } else {
             bx
         };
-        let fy = dy * (self.cy * arg_y.atan()).sin() + svy;
+        let fy = dy * sin(self.cy * arg_y.atan()) + svy;
 
         // Aligning moment: pneumatic trail times force, plus residual moment.
         // cos α from the tan α state, no trig call.
@@ -341,7 +342,7 @@ impl MfTyre {
         } else {
             btat
         };
-        let trail = dt * (self.ct * arg_t.atan()).cos() * cos_alpha;
+        let trail = dt * cos(self.ct * arg_t.atan()) * cos_alpha;
 
         let dr = fz_n * (self.dr0 + self.dr1 * dfz);
         let mzr = if dr != 0.0 {
@@ -397,7 +398,7 @@ pub fn relax_tan_alpha(
     if !is_positive(sigma_m) {
         return kinematic;
     }
-    let decay = (-vcx_abs_mps.abs() * dt_s / sigma_m).exp();
+    let decay = super::exp::exp(-vcx_abs_mps.abs() * dt_s / sigma_m);
     kinematic + (prev - kinematic) * decay
 }
 

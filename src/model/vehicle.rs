@@ -161,7 +161,7 @@ impl VehicleModel {
         s.yaw_rate_rad_s += acc.yaw_acc * step_s;
         s.roll_rate_rad_s += acc.roll_acc * step_s;
         s.heading_rad += s.yaw_rate_rad_s * step_s;
-        let (sin, cos) = s.heading_rad.sin_cos();
+        let (sin, cos) = super::trig::sin_cos(s.heading_rad);
         s.x_m += (s.vx_mps * cos - s.vy_mps * sin) * step_s;
         s.y_m += (s.vx_mps * sin + s.vy_mps * cos) * step_s;
         s.roll_rad += s.roll_rate_rad_s * step_s;

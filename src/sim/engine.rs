@@ -8,6 +8,7 @@ use super::cancel::Cancel;
 use super::trace::{Trace, ch};
 use crate::model::ecu::{Ecu, EcuInputs, Motor};
 use crate::model::steering::{RackState, SteeringGeometry};
+use crate::model::trig;
 use crate::model::tyre::MfTyre;
 use crate::model::util::{DEG_PER_RAD, G};
 use crate::model::vehicle::{Accelerations, BodyForces, BodyState, FL, FR, RL, RR, VehicleModel};
@@ -686,7 +687,7 @@ impl<'a> Stepper<'a> {
                     let (x_i, y_i) = veh.wheel_xy_m[i];
                     let vx_i = body.vx_mps - body.yaw_rate_rad_s * y_i;
                     let vy_i = body.vy_mps + body.yaw_rate_rad_s * x_i;
-                    let (sd, cd) = steer[i].sin_cos();
+                    let (sd, cd) = trig::sin_cos(steer[i]);
                     let vcx = vx_i * cd + vy_i * sd;
                     let vcy = -vx_i * sd + vy_i * cd;
                     let tan_kin = vcy / vcx.abs().max(axle.vx_low_mps);
