@@ -3,6 +3,7 @@
 //!
 //! `cargo run --release --example eval_bench [-- --runs N --threads T]`
 
+use std::io::Write;
 use std::time::Instant;
 
 use epas_tuner::evaluation::{EvalOptions, QUICK_GROUPS, evaluate};
@@ -41,13 +42,17 @@ fn main() -> anyhow::Result<()> {
         pool.install(|| evaluate(&setup, &quick, &|_| {}))?;
         first.push(start.elapsed().as_secs_f64());
     }
-    println!(
+    // writeln, not println: a reader that stops early (`| head -1`) is an error, not a panic.
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
         "full evaluation (46 cases + 32 metrics), {threads} threads: median {:.0} ms over {runs} runs",
         median(full) * 1e3
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "first on-centre result (RS-100 L/R + OC-100-ay3 + metrics): median {:.0} ms",
         median(first) * 1e3
-    );
+    )?;
     Ok(())
 }
