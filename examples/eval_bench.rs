@@ -1,7 +1,10 @@
 //! Benchmark of one full evaluation (DESIGN.md §5: 46 cases + metrics ≤ 0.4 s wall on 2 cores),
 //! and of the quick pass the GUI shows first (RS-100 and OC-100-ay3), as medians.
 //!
-//! `cargo run --release --example eval_bench [-- --runs N --threads T]`
+//! `cargo run --release --example eval_bench [-- --runs N --threads T] [--timeline]`
+//!
+//! `--timeline` prints, for one more full evaluation, when each case finished and on which
+//! worker, and how long the metrics took after the last case: where the wall time goes.
 
 use std::io::Write;
 use std::time::Instant;
@@ -53,6 +56,44 @@ fn main() -> anyhow::Result<()> {
         out,
         "first on-centre result (RS-100 L/R + OC-100-ay3 + metrics): median {:.0} ms",
         median(first) * 1e3
+    )?;
+    if std::env::args().any(|a| a == "--timeline") {
+        timeline(&pool, &setup, &mut out)?;
+    }
+    Ok(())
+}
+
+/// One full evaluation with each case's finish time [ms] and worker, in finishing order.
+fn timeline(
+    pool: &rayon::ThreadPool,
+    setup: &epas_tuner::setup::Setup,
+    out: &mut impl Write,
+) -> anyhow::Result<()> {
+    use epas_tuner::evaluation::Progress;
+    let finished = std::sync::Mutex::new(Vec::new());
+    let start = Instant::now();
+    pool.install(|| {
+        evaluate(setup, &EvalOptions::default(), &|p| {
+            let Progress::CaseFinished { id, .. } = p;
+            let worker = rayon::current_thread_index().unwrap_or(usize::MAX);
+            if let Ok(mut f) = finished.lock() {
+                f.push((start.elapsed().as_secs_f64() * 1e3, worker, id));
+            }
+        })
+    })?;
+    let total_ms = start.elapsed().as_secs_f64() * 1e3;
+    let finished = finished.into_inner().unwrap_or_default();
+    let mut last_on_worker = std::collections::HashMap::new();
+    writeln!(out, "finish_ms worker since_worker_last_ms case")?;
+    for (t_ms, worker, id) in &finished {
+        let since = t_ms - last_on_worker.insert(*worker, *t_ms).unwrap_or(0.0);
+        writeln!(out, "{t_ms:9.1} {worker:6} {since:9.1} {id}")?;
+    }
+    let last_ms = finished.iter().map(|f| f.0).fold(0.0, f64::max);
+    writeln!(
+        out,
+        "total {total_ms:.1} ms; after the last case (metrics, cost): {:.1} ms",
+        total_ms - last_ms
     )?;
     Ok(())
 }

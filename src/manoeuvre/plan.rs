@@ -3,6 +3,7 @@
 //! outcomes in plan order so the result is deterministic whatever the thread count.
 
 use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 
@@ -268,21 +269,22 @@ pub fn run_plan(
     let settles = Settles::new(model, plan, &cases, &wanted, &run_spec);
 
     // Stage 1: ramps.
-    let ramp_runs: Vec<CaseRun> = cases
-        .par_iter()
+    let ramps: Vec<&CaseInfo> = cases
+        .iter()
         .filter(|c| c.kind == ManoeuvreKind::RampSteer && wanted[c.group_index])
-        .map(|c| {
-            let CaseGroup::RampSteer(spec) = &plan.groups[c.group_index] else {
-                return finish(c, None, Err("internal: not a ramp".into()));
-            };
-            let mut input = ramp_input(spec, c.sign);
-            let spec = run_spec(c.speed_kph, SpeedMode::Hold);
-            let r = simulate_from(model, &spec, &mut input, settles.at(c.speed_kph))
-                .map_err(|e| e.to_string());
-            let amplitude = input.stopped_at().map(|(_, a)| a.abs().to_degrees());
-            finish(c, amplitude, r)
-        })
         .collect();
+    let ramp_runs: Vec<CaseRun> = queue_map(&ramps, &|c: &&CaseInfo| {
+        let c = *c;
+        let CaseGroup::RampSteer(spec) = &plan.groups[c.group_index] else {
+            return finish(c, None, Err("internal: not a ramp".into()));
+        };
+        let mut input = ramp_input(spec, c.sign);
+        let spec = run_spec(c.speed_kph, SpeedMode::Hold);
+        let r = simulate_from(model, &spec, &mut input, settles.at(c.speed_kph))
+            .map_err(|e| e.to_string());
+        let amplitude = input.stopped_at().map(|(_, a)| a.abs().to_degrees());
+        finish(c, amplitude, r)
+    });
     let ramp_traces = |group: &str| -> Vec<&Trace> {
         ramp_runs
             .iter()
@@ -346,105 +348,128 @@ pub fn run_plan(
         ManoeuvreKind::Weave => 1,
         _ => 2,
     });
-    let mut others: Vec<(usize, CaseRun)> = rest
-        .par_iter()
-        .map(|c| {
-            let order = cases
-                .iter()
-                .position(|x| x.id == c.id)
-                .unwrap_or(usize::MAX);
-            let run = match &plan.groups[c.group_index] {
-                CaseGroup::FrequencySweep(s) => match amplitude_for(&s.amplitude) {
-                    Err(e) => finish(c, None, Err(e)),
-                    Ok(a) => {
-                        let mut input = Sweep {
-                            amplitude_deg: s.direction.sign() * a,
-                            start_hz: s.start_hz,
-                            end_hz: s.end_hz,
-                            sweep_s: s.sweep_s,
-                            taper_s: s.taper_s,
+    let mut others: Vec<(usize, CaseRun)> = queue_map(&rest, &|c: &&CaseInfo| {
+        let c = *c;
+        let order = cases
+            .iter()
+            .position(|x| x.id == c.id)
+            .unwrap_or(usize::MAX);
+        let run = match &plan.groups[c.group_index] {
+            CaseGroup::FrequencySweep(s) => match amplitude_for(&s.amplitude) {
+                Err(e) => finish(c, None, Err(e)),
+                Ok(a) => {
+                    let mut input = Sweep {
+                        amplitude_deg: s.direction.sign() * a,
+                        start_hz: s.start_hz,
+                        end_hz: s.end_hz,
+                        sweep_s: s.sweep_s,
+                        taper_s: s.taper_s,
+                        settle_s: s.settle_s,
+                        rest_s: s.rest_s,
+                    };
+                    let r = simulate_from(
+                        model,
+                        &RunSpec {
+                            record_interval_s: Some(s.record_interval_s),
+                            ..run_spec(c.speed_kph, SpeedMode::Hold)
+                        },
+                        &mut input,
+                        settles.at(c.speed_kph),
+                    );
+                    finish(c, Some(a), r.map_err(|e| e.to_string()))
+                }
+            },
+            CaseGroup::Weave(s) => match amplitude_for(&s.amplitude) {
+                Err(e) => finish(c, None, Err(e)),
+                Ok(a0) => {
+                    let (a, r) = run_weave(
+                        model,
+                        s,
+                        a0,
+                        &run_spec(c.speed_kph, SpeedMode::Hold),
+                        settles.at(c.speed_kph),
+                    );
+                    finish(c, Some(a), r)
+                }
+            },
+            CaseGroup::SineWithDwell(s) => match a_for(&s.reference_from) {
+                Err(e) => finish(
+                    c,
+                    None,
+                    Err(format!("FMVSS \"A\" from {}: {e}", s.reference_from)),
+                ),
+                Ok(a) => {
+                    let m = c.multiplier.unwrap_or(1.0);
+                    let series = swd_multipliers(s, a);
+                    if let Err(e) = series {
+                        finish(c, Some(m * a), Err(e))
+                    } else if !series.iter().flatten().any(|x| (x - m).abs() < 1e-9)
+                        && s.series == SwdSeries::Seed
+                    {
+                        finish_as(
+                            c,
+                            Some(m * a),
+                            Err(CaseError::Skipped(format!(
+                                "{m}·A = {:.1}° exceeds the {}° stop",
+                                m * a,
+                                s.stop_at_deg
+                            ))),
+                        )
+                    } else {
+                        let mut input = SineWithDwell {
+                            amplitude_deg: m * a,
+                            sign: c.sign,
+                            freq_hz: s.freq_hz,
+                            dwell_s: s.dwell_s,
                             settle_s: s.settle_s,
-                            rest_s: s.rest_s,
+                            after_s: s.after_s,
                         };
-                        let r = simulate_from(
-                            model,
-                            &RunSpec {
-                                record_interval_s: Some(s.record_interval_s),
-                                ..run_spec(c.speed_kph, SpeedMode::Hold)
-                            },
-                            &mut input,
-                            settles.at(c.speed_kph),
-                        );
-                        finish(c, Some(a), r.map_err(|e| e.to_string()))
+                        let spec = run_spec(c.speed_kph, SpeedMode::CoastFrom { t_s: s.settle_s });
+                        finish(
+                            c,
+                            Some(m * a),
+                            simulate_from(model, &spec, &mut input, settles.at(c.speed_kph))
+                                .map_err(|e| e.to_string()),
+                        )
                     }
-                },
-                CaseGroup::Weave(s) => match amplitude_for(&s.amplitude) {
-                    Err(e) => finish(c, None, Err(e)),
-                    Ok(a0) => {
-                        let (a, r) = run_weave(
-                            model,
-                            s,
-                            a0,
-                            &run_spec(c.speed_kph, SpeedMode::Hold),
-                            settles.at(c.speed_kph),
-                        );
-                        finish(c, Some(a), r)
-                    }
-                },
-                CaseGroup::SineWithDwell(s) => match a_for(&s.reference_from) {
-                    Err(e) => finish(
-                        c,
-                        None,
-                        Err(format!("FMVSS \"A\" from {}: {e}", s.reference_from)),
-                    ),
-                    Ok(a) => {
-                        let m = c.multiplier.unwrap_or(1.0);
-                        let series = swd_multipliers(s, a);
-                        if let Err(e) = series {
-                            finish(c, Some(m * a), Err(e))
-                        } else if !series.iter().flatten().any(|x| (x - m).abs() < 1e-9)
-                            && s.series == SwdSeries::Seed
-                        {
-                            finish_as(
-                                c,
-                                Some(m * a),
-                                Err(CaseError::Skipped(format!(
-                                    "{m}·A = {:.1}° exceeds the {}° stop",
-                                    m * a,
-                                    s.stop_at_deg
-                                ))),
-                            )
-                        } else {
-                            let mut input = SineWithDwell {
-                                amplitude_deg: m * a,
-                                sign: c.sign,
-                                freq_hz: s.freq_hz,
-                                dwell_s: s.dwell_s,
-                                settle_s: s.settle_s,
-                                after_s: s.after_s,
-                            };
-                            let spec =
-                                run_spec(c.speed_kph, SpeedMode::CoastFrom { t_s: s.settle_s });
-                            finish(
-                                c,
-                                Some(m * a),
-                                simulate_from(model, &spec, &mut input, settles.at(c.speed_kph))
-                                    .map_err(|e| e.to_string()),
-                            )
-                        }
-                    }
-                },
-                CaseGroup::RampSteer(_) => finish(c, None, Err("internal: ramp in stage 3".into())),
-            };
-            (order, run)
-        })
-        .collect();
+                }
+            },
+            CaseGroup::RampSteer(_) => finish(c, None, Err("internal: ramp in stage 3".into())),
+        };
+        (order, run)
+    });
     others.sort_by_key(|(order, _)| *order);
     let mut all: Vec<CaseRun> = ramp_runs;
     all.extend(others.into_iter().map(|(_, r)| r));
     let position = |id: &str| cases.iter().position(|c| c.id == id).unwrap_or(usize::MAX);
     all.sort_by_key(|r| position(&r.info.id));
     (all, pre)
+}
+
+/// Maps `f` over `items` on the pool's workers, each taking the next item from one shared queue
+/// in the items' order, and returns the results in that order whatever worker ran them. With
+/// the items longest first this is the longest-processing-time schedule. A plain `par_iter`
+/// is not: it splits the slice into contiguous pieces up front, so one worker ran all eight
+/// ramps while the other waited, and one got the sweeps while the other ran the short SWDs
+/// and then idled at the end (75 ms of 650 on the default plan).
+fn queue_map<T: Sync, R: Send>(items: &[T], f: &(dyn Fn(&T) -> R + Sync)) -> Vec<R> {
+    let next = AtomicUsize::new(0);
+    let workers = rayon::current_num_threads().clamp(1, items.len().max(1));
+    let mut done: Vec<(usize, R)> = (0..workers)
+        .into_par_iter()
+        .with_max_len(1)
+        .flat_map_iter(|_| {
+            let mut mine = Vec::new();
+            loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some(item) = items.get(i) else { break };
+                mine.push((i, f(item)));
+            }
+            mine
+        })
+        .collect();
+    done.sort_by_key(|(i, _)| *i);
+    done.into_iter().map(|(_, r)| r).collect()
 }
 
 /// The shared settles of a plan's runs: per speed, the longest straight-ahead start that every
@@ -665,6 +690,44 @@ mod tests {
             settle_s: 2.0,
             after_s: 2.3,
         }
+    }
+
+    /// The second worker must take item 1 while the first is still on item 0: a contiguous split
+    /// of the slice (what `par_iter` does) would give it item n/2 instead, and item 0 waits for
+    /// item 1 in vain here. The results come back in item order.
+    #[test]
+    fn queue_map_hands_out_items_in_order_and_returns_them_in_order() {
+        use std::sync::Mutex;
+        use std::time::{Duration, Instant};
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .expect("a pool");
+        let started = Mutex::new(Vec::new());
+        let items: Vec<usize> = (0..12).collect();
+        let item_1_ran_beside_item_0 = std::sync::atomic::AtomicBool::new(false);
+        let out = pool.install(|| {
+            queue_map(&items, &|&i: &usize| {
+                started.lock().expect("not poisoned").push(i);
+                if i == 0 {
+                    let deadline = Instant::now() + Duration::from_secs(10);
+                    while Instant::now() < deadline {
+                        if started.lock().expect("not poisoned").contains(&1) {
+                            item_1_ran_beside_item_0.store(true, Ordering::Relaxed);
+                            break;
+                        }
+                        std::thread::sleep(Duration::from_millis(1));
+                    }
+                }
+                i * 10
+            })
+        });
+        assert!(item_1_ran_beside_item_0.load(Ordering::Relaxed));
+        assert_eq!(out, (0..12).map(|i| i * 10).collect::<Vec<_>>());
+        let mut seen = started.into_inner().expect("not poisoned");
+        seen.sort_unstable();
+        assert_eq!(seen, items, "every item exactly once");
+        assert!(queue_map(&[] as &[usize], &|&i: &usize| i).is_empty());
     }
 
     #[test]
