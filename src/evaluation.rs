@@ -4,8 +4,7 @@
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -116,9 +115,14 @@ pub fn evaluate(
         .iter()
         .filter(|c| only.is_none_or(|o| o.contains(&c.group)) || needed_by(setup, only, &c.group))
         .count();
-    let done = AtomicUsize::new(0);
+    // The count and its report under one lock: with a bare atomic, two cases finishing
+    // together could report 8/46 before 7/46.
+    let done = Mutex::new(0usize);
     let on_case = |run: &CaseRun| {
-        let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+        // A poisoned count means a progress callback panicked; that panic is the report.
+        let Ok(mut count) = done.lock() else { return };
+        *count += 1;
+        let n = *count;
         progress(Progress::CaseFinished {
             id: run.info.id.clone(),
             ok: run.result.is_ok(),

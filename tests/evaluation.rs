@@ -598,3 +598,33 @@ fn a_run_skipped_by_the_stop_angle_is_typed_and_does_not_fail_the_series() {
         );
     }
 }
+
+/// Progress counts arrive in counting order even when two cases finish together: the first
+/// report is held up (as a slow terminal or a busy GUI channel would) while the other worker
+/// finishes its case. With the count taken outside the report's lock, 2/3 came before 1/3.
+#[test]
+fn progress_counts_arrive_in_order_when_a_report_is_slow() {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .expect("a pool");
+    let options = EvalOptions {
+        only_groups: Some(QUICK_GROUPS.iter().map(|g| g.to_string()).collect()),
+        ..EvalOptions::default()
+    };
+    let seen = Mutex::new(Vec::new());
+    pool.install(|| {
+        evaluate(&default_car(), &options, &|p| {
+            let Progress::CaseFinished { done, .. } = p;
+            if done == 1 {
+                // Long enough for the other ramp (about 5 ms) to finish meanwhile.
+                std::thread::sleep(std::time::Duration::from_millis(200));
+            }
+            seen.lock().expect("not poisoned").push(done);
+        })
+    })
+    .expect("the quick groups evaluate");
+    let seen = seen.into_inner().expect("not poisoned");
+    assert_eq!(seen, (1..=seen.len()).collect::<Vec<_>>());
+    assert_eq!(seen.len(), 3, "RS-100-L, RS-100-R and OC-100-ay3");
+}

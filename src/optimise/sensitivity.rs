@@ -178,7 +178,8 @@ pub fn run_sensitivity_with(
         )));
     }
     let total = spec.params.len() * spec.steps;
-    let done = std::sync::atomic::AtomicUsize::new(0);
+    // The count and its report under one lock, so the reports arrive in counting order.
+    let done = std::sync::Mutex::new(0usize);
     let cancel: &Cancel = &base.cancel;
     let mut rows = Vec::new();
     // Every path is checked before the first evaluation: a path that does not exist, or one
@@ -203,10 +204,11 @@ pub fn run_sensitivity_with(
                 let r = apply(setup, std::slice::from_ref(p), &[*v])
                     .map_err(|e| e.to_string())
                     .and_then(|s| evaluator(&s, base, &|_| {}).map_err(|e| e.to_string()));
-                on_point(
-                    done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1,
-                    total,
-                );
+                // A poisoned count means a progress callback panicked; that panic is the report.
+                if let Ok(mut count) = done.lock() {
+                    *count += 1;
+                    on_point(*count, total);
+                }
                 r
             })
             .collect();
