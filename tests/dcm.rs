@@ -424,7 +424,15 @@ fn the_binary_refuses_broken_files_with_the_file_and_line_and_exit_2() {
 
     // One value short in the first BST row: the header says 25 × 7.
     let row_line = line_of("   ST/Y 20");
-    let short = good.replacen(" 0.17029259591995222", "", 1);
+    // Drop the row's fifth value, whatever its digits (they are the exported curve's).
+    let first_values = lines[row_line];
+    let mut fields: Vec<&str> = first_values.split(' ').collect();
+    assert!(
+        first_values.starts_with("   WERT ") && fields.len() > 8,
+        "{first_values}"
+    );
+    fields.remove(8);
+    let short = good.replacen(first_values, &fields.join(" "), 1);
     // A BST map in newtons, where the tool writes N·m.
     let unit_line = line_of("   EINHEIT_W \"Nm\"");
     let newtons = good.replacen("   EINHEIT_W \"Nm\"", "   EINHEIT_W \"N\"", 1);

@@ -4,6 +4,7 @@
 
 use std::f64::consts::PI;
 
+use crate::model::{exp, trig};
 use crate::sim::engine::{Feedback, SteerInput};
 
 const DEG: f64 = PI / 180.0;
@@ -167,7 +168,7 @@ impl SteerInput for Weave {
         } else {
             (1.0, 0.0)
         };
-        let (s, c) = (w * tau).sin_cos();
+        let (s, c) = trig::sin_cos(w * tau);
         (a * gain * s, a * (gain_rate * s + gain * w * c))
     }
     fn finished(&self, t: f64) -> bool {
@@ -203,11 +204,11 @@ impl SteerInput for Sweep {
         let a = self.amplitude_deg * DEG;
         let k = self.end_hz / self.start_hz;
         let ln_k = k.ln();
-        let growth = (ln_k * tau / self.sweep_s).exp();
+        let growth = exp::exp(ln_k * tau / self.sweep_s);
         let phase = 2.0 * PI * self.start_hz * self.sweep_s / ln_k * (growth - 1.0);
         let phase_rate = 2.0 * PI * self.start_hz * growth;
         let (w, w_rate) = tukey(tau, self.sweep_s, self.taper_s);
-        let (s, c) = phase.sin_cos();
+        let (s, c) = trig::sin_cos(phase);
         (a * w * s, a * (w_rate * s + w * phase_rate * c))
     }
     fn finished(&self, t: f64) -> bool {

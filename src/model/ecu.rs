@@ -75,7 +75,7 @@ impl Curve {
                     return (0.0, 0.0);
                 }
                 // F_assist = (T/A)^(1/B); d/dT of r_p·F is (1/B)·r_p·F/T.
-                let assist = pinion_radius_m * (t_abs / a).powf(*inv_b);
+                let assist = pinion_radius_m * pow_positive(t_abs / a, *inv_b);
                 (assist, inv_b * assist / t_abs)
             }
             Curve::PowerLawTotal { a, inv_b } => {
@@ -83,7 +83,7 @@ impl Curve {
                     return (0.0, 0.0);
                 }
                 // F_total = (T/A)^(1/B); assist = r_p·F_total − T, never negative.
-                let force = (t_abs / a).powf(*inv_b);
+                let force = pow_positive(t_abs / a, *inv_b);
                 let assist = pinion_radius_m * force - t_abs;
                 if assist <= 0.0 {
                     (0.0, 0.0)
@@ -96,7 +96,11 @@ impl Curve {
                 if excess <= 0.0 {
                     (0.0, 0.0)
                 } else {
-                    (a * excess.powf(*b), a * b * excess.powf(b - 1.0))
+                    {
+                        // excess^(b−1) = excess^b / excess: one power, not two.
+                        let power = pow_positive(excess, *b);
+                        (a * power, a * b * power / excess)
+                    }
                 }
             }
             Curve::Table { swt_nm, assist_nm } => {
@@ -118,6 +122,15 @@ impl Curve {
             }
         }
     }
+}
+
+/// xʸ for x > 0 as e^(y·ln x), with the inlined exp: libm's pow was 4 % of an evaluation, the
+/// power-law BST calling it once or twice a tick. The rounding of y·ln x is magnified by
+/// |y·ln x|, so the relative error is about (|y·ln x| + 2) ulp: below 5e-15 where the BST works
+/// (x = T/A from 1e-6 to 1e3, y up to 10), far finer than the curves, which are fits.
+#[inline]
+fn pow_positive(x: f64, y: f64) -> f64 {
+    super::exp::exp(y * x.ln())
 }
 
 /// Assist torque magnitude of one curve alone (no speed blending, no overall gain) at
@@ -464,5 +477,34 @@ impl Motor {
     /// Advances the torque lag by one plant step.
     pub fn step(&mut self) {
         self.torque_nm = self.target_nm + (self.torque_nm - self.target_nm) * self.decay;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::pow_positive;
+
+    /// Against libm's pow over the BST's range and beyond: torque ratios 1e-6…1e3 and
+    /// exponents 0.2…10 (1/B of B = 0.1…5, and a boost's B).
+    #[test]
+    fn pow_positive_is_within_its_error_bound_of_libm() {
+        let mut worst: f64 = 0.0;
+        for i in 0..=900 {
+            let x = 10f64.powf(-6.0 + 9.0 * f64::from(i) / 900.0) * 1.000_123;
+            for j in 0..=98 {
+                let y = 0.2 + 0.1 * f64::from(j);
+                let exact = x.powf(y);
+                let rel = ((pow_positive(x, y) - exact) / exact).abs();
+                let bound = ((y * x.ln()).abs() + 3.0) * f64::EPSILON;
+                assert!(
+                    rel < bound,
+                    "{x}^{y}: {} vs {exact} ({rel:e})",
+                    pow_positive(x, y)
+                );
+                worst = worst.max(rel);
+            }
+        }
+        assert!(worst > 0.0, "not libm itself");
+        assert_eq!(pow_positive(1.0, 3.7), 1.0);
     }
 }
