@@ -262,3 +262,68 @@ fn sensitivity_follows_eq_3_and_the_figure_12_pattern() {
     // Metrics whose cases did not run are refused, never 0 %.
     assert!(cell("R8").change_pct.is_none() && cell("R8").note.is_some());
 }
+
+/// The three-step process's single-metric steps run side by side on a pool of two (announced
+/// together, their iterations interleaved) and in turn on a pool of one; the result is the same
+/// to the bit: history, steps, weights and tuned setup.
+#[test]
+fn three_step_single_steps_side_by_side_give_the_same_result_as_in_turn() {
+    let setup = default_setup().expect("embedded preset");
+    let spec = StudySpec::ThreeStep(ThreeStepSpec {
+        budget_single: 6,
+        budget_multi: 6,
+        budget_global: 3,
+        ..ThreeStepSpec::paper()
+    });
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool");
+        let events = std::sync::Mutex::new(Vec::new());
+        let result = pool
+            .install(|| {
+                run_study(&setup, &spec, &EvalOptions::default(), &|e| {
+                    let name = match e {
+                        StudyEvent::StepStarted { step, .. } => format!("start {step}"),
+                        StudyEvent::Iteration { record, .. } => record.step,
+                        StudyEvent::StepFinished { step, .. } => format!("end {step}"),
+                    };
+                    events.lock().expect("not poisoned").push(name);
+                })
+            })
+            .expect("runs");
+        (result, events.into_inner().expect("not poisoned"))
+    };
+    let ((in_turn, turn_events), (side, side_events)) = (run(1), run(2));
+    let bits = |r: &StudyResult| -> Vec<(String, Vec<u64>, Option<u64>)> {
+        r.history
+            .iter()
+            .map(|h| {
+                (
+                    h.step.clone(),
+                    h.x.iter().map(|v| v.to_bits()).collect(),
+                    h.cost.map(f64::to_bits),
+                )
+            })
+            .collect()
+    };
+    assert_eq!(bits(&in_turn), bits(&side));
+    assert_eq!(in_turn.steps, side.steps);
+    assert_eq!(in_turn.weights, side.weights);
+    assert_eq!(in_turn.tuned, side.tuned);
+    assert_eq!(in_turn.evaluations, side.evaluations);
+    assert_eq!(in_turn.history.len(), 3 * 6 + 6 + 3);
+    // In turn: each step's events between its start and its end.
+    assert_eq!(turn_events[0], "start single T9");
+    assert_eq!(turn_events[1], "single T9");
+    // Side by side: the three announced first, in order, then their iterations interleaved.
+    assert_eq!(
+        side_events[..3],
+        ["start single T9", "start single T10", "start single T1"]
+    );
+    let first_t10 = side_events.iter().position(|e| e == "single T10");
+    let end_t9 = side_events.iter().position(|e| e == "end single T9");
+    assert!(first_t10 < end_t9, "T10 ran while T9 did: {side_events:?}");
+    assert_eq!(turn_events.len(), side_events.len());
+}

@@ -672,28 +672,49 @@ fn three_step_synthetic_shows_each_step_live_and_finishes() {
     let mut h = harness_sized(app_with(synthetic(1), &dir), 1400.0, 1400.0);
     h.run_steps(2);
     start_three_step(&mut h);
+    // Steps seen running (iterations shown, not finished), in the order first seen; the
+    // single-metric steps run side by side on a pool of two or more, so several can be.
     let mut shown: Vec<String> = Vec::new();
+    let mut side_by_side = false;
     let deadline = Instant::now() + Duration::from_secs(600);
     while h.state().optimise().is_running() {
         assert!(Instant::now() < deadline, "timed out waiting for the study");
         std::thread::sleep(Duration::from_millis(5));
         h.step();
-        let current = h
+        let running: Vec<String> = h
+            .state()
+            .optimise()
+            .steps
+            .iter()
+            .filter(|s| s.finished.is_none() && s.iterations > 0)
+            .map(|s| s.info.name.clone())
+            .collect();
+        for name in &running {
+            if !shown.contains(name) {
+                shown.push(name.clone());
+            }
+        }
+        if let Some(current) = h
             .state()
             .optimise()
             .current_step()
             .filter(|s| s.finished.is_none() && s.iterations > 0)
-            .map(|s| s.info.name.clone());
-        if let Some(name) = current
-            && shown.last() != Some(&name)
+            .map(|s| s.info.name.clone())
         {
-            // The status line names the running step while it runs.
-            h.get_by_label_contains(&format!("Step {name} ("));
-            shown.push(name);
+            // The status line names the first running step, and says what runs beside it.
+            h.get_by_label_contains(&format!("Step {current} ("));
+            if h.state().optimise().running_steps() > 1 {
+                h.get_by_label_contains("running beside it");
+                side_by_side = true;
+            }
         }
     }
     h.run_steps(2);
     assert_eq!(shown, THREE_STEPS, "every step was shown live, in order");
+    // The test pool has two threads or more only where the machine has two cores.
+    if rayon::current_num_threads() >= 2 {
+        assert!(side_by_side, "the single-metric steps ran side by side");
+    }
     let optimise = h.state().optimise();
     let steps: Vec<&str> = optimise
         .steps
@@ -736,13 +757,15 @@ fn three_step_synthetic_stop_ends_it_within_a_step() {
     let mut h = harness(app_with(synthetic(5), &dir));
     h.run_steps(2);
     start_three_step(&mut h);
+    // Stop within the single-metric steps (side by side on a pool of two, in turn on one).
     run_until(&mut h, "the second step", Duration::from_secs(300), |h| {
         h.state()
             .optimise()
-            .current_step()
-            .is_some_and(|s| s.info.name == "single T10" && s.iterations >= 2)
+            .steps
+            .iter()
+            .any(|s| s.info.name == "single T10" && s.iterations >= 2 && s.finished.is_none())
     });
-    h.get_by_label_contains("Optimising: step 2/5 single T10");
+    h.get_by_label_contains("Optimising: step ");
     h.get_by_label("Stop").click();
     run_until(&mut h, "the study to stop", Duration::from_secs(60), |h| {
         !h.state().optimise().is_running()
@@ -756,7 +779,18 @@ fn three_step_synthetic_stop_ends_it_within_a_step() {
         "nothing after Stop"
     );
     let optimise = h.state().optimise();
-    assert_eq!(optimise.steps.len(), 2, "stopped in the second step");
+    let names: Vec<&str> = optimise
+        .steps
+        .iter()
+        .map(|s| s.info.name.as_str())
+        .collect();
+    // In turn, the third step never starts; side by side, all three are announced at once.
+    let expected: &[&str] = if rayon::current_num_threads() >= 2 {
+        &THREE_STEPS[..3]
+    } else {
+        &THREE_STEPS[..2]
+    };
+    assert_eq!(names, expected, "stopped within the single-metric steps");
     assert!(
         optimise
             .outcome

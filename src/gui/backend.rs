@@ -440,15 +440,30 @@ struct ProgressMapper<'a> {
     setup: &'a Setup,
     /// Parameters and budget of a step, by the core's step name.
     step_params: &'a dyn Fn(&str) -> (Vec<ParamSpec>, usize),
-    step: std::cell::Cell<Option<usize>>,
+    /// The steps announced so far, by the core's name, in order: their indices. Steps that run
+    /// side by side (the three-step process's single-metric steps on a pool of 2 or more)
+    /// interleave their iterations, so each event is placed by the step it names.
+    steps: std::cell::RefCell<Vec<String>>,
 }
 
 impl ProgressMapper<'_> {
+    /// The index of the step named `step`; the latest one for a name never announced.
+    fn index_of(&self, step: &str) -> usize {
+        let steps = self.steps.borrow();
+        steps
+            .iter()
+            .position(|s| s == step)
+            .unwrap_or_else(|| steps.len().saturating_sub(1))
+    }
+
     fn map(&self, event: StudyEvent) -> StudyProgress {
         match event {
             StudyEvent::StepStarted { step, params } => {
-                let index = self.step.get().map_or(0, |i| i + 1);
-                self.step.set(Some(index));
+                let index = {
+                    let mut steps = self.steps.borrow_mut();
+                    steps.push(step.clone());
+                    steps.len() - 1
+                };
                 let (specs, budget) = (self.step_params)(&step);
                 // The core's names are the fallback when the step is not one we know.
                 let (labels, bounds) = if specs.len() == params.len() {
@@ -469,7 +484,7 @@ impl ProgressMapper<'_> {
             }
             StudyEvent::Iteration { record, surrogate } => {
                 StudyProgress::Iteration(IterationEvent {
-                    step: self.step.get().unwrap_or(0),
+                    step: self.index_of(&record.step),
                     iteration: record.iteration + 1,
                     x: record.x,
                     cost: record.cost,
@@ -484,9 +499,11 @@ impl ProgressMapper<'_> {
                 })
             }
             StudyEvent::StepFinished {
-                best_x, best_cost, ..
+                step,
+                best_x,
+                best_cost,
             } => StudyProgress::StepFinished {
-                step: self.step.get().unwrap_or(0),
+                step: self.index_of(&step),
                 best_x,
                 best_cost,
             },
@@ -552,7 +569,7 @@ impl StudyRunner for EgoStudy {
         let mapper = ProgressMapper {
             setup,
             step_params: &*step_params,
-            step: std::cell::Cell::new(None),
+            steps: std::cell::RefCell::new(Vec::new()),
         };
         let result = relay_on_this_thread(
             |send| run_study_with(&*self.evaluate, setup, &core_spec, &options, send),

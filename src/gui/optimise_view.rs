@@ -212,9 +212,19 @@ impl OptimiseState {
         self.budget = spec.budget.max(1);
     }
 
-    /// The step running now (the last one started), if any.
+    /// The step running now: the first started that has not finished (steps that run side by
+    /// side finish in order of their index, as the core merges them), else the last one.
     pub fn current_step(&self) -> Option<&StepState> {
-        self.steps.last()
+        self.steps
+            .iter()
+            .find(|s| s.finished.is_none())
+            .or(self.steps.last())
+    }
+
+    /// How many steps have started and not finished (more than one while the three-step
+    /// process runs its single-metric steps side by side).
+    pub fn running_steps(&self) -> usize {
+        self.steps.iter().filter(|s| s.finished.is_none()).count()
     }
 
     /// A one-line summary for the status bar: step, iteration, best cost.
@@ -626,8 +636,12 @@ fn study_status_text(state: &OptimiseState) -> String {
                 } else {
                     String::new()
                 };
+                let beside = match state.running_steps() {
+                    n if n > 1 => format!("; {} more step(s) running beside it", n - 1),
+                    _ => String::new(),
+                };
                 format!(
-                    "Step {}{of_steps}: iteration {}/{}, best J = {}",
+                    "Step {}{of_steps}: iteration {}/{}, best J = {}{beside}",
                     step.info.name,
                     step.iterations,
                     step.info.budget,
@@ -800,7 +814,11 @@ fn metric_choice_ui(
 
 /// The step whose surrogate the heat map shows: the latest 2-D step.
 fn heat_map_step(state: &OptimiseState) -> Option<&StepState> {
-    state.steps.iter().rev().find(|s| s.info.params.len() == 2)
+    // The running step's map while steps run side by side; else the latest 2-D step's.
+    state
+        .current_step()
+        .filter(|s| s.info.params.len() == 2)
+        .or_else(|| state.steps.iter().rev().find(|s| s.info.params.len() == 2))
 }
 
 fn iteration_plots_ui(ui: &mut egui::Ui, state: &OptimiseState) {

@@ -452,7 +452,7 @@ pub fn run_plan(
 /// is not: it splits the slice into contiguous pieces up front, so one worker ran all eight
 /// ramps while the other waited, and one got the sweeps while the other ran the short SWDs
 /// and then idled at the end (75 ms of 650 on the default plan).
-fn queue_map<T: Sync, R: Send>(items: &[T], f: &(dyn Fn(&T) -> R + Sync)) -> Vec<R> {
+pub(crate) fn queue_map<T: Sync, R: Send>(items: &[T], f: &(dyn Fn(&T) -> R + Sync)) -> Vec<R> {
     let next = AtomicUsize::new(0);
     let workers = rayon::current_num_threads().clamp(1, items.len().max(1));
     let mut done: Vec<(usize, R)> = (0..workers)

@@ -357,6 +357,8 @@ struct Runner<'a> {
     guard: GuardReport,
     /// Robust tuning's variants, when the study asks for it.
     robust: Option<RobustObjective>,
+    /// The step's StepStarted went out already (steps announced together, run side by side).
+    announced: bool,
 }
 
 /// The cost a candidate is told to EGO, with its nominal evaluation: J of the nominal car, or
@@ -467,7 +469,49 @@ fn lost_guards<'g>(
     (lost, penalty)
 }
 
+/// The event that announces a step.
+fn step_started(step: &str, params: &[ParamSpec]) -> StudyEvent {
+    StudyEvent::StepStarted {
+        step: step.to_string(),
+        params: params
+            .iter()
+            .map(|p| p.display_name().to_string())
+            .collect(),
+    }
+}
+
 impl Runner<'_> {
+    /// A runner for a step that runs beside others, already announced: the same evaluator,
+    /// options, guards, robust variants and event sink, its own history and counts.
+    fn fork(&self) -> Self {
+        Runner {
+            evaluator: self.evaluator,
+            base_options: self.base_options.clone(),
+            cancel: self.cancel.clone(),
+            on_event: self.on_event,
+            history: Vec::new(),
+            evaluations: 0,
+            stopped: false,
+            guards: self.guards.clone(),
+            guard: GuardReport {
+                evaluations: 0,
+                rejected: 0,
+                ..self.guard.clone()
+            },
+            robust: self.robust.clone(),
+            announced: true,
+        }
+    }
+
+    /// Takes in a forked runner's history and counts, after the steps before it.
+    fn absorb(&mut self, other: Runner<'_>) {
+        self.history.extend(other.history);
+        self.evaluations += other.evaluations;
+        self.guard.evaluations += other.guard.evaluations;
+        self.guard.rejected += other.guard.rejected;
+        self.stopped |= other.stopped;
+    }
+
     fn options_for(&self, metric_ids: &[String]) -> EvalOptions {
         EvalOptions {
             only_groups: Some(groups_for_metrics(metric_ids)),
@@ -601,13 +645,9 @@ impl Runner<'_> {
         // three-step study ended at J = 0.381 instead of 0.231 (same seed and budget).
         config.auto_transform = false;
         let mut ego = Ego::new(config)?;
-        (self.on_event)(StudyEvent::StepStarted {
-            step: step.to_string(),
-            params: params
-                .iter()
-                .map(|p| p.display_name().to_string())
-                .collect(),
-        });
+        if !self.announced {
+            (self.on_event)(step_started(step, params));
+        }
         let mut best: Option<(Vec<f64>, f64, Evaluation)> = None;
         let options = self.options_for(&ids);
         let evaluator = self.evaluator;
@@ -778,7 +818,10 @@ fn surrogate_grid(ego: &Ego, params: &[ParamSpec]) -> Option<SurrogateGrid> {
     })
 }
 
-/// Runs a study on `setup`. `on_event` receives one event per iteration (from this thread).
+/// Runs a study on `setup`. `on_event` receives one event per iteration, from this thread, or
+/// from pool workers while the three-step process runs its single-metric steps side by side
+/// (on a pool of two or more: announced together, their iterations interleaved, each naming
+/// its step; the result is the same as in turn).
 pub fn run_study(
     setup: &Setup,
     spec: &StudySpec,
@@ -813,6 +856,7 @@ pub fn run_study_with(
             rejected: 0,
         },
         robust: None,
+        announced: false,
     };
     // A parameter the model ignores (A/B on a table BST) would be "tuned" to a flat, perfect-
     // looking cost: refused up front, naming the path and why.
@@ -883,10 +927,13 @@ fn three_step(
         )));
     }
     let mut steps = Vec::new();
-    // i) Single metric, one optimisation per metric from the same start.
-    let mut optima: Vec<Vec<f64>> = Vec::new();
-    for (k, id) in t.metrics.iter().enumerate() {
-        let (step, _) = runner.optimise(
+    // i) Single metric, one optimisation per metric from the same start. They are
+    // independent, so with two or more workers in the pool they run side by side (each on a
+    // forked runner, merged in metric order: history and results are those of running them
+    // one after another). They are announced together, in order, and their iterations go out
+    // live as they come, each naming its step. With one worker they run in turn as before.
+    let single = |runner: &mut Runner<'_>, k: usize, id: &String| {
+        runner.optimise(
             &format!("single {id}"),
             setup,
             &t.bst,
@@ -897,11 +944,47 @@ fn three_step(
             t.budget_single,
             t.seed + k as u64,
             t.batch,
-        )?;
-        optima.push(step.best_x.clone());
-        steps.push(step);
+        )
+    };
+    let mut optima: Vec<Vec<f64>> = Vec::new();
+    if rayon::current_num_threads() >= 2 && t.metrics.len() >= 2 {
+        for id in &t.metrics {
+            (runner.on_event)(step_started(&format!("single {id}"), &t.bst));
+        }
+        let order: Vec<usize> = (0..t.metrics.len()).collect();
+        let base = &*runner;
+        let results = crate::manoeuvre::plan::queue_map(&order, &|&k: &usize| {
+            let mut fork = base.fork();
+            let result = single(&mut fork, k, &t.metrics[k]);
+            (fork, result)
+        });
+        let mut first_error = None;
+        for (fork, result) in results {
+            runner.absorb(fork);
+            match result {
+                Ok((step, _)) => {
+                    optima.push(step.best_x.clone());
+                    steps.push(step);
+                }
+                Err(e) => {
+                    first_error.get_or_insert(e);
+                }
+            }
+        }
+        if let Some(e) = first_error {
+            return Err(e);
+        }
         if runner.stopped {
             return finish(runner, setup.clone(), steps, Vec::new());
+        }
+    } else {
+        for (k, id) in t.metrics.iter().enumerate() {
+            let (step, _) = single(runner, k, id)?;
+            optima.push(step.best_x.clone());
+            steps.push(step);
+            if runner.stopped {
+                return finish(runner, setup.clone(), steps, Vec::new());
+            }
         }
     }
     // ii) Eq. 7: ω = (dM/dA)_opt / M_opt, by central differences at each metric's optimum.

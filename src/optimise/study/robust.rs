@@ -30,6 +30,7 @@ fn p95() -> f64 {
 }
 
 /// The robust cost of a study, with its variants drawn.
+#[derive(Debug, Clone)]
 pub(super) struct RobustObjective {
     spec: RobustSpec,
     samples: Vec<Vec<f64>>,
