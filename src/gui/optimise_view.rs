@@ -213,7 +213,7 @@ impl OptimiseState {
     }
 
     /// The step running now: the first started that has not finished (steps that run side by
-    /// side finish in order of their index, as the core merges them), else the last one.
+    /// side may finish in any order), else the last one.
     pub fn current_step(&self) -> Option<&StepState> {
         self.steps
             .iter()
@@ -812,9 +812,9 @@ fn metric_choice_ui(
         });
 }
 
-/// The step whose surrogate the heat map shows: the latest 2-D step.
+/// The step whose surrogate the heat map shows: the current step when it is 2-D, else the
+/// latest 2-D step.
 fn heat_map_step(state: &OptimiseState) -> Option<&StepState> {
-    // The running step's map while steps run side by side; else the latest 2-D step's.
     state
         .current_step()
         .filter(|s| s.info.params.len() == 2)

@@ -96,11 +96,9 @@ impl Curve {
                 if excess <= 0.0 {
                     (0.0, 0.0)
                 } else {
-                    {
-                        // excess^(b−1) = excess^b / excess: one power, not two.
-                        let power = pow_positive(excess, *b);
-                        (a * power, a * b * power / excess)
-                    }
+                    // excess^(b−1) = excess^b / excess: one power, not two.
+                    let power = pow_positive(excess, *b);
+                    (a * power, a * b * power / excess)
                 }
             }
             Curve::Table { swt_nm, assist_nm } => {
