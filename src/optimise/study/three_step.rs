@@ -1,0 +1,172 @@
+//! The seed paper's three-step process: i) one optimisation per metric over the BST
+//! parameters, side by side where the pool has two threads or more; ii) the eq. 7 weights by
+//! central differences at each single optimum; iii) the weighted multi-metric optimisation (eq. 8);
+//! iv) the global step on the next parameter with the BST fixed.
+
+use super::{
+    MetricWeight, Runner, StepResult, StudyError, StudyResult, ThreeStepSpec, apply, step_started,
+};
+use crate::evaluation::EvalError;
+use crate::setup::Setup;
+
+pub(super) fn three_step(
+    runner: &mut Runner<'_>,
+    setup: &Setup,
+    t: &ThreeStepSpec,
+) -> Result<StudyResult, StudyError> {
+    if t.weight_param >= t.bst.len() {
+        return Err(StudyError::Invalid(format!(
+            "weight_param {} is not an index of bst",
+            t.weight_param
+        )));
+    }
+    let mut steps = Vec::new();
+    // i) Single metric, one optimisation per metric from the same start. They are
+    // independent, so with two or more workers in the pool they run side by side (each on a
+    // forked runner, merged in metric order: history and results are those of running them
+    // one after another). They are announced together, in order, and their iterations go out
+    // live as they come, each naming its step. With one worker they run in turn as before.
+    let single = |runner: &mut Runner<'_>, k: usize, id: &String| {
+        runner.optimise(
+            &format!("single {id}"),
+            setup,
+            &t.bst,
+            &[MetricWeight {
+                id: id.clone(),
+                weight: 1.0,
+            }],
+            t.budget_single,
+            t.seed + k as u64,
+            t.batch,
+        )
+    };
+    let mut optima: Vec<Vec<f64>> = Vec::new();
+    if rayon::current_num_threads() >= 2 && t.metrics.len() >= 2 {
+        for id in &t.metrics {
+            (runner.on_event)(step_started(&format!("single {id}"), &t.bst));
+        }
+        let order: Vec<usize> = (0..t.metrics.len()).collect();
+        let base = &*runner;
+        let results = crate::manoeuvre::plan::queue_map(&order, &|&k: &usize| {
+            let mut fork = base.fork();
+            let result = single(&mut fork, k, &t.metrics[k]);
+            (fork, result)
+        });
+        let mut first_error = None;
+        for (fork, result) in results {
+            runner.absorb(fork);
+            match result {
+                Ok((step, _)) => {
+                    optima.push(step.best_x.clone());
+                    steps.push(step);
+                }
+                Err(e) => {
+                    first_error.get_or_insert(e);
+                }
+            }
+        }
+        if let Some(e) = first_error {
+            return Err(e);
+        }
+        if runner.stopped {
+            return finish(runner, setup.clone(), steps, Vec::new());
+        }
+    } else {
+        for (k, id) in t.metrics.iter().enumerate() {
+            let (step, _) = single(runner, k, id)?;
+            optima.push(step.best_x.clone());
+            steps.push(step);
+            if runner.stopped {
+                return finish(runner, setup.clone(), steps, Vec::new());
+            }
+        }
+    }
+    // ii) Eq. 7: ω = (dM/dA)_opt / M_opt, by central differences at each metric's optimum.
+    let p = &t.bst[t.weight_param];
+    let h = t.weight_step * (p.max - p.min);
+    let mut weights = Vec::new();
+    for (id, x_opt) in t.metrics.iter().zip(&optima) {
+        // The metric at A = a: Ok(None) when it was refused there; a cancellation stays one
+        // (it stops the study like any step), and any other failure says what failed.
+        let at = |runner: &mut Runner<'_>, a: f64| -> Result<Option<f64>, EvalError> {
+            let mut x = x_opt.clone();
+            x[t.weight_param] = a.clamp(p.min, p.max);
+            let s = apply(setup, &t.bst, &x)
+                .map_err(|e| EvalError::Plan(format!("eq. 7 point A = {a}: {e}")))?;
+            let e = runner.evaluate(&s, std::slice::from_ref(id))?;
+            Ok(e.metrics.iter().find(|m| &m.id == id).and_then(|m| m.value))
+        };
+        let a0 = x_opt[t.weight_param];
+        let (lo, hi) = ((a0 - h).max(p.min), (a0 + h).min(p.max));
+        let mut sample = |a: f64| match at(runner, a) {
+            Ok(v) => Ok(v),
+            Err(EvalError::Cancelled) => Err(None),
+            Err(e) => Err(Some(StudyError::Invalid(format!(
+                "eq. 7 weight of {id}: the evaluation at A = {a} failed: {e}"
+            )))),
+        };
+        let samples = (|| Ok((sample(lo)?, sample(hi)?, sample(a0)?)))();
+        let weight = match samples {
+            Err(None) => {
+                runner.stopped = true;
+                return finish(runner, setup.clone(), steps, Vec::new());
+            }
+            Err(Some(e)) => return Err(e),
+            Ok((Some(m_lo), Some(m_hi), Some(m0))) if m0.abs() > 1e-12 && hi > lo => {
+                ((m_hi - m_lo) / (hi - lo) / m0).abs()
+            }
+            Ok(_) => {
+                return Err(StudyError::Invalid(format!(
+                    "eq. 7 weight of {id}: the metric was refused (or is 0) near its optimum"
+                )));
+            }
+        };
+        weights.push(MetricWeight {
+            id: id.clone(),
+            weight,
+        });
+    }
+    // iii) Multiple metrics with those weights (eq. 8), from the original start.
+    let (step, tuned_bst) = runner.optimise(
+        "multi",
+        setup,
+        &t.bst,
+        &weights,
+        t.budget_multi,
+        t.seed + 100,
+        t.batch,
+    )?;
+    steps.push(step);
+    if runner.stopped {
+        return finish(runner, tuned_bst, steps, weights);
+    }
+    // iv) Global: the optimised BST fixed, the next parameter optimised on the same cost.
+    let (step, tuned) = runner.optimise(
+        "global",
+        &tuned_bst,
+        &t.next,
+        &weights,
+        t.budget_global,
+        t.seed + 200,
+        t.batch,
+    )?;
+    steps.push(step);
+    finish(runner, tuned, steps, weights)
+}
+
+fn finish(
+    runner: &mut Runner<'_>,
+    tuned: Setup,
+    steps: Vec<StepResult>,
+    weights: Vec<MetricWeight>,
+) -> Result<StudyResult, StudyError> {
+    Ok(StudyResult {
+        tuned,
+        steps,
+        weights,
+        history: std::mem::take(&mut runner.history),
+        stopped: runner.stopped,
+        evaluations: runner.evaluations,
+        guard: runner.guard.clone(),
+    })
+}
