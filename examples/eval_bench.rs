@@ -9,24 +9,15 @@
 use std::io::Write;
 use std::time::Instant;
 
+mod bench_util;
+use bench_util::{count_arg, median};
+
 use epas_tuner::evaluation::{EvalOptions, QUICK_GROUPS, evaluate};
 use epas_tuner::setup::load::default_setup;
 
-fn arg(name: &str) -> Option<usize> {
-    std::env::args()
-        .skip_while(|a| a != name)
-        .nth(1)
-        .and_then(|s| s.parse().ok())
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
 fn main() -> anyhow::Result<()> {
-    let runs = arg("--runs").unwrap_or(11);
-    let threads = arg("--threads").unwrap_or(2);
+    let runs = count_arg("--runs")?.unwrap_or(11);
+    let threads = count_arg("--threads")?.unwrap_or(2);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()?;

@@ -5,6 +5,9 @@
 
 use std::time::Instant;
 
+mod bench_util;
+use bench_util::{count_arg, median};
+
 use epas_tuner::manoeuvre::inputs::Weave;
 use epas_tuner::setup::Setup;
 use epas_tuner::sim::engine::{Model, RunSpec, simulate};
@@ -21,18 +24,8 @@ fn thread_cpu_s() -> Option<f64> {
     Some((utime + stime) / 100.0)
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
 fn main() -> anyhow::Result<()> {
-    let runs: usize = std::env::args()
-        .skip_while(|a| a != "--runs")
-        .nth(1)
-        .map(|s| s.parse())
-        .transpose()?
-        .unwrap_or(21);
+    let runs = count_arg("--runs")?.unwrap_or(21);
     let setup: Setup = epas_tuner::setup::load::default_setup()?;
     let model = Model::new(&setup, None)?;
     let spec = RunSpec::at_speed(100.0);

@@ -1,0 +1,89 @@
+//! Benchmark of the Magic Formula tyre on its own (DESIGN.md §5, the tyre being the largest
+//! part of a step): the median cost of one `MfTyre::forces` call at the default car's front
+//! tyre, over the loads and slips of on-centre driving, with each call independent of the
+//! last (throughput) and with each slip taken from the previous force (latency); beside it the
+//! same two figures for libm's atan, five of which each call makes. One thread.
+//!
+//! `cargo run --release --example tyre_bench [-- --runs N]`
+
+use std::hint::black_box;
+use std::time::Instant;
+
+mod bench_util;
+use bench_util::{count_arg, median};
+
+use epas_tuner::model::tyre::MfTyre;
+use epas_tuner::setup::TyreSource;
+
+/// Calls per timed pass: long enough to swamp the timer, short enough for many passes.
+const CALLS: usize = 200_000;
+
+/// Median nanoseconds per call of `pass` (which makes `CALLS` calls) over `runs` passes.
+fn ns_per_call(runs: usize, mut pass: impl FnMut() -> f64) -> f64 {
+    let times = (0..runs)
+        .map(|_| {
+            let start = Instant::now();
+            black_box(pass());
+            start.elapsed().as_secs_f64() * 1e9 / CALLS as f64
+        })
+        .collect();
+    median(times)
+}
+
+fn main() -> anyhow::Result<()> {
+    let runs = count_arg("--runs")?.unwrap_or(21);
+    let setup = epas_tuner::setup::load::default_setup()?;
+    let coefficients = match &setup.tyres.front {
+        TyreSource::Coefficients(c) => (**c).clone(),
+        TyreSource::TirFile(path) => epas_tuner::setup::tir::load_tir(std::path::Path::new(path))?,
+    };
+    let tyre = MfTyre::new(&coefficients)?;
+    // Loads 3.5–5.4 kN and slips within ±2.5° (tan α ±0.044), in a fixed scrambled order so
+    // neither the branch predictor nor the caches see a pattern the model would not give.
+    let fz_n: Vec<f64> = (0..CALLS)
+        .map(|i| 3500.0 + ((i * 37) % 97) as f64 * 20.0)
+        .collect();
+    let tan_alpha: Vec<f64> = (0..CALLS)
+        .map(|i| 0.044 * (((i * 7919) % 1000) as f64 / 500.0 - 1.0))
+        .collect();
+
+    let forces_throughput = ns_per_call(runs, || {
+        let mut sum = 0.0;
+        for (&fz, &slip) in fz_n.iter().zip(&tan_alpha) {
+            let f = tyre.forces(black_box(fz), black_box(slip));
+            sum += f.fy_n + f.mz_nm;
+        }
+        sum
+    });
+    let forces_latency = ns_per_call(runs, || {
+        let mut slip = 0.01;
+        for &fz in &fz_n {
+            // The next slip depends on this force, so calls cannot overlap.
+            let f = tyre.forces(black_box(fz), slip);
+            slip = 0.01 + f.fy_n * 1e-9;
+        }
+        slip
+    });
+    let atan_throughput = ns_per_call(runs, || {
+        tan_alpha
+            .iter()
+            .map(|&x| black_box(x * 10.0).atan())
+            .sum::<f64>()
+    });
+    let atan_latency = ns_per_call(runs, || {
+        let mut x: f64 = 0.3;
+        for _ in 0..CALLS {
+            x = x.atan() + 0.3;
+        }
+        x
+    });
+    println!(
+        "MfTyre::forces (Fy and Mz, default front tyre): median {forces_throughput:.1} ns a call \
+         independent, {forces_latency:.1} ns chained, over {runs} passes of {CALLS}"
+    );
+    println!(
+        "libm atan: median {atan_throughput:.1} ns a call independent, {atan_latency:.1} ns \
+         chained (each force call makes five)"
+    );
+    Ok(())
+}
