@@ -2,6 +2,7 @@
 //! steering (rack, torsion bar, LuGre friction) and the ECU. Each subsystem owns its state
 //! and advances it by one step; `sim` orders the calls.
 
+mod atan_table;
 pub mod ecu;
 pub mod exp;
 pub mod steering;

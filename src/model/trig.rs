@@ -1,4 +1,4 @@
-//! Inlinable sin, cos and sin_cos for the per-step model (the Magic Formula's sin(C·atan) and
+//! Inlinable sin, cos, sin_cos and atan for the per-step model (the Magic Formula's sin(C·atan) and
 //! cos(C·atan), the wheel steer, the heading). The glibc calls they replace were a sixth of a
 //! 1 ms step, most of it call overhead and dispatch, not arithmetic.
 //!
@@ -15,6 +15,8 @@
 //! same on any machine and thread count.
 
 use std::f64::consts::FRAC_PI_4;
+
+use super::atan_table::ATAN_CELLS;
 
 /// Below this |x|, n·P1 is exact (|n| < 2²⁰ with a 33-bit P1).
 const MAX_REDUCED: f64 = 524_288.0 * std::f64::consts::FRAC_PI_2;
@@ -123,6 +125,41 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
         Some((n, r, lo)) => (sin_of(n, r, lo), sin_of(n + 1, r, lo)),
         None => x.sin_cos(),
     }
+}
+
+/// Bits of |x| above the top three of the mantissa: the exponent and those three bits, so one
+/// step per eighth of an octave.
+const CELL_SHIFT: u32 = 49;
+/// The cell index of 2⁻⁶ (biased exponent 1017, mantissa bits 000), the first cell of the table.
+const FIRST_CELL: i64 = 1017 << 3;
+
+/// atan(x), within two ulps of std (the worst of 2·10⁷ random points in ±4 and 10⁻²⁰…10²⁰ was
+/// 1.0 ulp); atan(±0) = ±0, atan(±∞) = ±π/2, NaN gives NaN.
+///
+/// Why not libm's: glibc's atan is a call that spills the caller's registers, and the Magic
+/// Formula makes five a tyre, twenty a step, in chains (atan → atan → sin). Inlined, the four
+/// tyres' chains can overlap.
+///
+/// Method: one reduction with one division. The exponent and the top three mantissa bits of
+/// |x| pick a cell of [2⁻⁶, 2⁶) (an eighth of an octave), or the cell of 0 below it or of ∞
+/// above it; with the cell's direction (C, S), S/C its centre c, atan|x| = atan c +
+/// atan t, t = (|x|·C − S)/(C + |x|·S), so |t| ≤ 1/32 (for c = 0, t = |x|; for ∞, t = −1/|x|).
+/// |x| − c is exact (Sterbenz). Then the Taylor series of atan t to t¹¹ (truncation below 1e-19
+/// of the value) and atan c from a two-part table computed with exact rationals
+/// (`tools/atan_table.py`).
+#[inline]
+pub fn atan(x: f64) -> f64 {
+    // ∞ would make ∞·0 in the last cell; 1e300 gives π/2 just the same. NaN stays NaN (the
+    // comparison is false) and its cell's division returns it.
+    let a = if x.abs() > 1e300 { 1e300 } else { x.abs() };
+    let cell = ((a.to_bits() >> CELL_SHIFT) as i64 - FIRST_CELL + 1).clamp(0, 97) as usize;
+    let (c, s, atan_hi, atan_lo) = ATAN_CELLS[cell];
+    let t = (a * c - s) / (c + a * s);
+    let u = t * t;
+    let u2 = u * u;
+    // atan t = t + t·u·P(u), P(u) = Σ (−1)ⁿ uⁿ⁻¹/(2n+1), n = 1..5, in powers of u².
+    let p = (-1.0 / 3.0 + u * 0.2) + u2 * ((-1.0 / 7.0 + u * (1.0 / 9.0)) + u2 * (-1.0 / 11.0));
+    (atan_hi + (t + (atan_lo + t * u * p))).copysign(x)
 }
 
 #[cfg(test)]
@@ -242,5 +279,55 @@ mod tests {
             assert!(sin(x).is_nan() && cos(x).is_nan());
             assert!(sin_cos(x).0.is_nan() && sin_cos(x).1.is_nan());
         }
+    }
+
+    #[test]
+    fn atan_matches_std_within_two_ulps() {
+        // The Magic Formula's arguments (|x| up to ~60 in a skid), then wide and tiny ones in
+        // log steps, each sign.
+        let mut rng = Rng(17);
+        let mut worst: f64 = 0.0;
+        for (span, points) in [(2.0, 2_000_000), (80.0, 1_000_000)] {
+            for _ in 0..points {
+                let x = span * (2.0 * rng.next() - 1.0);
+                let u = ulps(atan(x), x.atan());
+                worst = worst.max(u);
+                assert!(u <= 2.0, "atan({x:e}): {u} ulps");
+            }
+        }
+        for _ in 0..1_000_000 {
+            let m = (1e-300_f64.ln() + rng.next() * 600.0 * std::f64::consts::LN_10).exp();
+            let x = if rng.next() < 0.5 { -m } else { m };
+            let u = ulps(atan(x), x.atan());
+            assert!(u <= 2.0, "atan({x:e}): {u} ulps");
+        }
+        // The cells' edges (every eighth of an octave from 2⁻⁷ to 2⁷) and their neighbours.
+        for e in -7..7 {
+            for j in 0..8 {
+                let edge = 2f64.powi(e) * (1.0 + f64::from(j) / 8.0);
+                let bits = edge.to_bits();
+                for x in [edge, f64::from_bits(bits + 1), f64::from_bits(bits - 1)] {
+                    for x in [x, -x] {
+                        assert!(ulps(atan(x), x.atan()) <= 2.0, "atan({x:e})");
+                    }
+                }
+            }
+        }
+        assert!(worst > 0.0, "the sweep compared something");
+    }
+
+    #[test]
+    fn atan_edges() {
+        assert_eq!(atan(0.0).to_bits(), 0.0_f64.to_bits());
+        assert_eq!(atan(-0.0).to_bits(), (-0.0_f64).to_bits());
+        assert_eq!(atan(1e-300), 1e-300);
+        assert_eq!(atan(f64::MIN_POSITIVE / 4.0), f64::MIN_POSITIVE / 4.0);
+        assert_eq!(atan(1.0), std::f64::consts::FRAC_PI_4);
+        for x in [1e17, 1e300, f64::MAX, f64::INFINITY] {
+            assert_eq!(atan(x), std::f64::consts::FRAC_PI_2, "{x:e}");
+            assert_eq!(atan(-x), -std::f64::consts::FRAC_PI_2, "{x:e}");
+        }
+        assert!(atan(f64::NAN).is_nan());
+        assert!(atan(-f64::NAN).is_nan());
     }
 }
