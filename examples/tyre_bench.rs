@@ -2,7 +2,8 @@
 //! part of a step): the median cost of one `MfTyre::forces` call at the default car's front
 //! tyre, over the loads and slips of on-centre driving, with each call independent of the
 //! last (throughput) and with each slip taken from the previous force (latency); beside it the
-//! same two figures for libm's atan, five of which each call makes. One thread.
+//! same two figures for the model's inlined atan, five of which each call makes, and for
+//! libm's. One thread.
 //!
 //! `cargo run --release --example tyre_bench [-- --runs N]`
 
@@ -64,26 +65,32 @@ fn main() -> anyhow::Result<()> {
         }
         slip
     });
-    let atan_throughput = ns_per_call(runs, || {
-        tan_alpha
-            .iter()
-            .map(|&x| black_box(x * 10.0).atan())
-            .sum::<f64>()
-    });
-    let atan_latency = ns_per_call(runs, || {
-        let mut x: f64 = 0.3;
-        for _ in 0..CALLS {
-            x = x.atan() + 0.3;
-        }
-        x
-    });
+    let atan_figures = |atan: fn(f64) -> f64| {
+        let independent = ns_per_call(runs, || {
+            tan_alpha
+                .iter()
+                .map(|&x| atan(black_box(x * 10.0)))
+                .sum::<f64>()
+        });
+        let chained = ns_per_call(runs, || {
+            let mut x: f64 = 0.3;
+            for _ in 0..CALLS {
+                x = atan(x) + 0.3;
+            }
+            x
+        });
+        (independent, chained)
+    };
+    let (model_atan, model_atan_chained) = atan_figures(epas_tuner::model::trig::atan);
+    let (libm_atan, libm_atan_chained) = atan_figures(f64::atan);
     println!(
         "MfTyre::forces (Fy and Mz, default front tyre): median {forces_throughput:.1} ns a call \
          independent, {forces_latency:.1} ns chained, over {runs} passes of {CALLS}"
     );
     println!(
-        "libm atan: median {atan_throughput:.1} ns a call independent, {atan_latency:.1} ns \
-         chained (each force call makes five)"
+        "atan (five a force call): model::trig::atan median {model_atan:.1} ns a call \
+         independent, {model_atan_chained:.1} ns chained; libm {libm_atan:.1} ns and \
+         {libm_atan_chained:.1} ns"
     );
     Ok(())
 }

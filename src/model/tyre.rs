@@ -18,7 +18,7 @@
 
 use std::f64::consts::FRAC_2_PI;
 
-use super::trig::{cos, sin};
+use super::trig::{atan, cos, sin};
 use crate::setup::{MfCoefficients, MfVersion};
 
 /// Keeps By finite when Cy·Dy → 0. Tiny on purpose: Chrono's +0.1 visibly lowers By.
@@ -232,7 +232,7 @@ impl MfTyre {
             // sin(2 atan x) = 2x/(1+x²): saves two transcendental calls on the common path.
             2.0 * x / (1.0 + x * x)
         } else {
-            sin(self.kya_exp * x.atan())
+            sin(self.kya_exp * atan(x))
         };
         self.kya_scale * sine
     }
@@ -302,12 +302,14 @@ impl MfTyre {
     /// the relaxed state tan α′). Fz ≤ 0 (wheel lift) or NaN gives zero forces.
     #[inline]
     pub fn forces(&self, fz_n: f64, tan_alpha: f64) -> TyreForces {
-        if !is_positive(fz_n) {
-            return TyreForces::default();
-        }
-        let dfz = self.dfz(fz_n);
+        forces_n([self], [fz_n], [tan_alpha])[0]
+    }
 
-        // Lateral force.
+    /// Stage 1 of [`forces_n`]: the load-dependent factors and the arguments of the inner
+    /// atans, no transcendental call.
+    #[inline]
+    fn slip_factors(&self, fz_n: f64, tan_alpha: f64) -> SlipFactors {
+        let dfz = self.dfz(fz_n);
         let kya = self.cornering_stiffness(fz_n);
         let dy = (self.mu0 + self.mu1 * dfz).max(0.0) * fz_n;
         let by = kya / (self.cy * dy + EPS_BY);
@@ -315,40 +317,76 @@ impl MfTyre {
         let svy = fz_n * (self.svy0 + self.svy1 * dfz);
         let alpha_y = tan_alpha + shy;
         let ey = ((self.ey0 + self.ey1 * dfz) * (1.0 - self.pey3 * signum0(alpha_y))).min(1.0);
-        let bx = by * alpha_y;
-        let arg_y = if ey != 0.0 {
-            bx - ey * (bx - bx.atan())
+        SlipFactors {
+            dfz,
+            kya,
+            dy,
+            by,
+            shy,
+            svy,
+            ey,
+            bx: by * alpha_y,
+            alpha_t: tan_alpha + self.sht0 + self.sht1 * dfz,
+            bt: self.bt0 + dfz * (self.bt1 + self.bt2 * dfz),
+            et_poly: self.et0 + dfz * (self.et1 + self.et2 * dfz),
+        }
+    }
+
+    /// Stage 2 of [`forces_n`]: the curvature terms (the inner atans), giving the arguments of
+    /// the outer atans of Fy and of the pneumatic trail.
+    #[inline]
+    fn curved_args(&self, f: &SlipFactors) -> (f64, f64) {
+        let bx = f.bx;
+        let arg_y = if f.ey != 0.0 {
+            bx - f.ey * (bx - atan(bx))
         } else {
             bx
         };
-        let fy = dy * sin(self.cy * arg_y.atan()) + svy;
+        let btat = f.bt * f.alpha_t;
+        let arg_t = if f.et_poly != 0.0 {
+            let et = if self.et_atan != 0.0 {
+                f.et_poly * (1.0 + self.et_atan * atan(f.bt * self.ct * f.alpha_t))
+            } else {
+                f.et_poly
+            }
+            .min(1.0);
+            btat - et * (btat - atan(btat))
+        } else {
+            btat
+        };
+        (arg_y, arg_t)
+    }
+
+    /// Stage 4 of [`forces_n`]: from the outer angles Cy·atan(…) and Ct·atan(…), the force, the
+    /// pneumatic trail and the residual moment. Fz ≤ 0 (or NaN) gives zero, a lifted wheel.
+    #[inline]
+    fn assemble(
+        &self,
+        fz_n: f64,
+        tan_alpha: f64,
+        f: &SlipFactors,
+        (angle_y, angle_t): (f64, f64),
+    ) -> TyreForces {
+        if !is_positive(fz_n) {
+            return TyreForces::default();
+        }
+        let fy = f.dy * sin(angle_y) + f.svy;
 
         // Aligning moment: pneumatic trail times force, plus residual moment.
         // cos α from the tan α state, no trig call.
         let cos_alpha = 1.0 / (1.0 + tan_alpha * tan_alpha).sqrt();
-        let alpha_t = tan_alpha + self.sht0 + self.sht1 * dfz;
-        let bt = self.bt0 + dfz * (self.bt1 + self.bt2 * dfz);
-        let dt = fz_n * (self.dt0 + self.dt1 * dfz);
-        let et_poly = self.et0 + dfz * (self.et1 + self.et2 * dfz);
-        let btat = bt * alpha_t;
-        let arg_t = if et_poly != 0.0 {
-            let et = if self.et_atan != 0.0 {
-                et_poly * (1.0 + self.et_atan * (bt * self.ct * alpha_t).atan())
-            } else {
-                et_poly
-            }
-            .min(1.0);
-            btat - et * (btat - btat.atan())
-        } else {
-            btat
-        };
-        let trail = dt * cos(self.ct * arg_t.atan()) * cos_alpha;
+        let dt = fz_n * (self.dt0 + self.dt1 * f.dfz);
+        let trail = dt * cos(angle_t) * cos_alpha;
 
-        let dr = fz_n * (self.dr0 + self.dr1 * dfz);
+        let dr = fz_n * (self.dr0 + self.dr1 * f.dfz);
         let mzr = if dr != 0.0 {
             // SHf = SHy + SVy/Kyα; kya is < 0 for Fz > 0 (validated PKY1 < 0), guard anyway.
-            let shf = if kya != 0.0 { shy + svy / kya } else { shy };
-            let br = self.br0 + self.qbz10 * by * self.cy;
+            let shf = if f.kya != 0.0 {
+                f.shy + f.svy / f.kya
+            } else {
+                f.shy
+            };
+            let br = self.br0 + self.qbz10 * f.by * self.cy;
             let bar = br * (tan_alpha + shf);
             // cos(atan x) = 1/√(1+x²)
             dr * cos_alpha / (1.0 + bar * bar).sqrt()
@@ -359,9 +397,46 @@ impl MfTyre {
         TyreForces {
             fy_n: fy,
             mz_nm: -trail * fy + mzr,
-            kya_n_per_rad: kya,
+            kya_n_per_rad: f.kya,
         }
     }
+}
+
+/// The values of one tyre that pass between the stages of [`forces_n`].
+#[derive(Debug, Clone, Copy)]
+struct SlipFactors {
+    dfz: f64,
+    kya: f64,
+    dy: f64,
+    by: f64,
+    shy: f64,
+    svy: f64,
+    ey: f64,
+    /// By·αy, the argument of Fy's curvature term.
+    bx: f64,
+    alpha_t: f64,
+    bt: f64,
+    et_poly: f64,
+}
+
+/// [`MfTyre::forces`] of N tyres, tyre `i` with its own coefficients, load and slip, bit for
+/// bit the same values, computed stage by stage: the N tyres' inner atans, then their outer
+/// atans, then their sines and cosines. One tyre's force is a serial chain (atan → atan → sin,
+/// about 100 ns, `examples/tyre_bench.rs`) too long for the CPU to start the next tyre's
+/// before it ends; side by side the N chains overlap.
+#[inline]
+pub fn forces_n<const N: usize>(
+    tyres: [&MfTyre; N],
+    fz_n: [f64; N],
+    tan_alpha: [f64; N],
+) -> [TyreForces; N] {
+    let factors: [SlipFactors; N] =
+        std::array::from_fn(|i| tyres[i].slip_factors(fz_n[i], tan_alpha[i]));
+    let args: [(f64, f64); N] = std::array::from_fn(|i| tyres[i].curved_args(&factors[i]));
+    // Stage 3: the outer atans.
+    let angles: [(f64, f64); N] =
+        std::array::from_fn(|i| (tyres[i].cy * atan(args[i].0), tyres[i].ct * atan(args[i].1)));
+    std::array::from_fn(|i| tyres[i].assemble(fz_n[i], tan_alpha[i], &factors[i], angles[i]))
 }
 
 /// x > 0, false for NaN: a NaN load or relaxation length takes the "no tyre" branch.
@@ -448,6 +523,66 @@ mod tests {
             assert_eq!(t.forces(fz, 0.1), TyreForces::default());
             assert_eq!(t.relaxation_length_m(fz), 0.0);
         }
+    }
+
+    #[test]
+    fn forces_n_gives_each_tyre_its_own_forces_bit_for_bit() {
+        let setup = crate::setup::load::default_setup().unwrap();
+        let crate::setup::TyreSource::Coefficients(c) = &setup.tyres.front else {
+            panic!("the default preset writes its tyre inline");
+        };
+        let front = MfTyre::new(c).unwrap();
+        // A rear tyre that differs in every load and curvature term, so a tyre that took its
+        // neighbour's coefficients would show.
+        let rear = MfTyre::new(&MfCoefficients {
+            pcy1: c.pcy1 * 1.05,
+            qcz1: c.qcz1 * 0.95,
+            pdy1: c.pdy1 * 0.9,
+            pky1: c.pky1 * 1.2,
+            pey1: c.pey1 - 0.3,
+            qbz1: c.qbz1 * 1.1,
+            qez1: c.qez1 - 0.5,
+            qdz1: c.qdz1 * 0.8,
+            ..(**c).clone()
+        })
+        .unwrap();
+        let tyres = [&front, &front, &rear, &rear];
+        let bits = |f: TyreForces| {
+            (
+                f.fy_n.to_bits(),
+                f.mz_nm.to_bits(),
+                f.kya_n_per_rad.to_bits(),
+            )
+        };
+        let mut compared = 0;
+        for k in 0..4000_u32 {
+            let x = f64::from(k);
+            // Loads from lift-off (≤ 0, NaN) to twice nominal; slips on centre, at the peak and
+            // in a skid, both signs, the four wheels different.
+            let fz = std::array::from_fn(|i| match (k + i as u32) % 97 {
+                0 => 0.0,
+                1 => -250.0,
+                2 => f64::NAN,
+                m => 120.0 * f64::from(m),
+            });
+            let slip = std::array::from_fn(|i| {
+                (0.37 * x + 1.3 * i as f64).sin() * [0.02, 0.2, 1.5][k as usize % 3]
+            });
+            let together = forces_n(tyres, fz, slip);
+            for i in 0..4 {
+                assert_eq!(
+                    bits(together[i]),
+                    bits(tyres[i].forces(fz[i], slip[i])),
+                    "wheel {i}, Fz {} N, tan α {}",
+                    fz[i],
+                    slip[i]
+                );
+                compared += usize::from(together[i].fy_n != 0.0);
+            }
+        }
+        assert!(compared > 10_000, "most wheels carried load: {compared}");
+        // The two axles really differ.
+        assert_ne!(front.forces(4000.0, 0.05), rear.forces(4000.0, 0.05));
     }
 
     #[test]

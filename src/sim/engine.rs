@@ -679,44 +679,63 @@ impl<'a> Stepper<'a> {
                         .clamp(-sc.max_force_n, sc.max_force_n)
                 };
 
+                // Three passes over the wheels: kinematics and slip lag; the four tyres'
+                // forces side by side (`tyre::forces_n`: their serial chains overlap); the sums,
+                // in wheel order.
+                let mut cd = [0.0; 4];
+                let mut sd = [0.0; 4];
+                let mut vcx = [0.0; 4];
+                let mut slip = [0.0; 4];
+                for i in 0..4 {
+                    let axle = &model.tyres[i / 2];
+                    let (x_i, y_i) = veh.wheel_xy_m[i];
+                    let vx_i = body.vx_mps - body.yaw_rate_rad_s * y_i;
+                    let vy_i = body.vy_mps + body.yaw_rate_rad_s * x_i;
+                    (sd[i], cd[i]) = trig::sin_cos(steer[i]);
+                    vcx[i] = vx_i * cd[i] + vy_i * sd[i];
+                    let vcy = -vx_i * sd[i] + vy_i * cd[i];
+                    let tan_kin = vcy / vcx[i].abs().max(axle.vx_low_mps);
+                    // The force at t comes from the relaxed slip at t; the lag then advances it
+                    // with the exact exponential for the step's kinematic slip. Using the state
+                    // before its update keeps the scheme consistent with the rest of the
+                    // semi-implicit step, and it converges (the on-centre torque moves 0.15 %
+                    // from h = 1 to 0.5 ms, against 1 % when the updated slip was used).
+                    slip[i] = if model.options.relaxation {
+                        let sigma = axle.mf.relaxation_length_m(loads[i]).max(1e-3);
+                        let relaxed = tan_alpha[i];
+                        tan_alpha[i] = crate::model::tyre::relax_tan_alpha(
+                            relaxed,
+                            tan_kin,
+                            vcx[i].abs(),
+                            sigma,
+                            h,
+                        );
+                        relaxed
+                    } else {
+                        tan_kin
+                    };
+                }
+                let forces: [(f64, f64); 4] = if linear_tyres {
+                    std::array::from_fn(|i| (model.linear_stiffness[i] * slip[i], 0.0))
+                } else {
+                    let (front, rear) = (&model.tyres[0].mf, &model.tyres[1].mf);
+                    crate::model::tyre::forces_n([front, front, rear, rear], loads, slip)
+                        .map(|f| (f.fy_n, f.mz_nm))
+                };
+
                 let mut sum_fx = -veh.drag_coefficient * body.vx_mps * body.vx_mps.abs();
                 let mut sum_fy = 0.0;
                 let mut sum_mz = 0.0;
                 for i in 0..4 {
                     let axle = &model.tyres[i / 2];
                     let (x_i, y_i) = veh.wheel_xy_m[i];
-                    let vx_i = body.vx_mps - body.yaw_rate_rad_s * y_i;
-                    let vy_i = body.vy_mps + body.yaw_rate_rad_s * x_i;
-                    let (sd, cd) = trig::sin_cos(steer[i]);
-                    let vcx = vx_i * cd + vy_i * sd;
-                    let vcy = -vx_i * sd + vy_i * cd;
-                    let tan_kin = vcy / vcx.abs().max(axle.vx_low_mps);
                     let fz = loads[i];
-                    // The force at t comes from the relaxed slip at t; the lag then advances it
-                    // with the exact exponential for the step's kinematic slip. Using the state
-                    // before its update keeps the scheme consistent with the rest of the
-                    // semi-implicit step, and it converges (the on-centre torque moves 0.15 %
-                    // from h = 1 to 0.5 ms, against 1 % when the updated slip was used).
-                    let slip = if model.options.relaxation {
-                        let sigma = axle.mf.relaxation_length_m(fz).max(1e-3);
-                        let slip = tan_alpha[i];
-                        tan_alpha[i] =
-                            crate::model::tyre::relax_tan_alpha(slip, tan_kin, vcx.abs(), sigma, h);
-                        slip
-                    } else {
-                        tan_kin
-                    };
-                    let (fy, mz) = if linear_tyres {
-                        (model.linear_stiffness[i] * slip, 0.0)
-                    } else {
-                        let f = axle.mf.forces(fz, slip);
-                        (f.fy_n, f.mz_nm)
-                    };
+                    let (fy, mz) = forces[i];
                     let fx = if i < 2 { 0.5 * drive } else { 0.0 }
-                        - axle.rolling_resistance * fz * vcx.signum();
+                        - axle.rolling_resistance * fz * vcx[i].signum();
                     fy_prev[i] = fy;
-                    let fxb = fx * cd - fy * sd;
-                    let fyb = fx * sd + fy * cd;
+                    let fxb = fx * cd[i] - fy * sd[i];
+                    let fyb = fx * sd[i] + fy * cd[i];
                     sum_fx += fxb;
                     sum_fy += fyb;
                     sum_mz += x_i * fyb - y_i * fxb + mz;
@@ -756,7 +775,9 @@ impl<'a> Stepper<'a> {
                     body.yaw_rate_rad_s * DEG_PER_RAD,
                     body.vx_mps * 3.6,
                     body.roll_rad * DEG_PER_RAD,
-                    body.vy_mps.atan2(body.vx_mps.abs().max(0.1)) * DEG_PER_RAD,
+                    // atan2(vy, |vx|) with |vx| > 0 is atan(vy/|vx|); the inlined atan saves
+                    // libm's atan2 call a step.
+                    trig::atan(body.vy_mps / body.vx_mps.abs().max(0.1)) * DEG_PER_RAD,
                     rack.position_m * 1e3,
                     motor.torque_nm * motor_scale,
                     rim_nm,
