@@ -3,7 +3,7 @@
 //!
 //! This module owns the tyre's force law only; the slip state `tan α′` belongs to the caller
 //! (vehicle model), which advances it with [`relax_tan_alpha`] and passes it to
-//! [`MfTyre::forces`].
+//! [`MfTyre::forces`], or, for the four wheels of a step at once, to [`forces_n`].
 //!
 //! Conventions (MODEL.md §1): ISO-W axes. The slip input is α* = tan α · sgn(Vcx); with
 //! PKY1 < 0 the lateral force opposes the slip (Fy < 0 for α > 0) and the aligning moment
