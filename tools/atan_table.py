@@ -11,7 +11,7 @@ exponent and the top three mantissa bits of |x| cut [2^-6, 2^6) into; entry 97 i
 """
 from fractions import Fraction as F
 
-DIGITS = 200  # terms of the series; each term gains at least a bit
+TERMS = 200  # of the series; for x <= 1 each term gains at least a bit (y <= 1/2)
 
 
 def atan_small(x):
@@ -19,7 +19,7 @@ def atan_small(x):
     y = x * x / (1 + x * x)
     term = x / (1 + x * x)
     total = F(0)
-    for n in range(DIGITS):
+    for n in range(TERMS):
         total += term
         term = term * y * F(2 * n + 2, 2 * n + 3)
     return total

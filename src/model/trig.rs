@@ -1,6 +1,7 @@
-//! Inlinable sin, cos, sin_cos and atan for the per-step model (the Magic Formula's sin(C·atan) and
-//! cos(C·atan), the wheel steer, the heading). The glibc calls they replace were a sixth of a
-//! 1 ms step, most of it call overhead and dispatch, not arithmetic.
+//! Inlinable sin, cos, sin_cos and atan for the per-step model (the Magic Formula's
+//! sin(C·atan) and cos(C·atan), the wheel steer, the heading). The glibc calls they replace were
+//! a sixth of a 1 ms step, most of it call overhead and dispatch, not arithmetic; [`atan`] has
+//! its own method, in its doc.
 //!
 //! Method: reduce by the nearest multiple n of π/2, with π/2 split in three parts (Cody and
 //! Waite) so the reduced argument r = x − n·π/2 carries no cancellation error for |x| below
