@@ -404,7 +404,7 @@ impl Ecu {
                 ))
             .min(self.friction_comp_max_nm);
             let fade = 1.0 / (1.0 + (input.torque_nm / self.friction_comp_fade_nm).powi(2));
-            t0 * (self.sw_rate_rad_s / self.friction_comp_rate_scale_rad_s).tanh() * fade
+            t0 * super::exp::tanh(self.sw_rate_rad_s / self.friction_comp_rate_scale_rad_s) * fade
         } else {
             0.0
         };

@@ -1,39 +1,57 @@
-//! An inlinable exp for the per-step model (the slip lag's and the rack friction's decays, six
-//! calls a step): glibc's exp was 7 % of a step, most of it the call and its dispatch.
+//! Inlinable exp, eˣ − 1 and tanh for the per-step model (the slip lag's and the rack
+//! friction's decays, the power-law boost, the friction compensation: six to eight calls a
+//! step): glibc's exp was 7 % of a step and its tanh with expm1 4 %, most of it the calls and
+//! their dispatch.
 //!
-//! Method: x = k·ln 2 + r with ln 2 in two parts (the first of 32 bits, so k·L1 is exact and
-//! x − k·L1 cancels without error), |r| ≤ ln 2 / 2; the Taylor series of eʳ to r¹³ (truncation
-//! below 6e-17 of the value), evaluated in powers of r² so its two halves run side by side;
-//! then the scale 2ᵏ from its bits. Within two ulps of std over the range the model uses and
-//! beyond (the tests sweep |x| ≤ 700); outside |x| < 700, and for NaN, std answers, exactly.
+//! Method: x = (64·m + j)·ln 2/64 + r with |r| ≤ ln 2/128, so eˣ = 2ᵐ · 2^(j/64) · eʳ.
+//! - ln 2/64 is in two parts, the first of 32 bits, so k·L1 is exact and x − k·L1 cancels
+//!   without error.
+//! - 2^(j/64) comes from a table in two parts (`exp_table.rs`, generated from exact integer
+//!   roots by `tools/exp_table.py`).
+//! - eʳ − 1 is its Taylor series to r⁶ (truncation below 3e-20), evaluated as three short
+//!   products side by side (Estrin) rather than one Horner chain, so the terms do not wait on
+//!   one another.
+//! - The scale 2ᵐ comes from its bits.
+//!
+//! Within two ulps of std over the range the model uses and beyond (the tests sweep
+//! |x| ≤ 700); outside |x| < 700, and for NaN, std answers, exactly.
 //!
 //! Pure f64 arithmetic, no fused multiply-add and no platform intrinsics, so a result is the
 //! same on any machine and thread count.
 
-/// ln 2 in two parts: L1 has 32 significant bits, so k·L1 is exact for |k| < 2²¹.
-const L1: f64 = 0.693_147_180_601_954_5;
-const L2: f64 = -4.200_915_072_681_084_6e-11;
+use super::exp_table::EXP2_SIXTY_FOURTHS;
+
+/// 64/ln 2.
+const SIXTY_FOUR_OVER_LN2: f64 = 92.332_482_616_893_66;
+/// ln 2/64 in two parts: L1 has 32 significant bits, so k·L1 is exact for |k| < 2²¹.
+const L1: f64 = 0.693_147_180_601_954_5 / 64.0;
+const L2: f64 = -4.200_915_072_681_084_6e-11 / 64.0;
 /// Adding and removing 1.5·2⁵² rounds to the nearest integer in plain f64 arithmetic.
 const TO_INT: f64 = 1.5 / f64::EPSILON;
 
-/// eʳ on |r| ≤ ln 2 / 2: Σ rⁿ/n!, n = 0..13.
+/// eʳ − 1 on |r| ≤ ln 2/128: Σ rⁿ/n!, n = 1..6, as r + r²·(1/2 + r/6) + r⁴·(1/24 + r/120 +
+/// r²/720).
 #[inline]
-fn exp_poly(r: f64) -> f64 {
+fn expm1_poly(r: f64) -> f64 {
     let z = r * r;
-    // Odd and even terms side by side: e^r = E(z) + r·O(z).
-    let even = 1.0
-        + z * (0.5
-            + z * (4.166_666_666_666_666_4e-2
-                + z * (1.388_888_888_888_889e-3
-                    + z * (2.480_158_730_158_73e-5
-                        + z * (2.755_731_922_398_589e-7 + z * 2.087_675_698_786_81e-9)))));
-    let odd = 1.0
-        + z * (1.666_666_666_666_666_6e-1
-            + z * (8.333_333_333_333_333e-3
-                + z * (1.984_126_984_126_984e-4
-                    + z * (2.755_731_922_398_589_3e-6
-                        + z * (2.505_210_838_544_172e-8 + z * 1.605_904_383_682_161_3e-10)))));
-    even + r * odd
+    let low = 0.5 + r * 1.666_666_666_666_666_6e-1;
+    let high =
+        (4.166_666_666_666_666_4e-2 + r * 8.333_333_333_333_333e-3) + z * 1.388_888_888_888_889e-3;
+    r + (z * low + (z * z) * high)
+}
+
+/// x = k·ln 2/64 + r with k the nearest integer to x·64/ln 2 and |r| ≲ ln 2/128, for
+/// |x| < 700 (|k| < 2¹⁷, so k·L1 is exact and x − k·L1 cancels without error).
+#[inline]
+fn reduce(x: f64) -> (i64, f64) {
+    let k = (x * SIXTY_FOUR_OVER_LN2 + TO_INT) - TO_INT;
+    ((k as i64), (x - k * L1) - k * L2)
+}
+
+/// 2ᵐ for |m| ≤ 1010, from its exponent bits (the normal range).
+#[inline]
+fn pow2(m: i64) -> f64 {
+    f64::from_bits(((m + 1023) as u64) << 52)
 }
 
 /// eˣ, within two ulps of std; exp(0) = 1 exactly.
@@ -44,12 +62,52 @@ pub fn exp(x: f64) -> f64 {
     if !in_range {
         return x.exp();
     }
-    let k = (x * std::f64::consts::LOG2_E + TO_INT) - TO_INT;
-    let r = (x - k * L1) - k * L2;
-    // 2ᵏ from its exponent bits: |k| ≤ 1010 stays in the normal range.
-    let scale = f64::from_bits(((k as i64 + 1023) as u64) << 52);
-    exp_poly(r) * scale
+    let (k, r) = reduce(x);
+    // j = k mod 64 in 0..64, m = ⌊k/64⌋ (an arithmetic shift rounds toward −∞).
+    let (hi, lo) = EXP2_SIXTY_FOURTHS[(k & 63) as usize];
+    (hi + (hi * expm1_poly(r) + lo)) * pow2(k >> 6)
 }
+
+/// eˣ − 1 for |x| < 700 without the cancellation of exp(x) − 1 near 0:
+/// 2ᵐ·2^(j/64)·eʳ − 1 = (2ᵐ·hi − 1) + 2ᵐ·(hi·(eʳ − 1) + lo). The first part is exact where it
+/// is small (Sterbenz), and for k = 0 it is 0, leaving eʳ − 1 itself.
+#[inline]
+fn expm1_reduced(x: f64) -> f64 {
+    let (k, r) = reduce(x);
+    let (hi, lo) = EXP2_SIXTY_FOURTHS[(k & 63) as usize];
+    let scale = pow2(k >> 6);
+    (scale * hi - 1.0) + scale * (hi * expm1_poly(r) + lo)
+}
+
+/// tanh x, within three ulps of std, as glibc forms it from eˣ − 1: below |x| = 1,
+/// −t/(t + 2) with t = e^(−2|x|) − 1; from 1 on, 1 − 2/(t + 2) with t = e^(2|x|) − 1. The
+/// ECU's friction compensation and the column friction call it every step; std's tanh with its
+/// expm1 was 4 % of a step. Beyond |x| = 22 it is ±1 (the next double below 1 is 1 − 1.1e-16,
+/// tanh 22 = 1 − 1.6e-19); below 2⁻²⁸ it is x (the cubic term is under 1e-17 of it); NaN
+/// stays NaN.
+#[inline]
+pub fn tanh(x: f64) -> f64 {
+    let a = x.abs();
+    if a.is_nan() {
+        return x;
+    }
+    if a >= 22.0 {
+        return 1.0_f64.copysign(x);
+    }
+    if a < TANH_LINEAR_BELOW {
+        return x;
+    }
+    let z = if a < 1.0 {
+        let t = expm1_reduced(-2.0 * a);
+        -t / (t + 2.0)
+    } else {
+        1.0 - 2.0 / (expm1_reduced(2.0 * a) + 2.0)
+    };
+    z.copysign(x)
+}
+
+/// 2⁻²⁸: below it tanh x rounds to x.
+const TANH_LINEAR_BELOW: f64 = 3.725_290_298_461_914e-9;
 
 #[cfg(test)]
 mod tests {
@@ -88,6 +146,79 @@ mod tests {
             assert!(ulps(exp(x), x.exp()) <= 2.0, "exp({x:e})");
         }
         assert!(worst > 0.0, "the sweep compared something");
+    }
+
+    /// A xorshift in [0, 1): the sweeps are the same on every run.
+    fn uniform(state: &mut u64) -> f64 {
+        *state ^= *state >> 12;
+        *state ^= *state << 25;
+        *state ^= *state >> 27;
+        (state.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    #[test]
+    fn expm1_matches_std_within_two_ulps_without_cancellation() {
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        // tanh's arguments (|2x| ≤ 44), then magnitudes from 1e-300 to 44 of both signs,
+        // where exp(x) − 1 would lose every digit near 0.
+        for _ in 0..2_000_000 {
+            let x = -44.0 + 88.0 * uniform(&mut state);
+            let u = ulps(expm1_reduced(x), x.exp_m1());
+            assert!(u <= 2.0, "expm1({x:e}): {u} ulps");
+        }
+        for i in 0..2_000_000 {
+            let m = (1e-300_f64.ln() + uniform(&mut state) * (44e300_f64).ln()).exp();
+            let x = if i % 2 == 0 { -m } else { m };
+            let u = ulps(expm1_reduced(x), x.exp_m1());
+            assert!(u <= 2.0, "expm1({x:e}): {u} ulps");
+        }
+        assert_eq!(expm1_reduced(0.0), 0.0);
+    }
+
+    #[test]
+    fn tanh_matches_std_within_three_ulps() {
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut worst: f64 = 0.0;
+        // Around the switch at |x| = 1, then up to saturation, then magnitudes from 1e-12 (a
+        // rate of 1e-13 rad/s over the 0.1 rad/s scale) to 30 of both signs.
+        for (lo, hi, points) in [(0.9, 1.1, 500_000), (-25.0, 25.0, 1_500_000)] {
+            for _ in 0..points {
+                let x = lo + (hi - lo) * uniform(&mut state);
+                let u = ulps(tanh(x), x.tanh());
+                worst = worst.max(u);
+                assert!(u <= 3.0, "tanh({x:e}): {u} ulps");
+            }
+        }
+        for i in 0..2_000_000 {
+            let m = (1e-12_f64.ln() + uniform(&mut state) * (30e12_f64).ln()).exp();
+            let x = if i % 2 == 0 { -m } else { m };
+            assert!(ulps(tanh(x), x.tanh()) <= 3.0, "tanh({x:e})");
+        }
+        assert!(worst > 0.0, "the sweep compared something");
+    }
+
+    #[test]
+    fn tanh_edges() {
+        for x in [
+            0.0,
+            -0.0,
+            TANH_LINEAR_BELOW,
+            -TANH_LINEAR_BELOW,
+            f64::from_bits(TANH_LINEAR_BELOW.to_bits() - 1),
+            22.0,
+            -22.0,
+            f64::from_bits(22.0_f64.to_bits() - 1),
+            1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MIN_POSITIVE,
+        ] {
+            assert_eq!(tanh(x).to_bits(), x.tanh().to_bits(), "{x:e}");
+        }
+        for x in [1.0, -1.0, f64::from_bits(1.0_f64.to_bits() - 1)] {
+            assert!(ulps(tanh(x), x.tanh()) <= 3.0, "{x:e}");
+        }
+        assert!(tanh(f64::NAN).is_nan());
     }
 
     #[test]

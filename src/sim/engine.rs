@@ -762,7 +762,9 @@ impl<'a> Stepper<'a> {
                     torsion_bar_nm
                         + column.steering_wheel_inertia_kgm2 * theta_in_acc
                         + column.friction_nm
-                            * (theta_in_rate / column.friction_velocity_rad_s).tanh()
+                            * crate::model::exp::tanh(
+                                theta_in_rate / column.friction_velocity_rad_s,
+                            )
                         + column.damping_nms_per_rad * theta_in_rate
                 } else {
                     torsion_bar_nm
