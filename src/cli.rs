@@ -14,7 +14,7 @@ use epas_tuner::manoeuvre::plan::{expand, run_plan};
 use epas_tuner::metrics::realism::RealismReport;
 use epas_tuner::setup::load::{default_setup, load_setup};
 use epas_tuner::setup::{Setup, limits};
-use epas_tuner::sim::engine::{Model, RunSpec, SteerInput, simulate};
+use epas_tuner::sim::engine::{Channels, Model, RunSpec, SteerInput, simulate};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -646,8 +646,10 @@ fn evaluate_with_progress(
 
 fn evaluate_cmd(preset: Option<&Path>, json: bool, out: Option<&Path>) -> CliResult {
     let setup = load(preset)?;
+    // The output holds metrics, cost and verdicts, no trace.
     let options = EvalOptions {
         base_dir: base_dir(preset),
+        channels: Channels::Required,
         ..EvalOptions::default()
     };
     let eval = evaluate_with_progress(&setup, &options, "evaluate")?;
@@ -856,6 +858,7 @@ fn simulate_cmd(
             &model,
             &setup.test_plan,
             Some(&only),
+            Channels::All,
             &Default::default(),
             &|_| {},
         );

@@ -17,7 +17,7 @@ use crate::metrics::catalogue::{
 use crate::metrics::conditioning::{Conditioning, condition};
 use crate::setup::plan::{CaseGroup, TestPlan};
 use crate::setup::{MetricOptions, Setup};
-use crate::sim::engine::Model;
+use crate::sim::engine::{Channels, Model};
 use crate::sim::{Cancel, Trace, ch};
 
 /// Why a run could not be correlated.
@@ -477,7 +477,15 @@ pub fn simulate_cases(
     let mut groups: Vec<String> = cases.iter().map(|c| c.group.clone()).collect();
     groups.sort();
     groups.dedup();
-    let (runs, _) = run_plan(model, &setup.test_plan, Some(&groups), cancel, &|_| {});
+    // Every channel: the comparison and its plots read the diagnostics too.
+    let (runs, _) = run_plan(
+        model,
+        &setup.test_plan,
+        Some(&groups),
+        Channels::All,
+        cancel,
+        &|_| {},
+    );
     let mut out = BTreeMap::new();
     for case in cases {
         let result = match runs.iter().find(|r| r.info.id == case.id) {

@@ -26,6 +26,7 @@ use crate::metrics::swd_profile::SteerDirection;
 use crate::setup::{CaseGroup, Setup, Target, TestPlan};
 pub use crate::sim::Cancel;
 use crate::sim::Trace;
+pub use crate::sim::engine::Channels;
 use crate::sim::engine::Model;
 
 /// What happened to one case of the plan.
@@ -96,6 +97,10 @@ pub struct EvalOptions {
     pub only_groups: Option<Vec<String>>,
     /// Folder that relative `.tir` paths in the preset are resolved against.
     pub base_dir: Option<PathBuf>,
+    /// Which channels the cases' traces keep: [`Channels::Required`] where only the metrics
+    /// and the cost are wanted (they read nothing else), [`Channels::All`] where the traces
+    /// are shown or exported.
+    pub channels: Channels,
 }
 
 /// The groups the GUI runs first: the nominal ramp and on-centre weave.
@@ -131,7 +136,14 @@ pub fn evaluate(
             total: total.max(n),
         });
     };
-    let (runs, pre) = run_plan(&model, &setup.test_plan, only, &options.cancel, &on_case);
+    let (runs, pre) = run_plan(
+        &model,
+        &setup.test_plan,
+        only,
+        options.channels,
+        &options.cancel,
+        &on_case,
+    );
     if options.cancel.is_cancelled() {
         return Err(EvalError::Cancelled);
     }

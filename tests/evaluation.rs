@@ -8,10 +8,12 @@ use std::collections::BTreeSet;
 use std::sync::{Mutex, OnceLock};
 
 use epas_tuner::evaluation::{
-    EvalOptions, Evaluation, MetricResult, Progress, QUICK_GROUPS, evaluate,
+    Channels, EvalOptions, Evaluation, MetricResult, Progress, QUICK_GROUPS, evaluate,
 };
 use epas_tuner::metrics::catalogue::CATALOGUE;
 use epas_tuner::setup::{Setup, default_setup, get_param, set_param};
+use epas_tuner::sim::engine::CHANNELS;
+use epas_tuner::sim::{Trace, ch};
 
 /// The 32 metric ids in report order (METRICS.md §5.1), written out so a reordered or
 /// renamed catalogue fails here.
@@ -256,10 +258,17 @@ fn progress_is_reported_once_per_case_and_counts_to_the_total() {
     assert_eq!(done, (1..=46).collect::<Vec<_>>(), "done counts 1..=46");
 }
 
+/// One thread recording only the required channels against two recording all: the same
+/// metrics, cost and verdicts to the bit. The two differences are tested together so the
+/// full plan runs once more, not twice; either one alone breaking fails it.
 #[test]
-fn one_and_two_threads_give_bit_identical_results() {
+fn one_thread_with_the_required_channels_and_two_with_all_give_bit_identical_results() {
     let (two, _) = full();
-    let one = in_pool(1, || run(&default_car(), &EvalOptions::default()));
+    let required = EvalOptions {
+        channels: Channels::Required,
+        ..EvalOptions::default()
+    };
+    let one = in_pool(1, || run(&default_car(), &required));
     assert_eq!(one.metrics.len(), two.metrics.len());
     for (a, b) in one.metrics.iter().zip(&two.metrics) {
         assert_eq!(a.id, b.id);
@@ -282,6 +291,29 @@ fn one_and_two_threads_give_bit_identical_results() {
         e.cases.iter().map(|c| (c.id.clone(), c.ok)).collect()
     };
     assert_eq!(oks(&one), oks(two), "case order and outcomes");
+    let verdicts = |e: &Evaluation| -> Vec<String> {
+        e.cases
+            .iter()
+            .map(|c| format!("{:?}", c.smoothness))
+            .collect()
+    };
+    assert_eq!(verdicts(&one), verdicts(two), "loop-smoothness verdicts");
+
+    // The lean traces are the CSV contract's columns, each the same samples as in the full one.
+    assert_eq!(CHANNELS[..ch::REQUIRED.len()], ch::REQUIRED);
+    let names =
+        |t: &Trace| -> Vec<String> { t.channels().iter().map(|c| c.name.clone()).collect() };
+    for (lean_case, all_case) in one.cases.iter().zip(&two.cases) {
+        let id = &all_case.id;
+        let (Some(lean), Some(all)) = (&lean_case.trace, &all_case.trace) else {
+            panic!("{id}: a trace is missing");
+        };
+        assert_eq!(names(lean), ch::REQUIRED, "{id}");
+        assert_eq!(names(all), CHANNELS, "{id}");
+        for name in ch::REQUIRED {
+            assert_eq!(lean.get(name), all.get(name), "{id}: channel {name}");
+        }
+    }
 }
 
 #[test]
@@ -511,6 +543,7 @@ fn the_full_fmvss_series_continues_to_270_degrees() {
         &model,
         &setup.test_plan,
         Some(&only),
+        Channels::All,
         &Default::default(),
         &|_| {},
     );
@@ -562,6 +595,7 @@ fn a_run_skipped_by_the_stop_angle_is_typed_and_does_not_fail_the_series() {
         &model,
         &setup.test_plan,
         Some(&swd_only),
+        Channels::All,
         &Default::default(),
         &|_| {},
     );

@@ -13,7 +13,7 @@ use std::time::Instant;
 
 use anyhow::{Context as _, anyhow};
 use epas_tuner::batch::{BatchContext, Job, Record, for_each_concurrent, parse_line, record_ids};
-use epas_tuner::evaluation::EvalOptions;
+use epas_tuner::evaluation::{Channels, EvalOptions};
 
 use super::{CliResult, Failure, bad, base_dir, load, progress, runtime};
 
@@ -69,8 +69,10 @@ pub(super) fn batch_cmd(
 
     let context = BatchContext {
         base,
+        // A batch writes metrics and costs, no trace.
         options: EvalOptions {
             base_dir: base_dir(preset),
+            channels: Channels::Required,
             ..EvalOptions::default()
         },
         preset_dir: base_dir(Some(input)),

@@ -7,7 +7,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::anyhow;
-use epas_tuner::evaluation::{EvalOptions, evaluate};
+use epas_tuner::evaluation::{Channels, EvalOptions, evaluate};
 use epas_tuner::optimise::robustness::{RobustnessError, RobustnessSpec, run_robustness};
 
 use super::batch::{size_pool, thread_count};
@@ -43,8 +43,10 @@ pub(super) fn robustness_cmd(
         .map_err(|e| bad(anyhow!("{spec_label}: {e}")))?;
     let threads = thread_count(threads)?;
     size_pool(threads)?;
+    // The study keeps each variant's metrics, no trace.
     let options = EvalOptions {
         base_dir: base_dir(preset),
+        channels: Channels::Required,
         ..EvalOptions::default()
     };
     let bar = progress::Progress::new("robustness", spec.samples as u64, "variants");

@@ -5,7 +5,7 @@ use std::io::Write as _;
 use std::path::Path;
 
 use anyhow::anyhow;
-use epas_tuner::evaluation::EvalOptions;
+use epas_tuner::evaluation::{Channels, EvalOptions};
 
 use super::*;
 
@@ -34,8 +34,10 @@ pub(super) fn sensitivity_cmd(
             spec.steps
         )));
     }
+    // A study keeps each evaluation's metrics and cost, no trace.
     let options = EvalOptions {
         base_dir: base_dir(preset),
+        channels: Channels::Required,
         ..EvalOptions::default()
     };
     // A bar on a terminal; into a pipe or a log one line per step (a carriage return there
@@ -105,8 +107,10 @@ pub(super) fn optimise_cmd(
         Some(p) => read_json(p)?,
         None => StudySpec::ThreeStep(ThreeStepSpec::paper()),
     };
+    // A study keeps each evaluation's metrics and cost, no trace.
     let options = EvalOptions {
         base_dir: base_dir(preset),
+        channels: Channels::Required,
         ..EvalOptions::default()
     };
     let started = std::time::Instant::now();

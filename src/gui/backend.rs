@@ -17,7 +17,7 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use crate::evaluation::{Cancel, EvalError, EvalOptions, Evaluation, Progress};
+use crate::evaluation::{Cancel, Channels, EvalError, EvalOptions, Evaluation, Progress};
 use crate::optimise::sensitivity::run_sensitivity_with;
 use crate::optimise::space::ParamSpec;
 use crate::optimise::study::{
@@ -562,8 +562,10 @@ impl StudyRunner for EgoStudy {
                 )
             }
         };
+        // A study keeps each evaluation's metrics and cost, no trace.
         let options = EvalOptions {
             cancel: cancel.clone(),
+            channels: Channels::Required,
             ..EvalOptions::default()
         };
         let mapper = ProgressMapper {
@@ -661,8 +663,10 @@ impl SensitivityRunner for SweepSensitivity {
                 .collect(),
             steps: spec.steps,
         };
+        // A study keeps each evaluation's metrics and cost, no trace.
         let options = EvalOptions {
             cancel: cancel.clone(),
+            channels: Channels::Required,
             ..EvalOptions::default()
         };
         let table = relay_on_this_thread(
@@ -734,8 +738,10 @@ impl RobustnessRunner for VariantRobustness {
         use crate::optimise::robustness::{RobustnessSpec, run_robustness};
         let mut spec = RobustnessSpec::production().map_err(|e| e.to_string())?;
         spec.samples = samples;
+        // A study keeps each evaluation's metrics and cost, no trace.
         let options = EvalOptions {
             cancel: cancel.clone(),
+            channels: Channels::Required,
             ..EvalOptions::default()
         };
         let workers = rayon::current_num_threads();

@@ -12,7 +12,7 @@ use crate::metrics::fmvss::fmvss_a_deg;
 use crate::setup::limits::MAX_SWD_RUNS;
 use crate::setup::{AmplitudeSpec, CaseGroup, RampSpec, SwdSeries, SwdSpec, TestPlan};
 use crate::sim::engine::{
-    Model, RunSpec, SettledStart, SpeedMode, settle, settle_steps, simulate_from,
+    Channels, Model, RunSpec, SettledStart, SpeedMode, settle, settle_steps, simulate_from,
 };
 use crate::sim::{Cancel, Trace, ch};
 
@@ -234,11 +234,13 @@ fn weave_peak_ay(
         .fold(0.0, |m, (_, a)| m.max(a.abs()))
 }
 
-/// Runs the whole plan. `on_case` is called (from worker threads) as each case finishes.
+/// Runs the whole plan, each trace keeping `channels`. `on_case` is called (from worker
+/// threads) as each case finishes.
 pub fn run_plan(
     model: &Model,
     plan: &TestPlan,
     only_groups: Option<&[String]>,
+    channels: Channels,
     cancel: &Cancel,
     on_case: &(dyn Fn(&CaseRun) + Sync),
 ) -> (Vec<CaseRun>, PreEvents) {
@@ -251,6 +253,7 @@ pub fn run_plan(
         assist: true,
         cancel: Some(cancel.clone()),
         record_interval_s: None,
+        channels,
     };
     let finish_as = |info: &CaseInfo, amplitude: Option<f64>, r: Result<Trace, CaseError>| {
         let run = CaseRun {
@@ -596,8 +599,18 @@ fn run_weave(
     };
     let mut amplitude = first_guess_deg;
     let pilot_cycles = s.fade_in_cycles + 1;
+    // The pilot is read for its peak ay only, then dropped.
+    let pilot_run = RunSpec {
+        channels: Channels::Required,
+        ..run.clone()
+    };
     for _ in 0..s.amplitude.correct_iterations {
-        let trace = match simulate_from(model, run, &mut weave(amplitude, pilot_cycles), start) {
+        let trace = match simulate_from(
+            model,
+            &pilot_run,
+            &mut weave(amplitude, pilot_cycles),
+            start,
+        ) {
             Ok(t) => t,
             Err(e) => return (amplitude, Err(e.to_string())),
         };

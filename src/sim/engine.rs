@@ -105,6 +105,31 @@ pub struct RunSpec {
     /// Trace sample interval for this run, instead of the model's `record_interval_s`
     /// (rounded to a whole number of steps, at least one).
     pub record_interval_s: Option<f64>,
+    /// Which channels the trace keeps.
+    pub channels: Channels,
+}
+
+/// Which channels a run records.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Channels {
+    /// Every channel of [`CHANNELS`]: what the GUI plots and the exports write.
+    #[default]
+    All,
+    /// The CSV contract's required columns, [`ch::REQUIRED`] (the first ten of [`CHANNELS`]):
+    /// all that the metrics and the smoothness check read, since they run unchanged on
+    /// measured data. For an evaluation whose traces nobody keeps (a study's, a batch's): ten
+    /// columns instead of seventeen, so fewer pages to fault in and fewer values to store.
+    Required,
+}
+
+impl Channels {
+    /// The recorded names, a prefix of [`CHANNELS`].
+    pub fn names(self) -> &'static [&'static str] {
+        match self {
+            Channels::All => &CHANNELS,
+            Channels::Required => &CHANNELS[..ch::REQUIRED.len()],
+        }
+    }
 }
 
 impl RunSpec {
@@ -117,6 +142,7 @@ impl RunSpec {
             assist: true,
             cancel: None,
             record_interval_s: None,
+            channels: Channels::All,
         }
     }
 }
@@ -432,12 +458,13 @@ pub fn simulate_from(
     // Sized before allocation: a user's 1e7 s hold must be a refusal, not an allocator abort.
     let duration_s = input.max_duration_s();
     let samples = (duration_s / (h * record_every as f64)).ceil() + 4.0;
-    let trace_bytes = samples * (CHANNELS.len() * std::mem::size_of::<f64>()) as f64;
+    let names = run.channels.names();
+    let trace_bytes = samples * (names.len() * std::mem::size_of::<f64>()) as f64;
     check_size(duration_s, trace_bytes)?;
     let capacity = samples as usize;
-    let mut trace = Trace::with_channels(&CHANNELS, capacity);
+    let mut trace = Trace::with_channels(names, capacity);
     let mut record = |row: &Row| {
-        for (k, v) in row.iter().enumerate() {
+        for (k, v) in row[..names.len()].iter().enumerate() {
             trace.push(k, *v);
         }
     };
