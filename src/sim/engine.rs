@@ -463,11 +463,8 @@ pub fn simulate_from(
     check_size(duration_s, trace_bytes)?;
     let capacity = samples as usize;
     let mut trace = Trace::with_channels(names, capacity);
-    let mut record = |row: &Row| {
-        for (k, v) in row[..names.len()].iter().enumerate() {
-            trace.push(k, *v);
-        }
-    };
+    // The trace keeps the first `names.len()` values of each row.
+    let mut record = |row: &Row| trace.push_row(row);
 
     let stepper = Stepper::new(model, run);
     let start = start.filter(|s| start_applies(s, model, run, input));

@@ -127,16 +127,13 @@ impl Trace {
             .map(|c| c.data.as_slice())
     }
 
-    /// Index of a channel, for fast pushes in the recording loop.
-    pub fn index_of(&self, name: &str) -> Option<usize> {
-        self.channels.iter().position(|c| c.name == name)
-    }
-
-    /// Appends one sample to channel `index` (no allocation while within capacity).
+    /// Appends one sample to each channel in order, `values[k]` to channel k (no allocation
+    /// while within capacity). Values beyond the channel count are ignored, so a recorder can
+    /// hand its whole row to a trace that keeps a prefix of it.
     #[inline]
-    pub fn push(&mut self, index: usize, value: f64) {
-        if let Some(c) = self.channels.get_mut(index) {
-            c.data.push(value);
+    pub fn push_row(&mut self, values: &[f64]) {
+        for (c, v) in self.channels.iter_mut().zip(values) {
+            c.data.push(*v);
         }
     }
 
