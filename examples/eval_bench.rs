@@ -1,5 +1,7 @@
-//! Benchmark of one full evaluation (DESIGN.md §5: 46 cases + metrics ≤ 0.4 s wall on 2 cores),
-//! and of the quick pass the GUI shows first (RS-100 and OC-100-ay3), as medians.
+//! Benchmark of one full evaluation (DESIGN.md §5: 46 cases + metrics ≤ 0.4 s wall on 2 cores)
+//! as `evaluate`, batches and studies run it (the required channels only), the same with every
+//! channel recorded (as the GUI's), and the quick pass the GUI shows first (RS-100 and
+//! OC-100-ay3), as medians.
 //!
 //! `cargo run --release --example eval_bench [-- --runs N --threads T] [--timeline]`
 //!
@@ -12,7 +14,7 @@ use std::time::Instant;
 mod bench_util;
 use bench_util::{count_arg, median};
 
-use epas_tuner::evaluation::{EvalOptions, QUICK_GROUPS, evaluate};
+use epas_tuner::evaluation::{Channels, EvalOptions, QUICK_GROUPS, evaluate};
 use epas_tuner::setup::load::default_setup;
 
 fn main() -> anyhow::Result<()> {
@@ -26,12 +28,21 @@ fn main() -> anyhow::Result<()> {
         only_groups: Some(QUICK_GROUPS.iter().map(|s| s.to_string()).collect()),
         ..EvalOptions::default()
     };
-    let (mut full, mut first) = (Vec::new(), Vec::new());
+    let required = EvalOptions {
+        channels: Channels::Required,
+        ..EvalOptions::default()
+    };
+    let (mut full, mut full_all, mut first) = (Vec::new(), Vec::new(), Vec::new());
     for _ in 0..runs {
-        let start = Instant::now();
-        let eval = pool.install(|| evaluate(&setup, &EvalOptions::default(), &|_| {}))?;
-        full.push(start.elapsed().as_secs_f64());
-        anyhow::ensure!(eval.cases.iter().all(|c| c.ok), "a case failed");
+        for (options, times) in [
+            (&required, &mut full),
+            (&EvalOptions::default(), &mut full_all),
+        ] {
+            let start = Instant::now();
+            let eval = pool.install(|| evaluate(&setup, options, &|_| {}))?;
+            times.push(start.elapsed().as_secs_f64());
+            anyhow::ensure!(eval.cases.iter().all(|c| c.ok), "a case failed");
+        }
         let start = Instant::now();
         pool.install(|| evaluate(&setup, &quick, &|_| {}))?;
         first.push(start.elapsed().as_secs_f64());
@@ -40,8 +51,14 @@ fn main() -> anyhow::Result<()> {
     let mut out = std::io::stdout().lock();
     writeln!(
         out,
-        "full evaluation (46 cases + 32 metrics), {threads} threads: median {:.0} ms over {runs} runs",
+        "full evaluation (46 cases + 32 metrics, the required channels), {threads} threads: median \
+         {:.0} ms over {runs} runs",
         median(full) * 1e3
+    )?;
+    writeln!(
+        out,
+        "full evaluation recording every channel (as the GUI's): median {:.0} ms",
+        median(full_all) * 1e3
     )?;
     writeln!(
         out,
@@ -64,7 +81,11 @@ fn timeline(
     let finished = std::sync::Mutex::new(Vec::new());
     let start = Instant::now();
     pool.install(|| {
-        evaluate(setup, &EvalOptions::default(), &|p| {
+        let options = EvalOptions {
+            channels: Channels::Required,
+            ..EvalOptions::default()
+        };
+        evaluate(setup, &options, &|p| {
             let Progress::CaseFinished { id, .. } = p;
             let worker = rayon::current_thread_index().unwrap_or(usize::MAX);
             if let Ok(mut f) = finished.lock() {
