@@ -1,9 +1,10 @@
 //! Benchmark of the Magic Formula tyre on its own (DESIGN.md §5, the tyre being the largest
 //! part of a step): the median cost of one `MfTyre::forces` call at the default car's front
 //! tyre, over the loads and slips of on-centre driving, with each call independent of the
-//! last (throughput) and with each slip taken from the previous force (latency); beside it the
-//! same two figures for the model's inlined atan, five of which each call makes, and for
-//! libm's. One thread.
+//! last (throughput) and with each slip taken from the previous force (latency); the cost a
+//! wheel of `forces_pairs`, the engine's way (both axles, an axle's pair in the lanes of one
+//! instruction); beside them the same two figures for the model's inlined atan, five of which
+//! each call makes, and for libm's. One thread.
 //!
 //! `cargo run --release --example tyre_bench [-- --runs N]`
 
@@ -13,7 +14,7 @@ use std::time::Instant;
 mod bench_util;
 use bench_util::{count_arg, median};
 
-use epas_tuner::model::tyre::MfTyre;
+use epas_tuner::model::tyre::{MfTyre, forces_pairs};
 use epas_tuner::setup::TyreSource;
 
 /// Calls per timed pass: long enough to swamp the timer, short enough for many passes.
@@ -65,6 +66,20 @@ fn main() -> anyhow::Result<()> {
         }
         slip
     });
+    // The engine's way: both axles' pairs at once (here the same tyre on both), four wheels a
+    // call, so the figure is per wheel.
+    let pairs_throughput = ns_per_call(runs, || {
+        let mut sum = 0.0;
+        for (fz, slip) in fz_n.chunks_exact(4).zip(tan_alpha.chunks_exact(4)) {
+            let f = forces_pairs(
+                [&tyre, &tyre],
+                [[fz[0], fz[1]], [fz[2], fz[3]]].map(black_box),
+                [[slip[0], slip[1]], [slip[2], slip[3]]].map(black_box),
+            );
+            sum += f.iter().flatten().map(|w| w.fy_n + w.mz_nm).sum::<f64>();
+        }
+        sum
+    });
     let atan_figures = |atan: fn(f64) -> f64| {
         let independent = ns_per_call(runs, || {
             tan_alpha
@@ -86,6 +101,10 @@ fn main() -> anyhow::Result<()> {
     println!(
         "MfTyre::forces (Fy and Mz, default front tyre): median {forces_throughput:.1} ns a call \
          independent, {forces_latency:.1} ns chained, over {runs} passes of {CALLS}"
+    );
+    println!(
+        "forces_pairs (two axles, an axle's wheels in the two lanes of one instruction): median \
+         {pairs_throughput:.1} ns a wheel"
     );
     println!(
         "atan (five a force call): model::trig::atan median {model_atan:.1} ns a call \

@@ -6,6 +6,7 @@ mod atan_table;
 pub mod ecu;
 pub mod exp;
 mod exp_table;
+pub mod lanes;
 pub mod steering;
 pub mod trig;
 pub mod tyre;

@@ -1,7 +1,8 @@
 //! Inlinable sin, cos, sin_cos and atan for the per-step model (the Magic Formula's
 //! sin(C·atan) and cos(C·atan), the wheel steer, the heading). The glibc calls they replace were
 //! a sixth of a 1 ms step, most of it call overhead and dispatch, not arithmetic; [`atan`] has
-//! its own method, in its doc.
+//! its own method, in its doc. [`atan_lanes`], [`sin_lanes`] and [`cos_lanes`] are the same
+//! functions for a pair of lanes (`lanes::Real`), each lane bit for bit the scalar's.
 //!
 //! Method: reduce by the nearest multiple n of π/2, with π/2 split in three parts (Cody and
 //! Waite) so the reduced argument r = x − n·π/2 carries no cancellation error for |x| below
@@ -18,6 +19,7 @@
 use std::f64::consts::FRAC_PI_4;
 
 use super::atan_table::ATAN_CELLS;
+use super::lanes::Real;
 
 /// Below this |x|, n·P1 is exact (|n| < 2²⁰ with a 33-bit P1).
 const MAX_REDUCED: f64 = 524_288.0 * std::f64::consts::FRAC_PI_2;
@@ -29,32 +31,34 @@ const P3: f64 = 2.022_266_248_795_950_6e-21;
 /// Adding and removing 1.5·2⁵² rounds to the nearest integer in plain f64 arithmetic.
 const TO_INT: f64 = 1.5 / f64::EPSILON;
 
-/// sin r on |r| ≤ π/4: r + r³·Σ (−1)ᵏ r²⁽ᵏ⁻¹⁾/(2k+1)!, k = 1..8.
+/// sin r on |r| ≤ π/4: r + r³·Σ (−1)ᵏ r²⁽ᵏ⁻¹⁾/(2k+1)!, k = 1..8. Generic so a pair of lanes
+/// gets the same ops (constants on the right: IEEE + and × commute exactly).
 #[inline]
-fn sin_poly(r: f64) -> f64 {
+fn sin_poly<T: Real>(r: T) -> T {
     let z = r * r;
     let w = z * z;
     // Coefficient k is (−1)ᵏ/(2k+1)!.
-    let a = -1.666_666_666_666_666_6e-1 + z * 8.333_333_333_333_333e-3;
-    let b = -1.984_126_984_126_984e-4 + z * 2.755_731_922_398_589_3e-6;
-    let c = -2.505_210_838_544_172e-8 + z * 1.605_904_383_682_161_3e-10;
-    let d = -7.647_163_731_819_816e-13 + z * 2.811_457_254_345_520_6e-15;
-    let p = a + w * (b + w * (c + w * d));
-    r + r * z * p
+    let a = z * 8.333_333_333_333_333e-3 + -1.666_666_666_666_666_6e-1;
+    let b = z * 2.755_731_922_398_589_3e-6 + -1.984_126_984_126_984e-4;
+    let c = z * 1.605_904_383_682_161_3e-10 + -2.505_210_838_544_172e-8;
+    let d = z * 2.811_457_254_345_520_6e-15 + -7.647_163_731_819_816e-13;
+    let p = w * (w * (w * d + c) + b) + a;
+    r * z * p + r
 }
 
-/// cos r on |r| ≤ π/4: 1 − r²/2 + r⁴·Σ (−1)ᵏ r²⁽ᵏ⁻²⁾/(2k)!, k = 2..8.
+/// cos r on |r| ≤ π/4: 1 − r²/2 + r⁴·Σ (−1)ᵏ r²⁽ᵏ⁻²⁾/(2k)!, k = 2..8. Generic as
+/// [`sin_poly`].
 #[inline]
-fn cos_poly(r: f64) -> f64 {
+fn cos_poly<T: Real>(r: T) -> T {
     let z = r * r;
     let w = z * z;
     // Coefficient k is (−1)ᵏ/(2k)!.
-    let a = 4.166_666_666_666_666_4e-2 + z * -1.388_888_888_888_889e-3;
-    let b = 2.480_158_730_158_73e-5 + z * -2.755_731_922_398_589e-7;
-    let c = 2.087_675_698_786_81e-9 + z * -1.147_074_559_772_972_5e-11;
+    let a = z * -1.388_888_888_888_889e-3 + 4.166_666_666_666_666_4e-2;
+    let b = z * -2.755_731_922_398_589e-7 + 2.480_158_730_158_73e-5;
+    let c = z * -1.147_074_559_772_972_5e-11 + 2.087_675_698_786_81e-9;
     let d = 4.779_477_332_387_385e-14;
-    let p = a + w * (b + w * (c + w * d));
-    1.0 - (0.5 * z - w * p)
+    let p = w * (w * (w * d + c) + b) + a;
+    -(z * 0.5 - w * p) + 1.0
 }
 
 /// x = n·π/2 + (r + r_lo) with |r| ≲ π/4, or `None` where the reduction is not exact enough.
@@ -150,17 +154,48 @@ const FIRST_CELL: i64 = 1017 << 3;
 /// (`tools/atan_table.py`).
 #[inline]
 pub fn atan(x: f64) -> f64 {
+    atan_lanes(x)
+}
+
+/// [`atan`] of each lane: the same ops, so each lane's result is [`atan`]'s bit for bit.
+#[inline]
+pub fn atan_lanes<T: Real>(x: T) -> T {
     // ∞ would make ∞·0 in the last cell; 1e300 gives π/2 just the same. NaN stays NaN (the
     // comparison is false) and its cell's division returns it.
-    let a = if x.abs() > 1e300 { 1e300 } else { x.abs() };
-    let cell = ((a.to_bits() >> CELL_SHIFT) as i64 - FIRST_CELL + 1).clamp(0, 97) as usize;
-    let (c, s, atan_hi, atan_lo) = ATAN_CELLS[cell];
-    let t = (a * c - s) / (c + a * s);
+    let abs = x.abs();
+    let a = T::select(abs.gt(T::splat(1e300)), T::splat(1e300), abs);
+    let (c, s, atan_hi, atan_lo) = a.gather4(|a| {
+        let cell = ((a.to_bits() >> CELL_SHIFT) as i64 - FIRST_CELL + 1).clamp(0, 97) as usize;
+        ATAN_CELLS[cell]
+    });
+    let t = (a * c - s) / (a * s + c);
     let u = t * t;
     let u2 = u * u;
     // atan t = t + t·u·P(u), P(u) = Σ (−1)ⁿ uⁿ⁻¹/(2n+1), n = 1..5, in powers of u².
-    let p = (-1.0 / 3.0 + u * 0.2) + u2 * ((-1.0 / 7.0 + u * (1.0 / 9.0)) + u2 * (-1.0 / 11.0));
+    let p = (u * 0.2 + -1.0 / 3.0) + u2 * ((u * (1.0 / 9.0) + -1.0 / 7.0) + u2 * (-1.0 / 11.0));
     (atan_hi + (t + (atan_lo + t * u * p))).copysign(x)
+}
+
+/// [`sin`] of each lane, bit for bit: the polynomial side by side where every lane needs no
+/// reduction (most Magic Formula angles), else [`sin`] lane by lane.
+#[inline]
+pub fn sin_lanes<T: Real>(x: T) -> T {
+    let a = x.abs();
+    if T::all(a.le(T::splat(FRAC_PI_4))) {
+        T::select(a.lt(T::splat(1e-8)), x, sin_poly(x))
+    } else {
+        x.map(sin)
+    }
+}
+
+/// [`cos`] of each lane, bit for bit, as [`sin_lanes`].
+#[inline]
+pub fn cos_lanes<T: Real>(x: T) -> T {
+    if T::all(x.abs().le(T::splat(FRAC_PI_4))) {
+        cos_poly(x)
+    } else {
+        x.map(cos)
+    }
 }
 
 #[cfg(test)]
@@ -330,5 +365,55 @@ mod tests {
         }
         assert!(atan(f64::NAN).is_nan());
         assert!(atan(-f64::NAN).is_nan());
+    }
+
+    /// The lane versions against the scalar functions, to the bit, for both pair types, with
+    /// the two lanes on different paths (no reduction beside a reduction, a cell beside
+    /// another) and the awkward values: ±0, ±∞, NaN, 1e300.
+    #[test]
+    fn lanes_equal_the_scalar_functions_bit_for_bit() {
+        use crate::model::lanes::{F2, Pair, ScalarPair, tests::same};
+        let mut rng = Rng(0x0123_4567_89ab_cdef);
+        let mut xs: Vec<f64> = vec![
+            0.0,
+            -0.0,
+            1e-9,
+            FRAC_PI_4,
+            -FRAC_PI_4,
+            f64::from_bits(FRAC_PI_4.to_bits() + 1),
+            1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        xs.extend((0..20_000).map(|i| {
+            let m = [0.05, 0.7, 2.2, 40.0][i % 4];
+            (rng.next() * 2.0 - 1.0) * m
+        }));
+        /// A lane function, its scalar and its name.
+        type Case<P> = (fn(P) -> P, fn(f64) -> f64, &'static str);
+        fn check<P: Pair>(xs: &[f64]) {
+            let fns: [Case<P>; 3] = [
+                (atan_lanes::<P>, atan, "atan"),
+                (sin_lanes::<P>, sin, "sin"),
+                (cos_lanes::<P>, cos, "cos"),
+            ];
+            for pair in xs.windows(2) {
+                for (lanes, scalar, name) in fns {
+                    let got = lanes(P::new([pair[0], pair[1]])).to_array();
+                    for k in 0..2 {
+                        assert!(
+                            same(got[k], scalar(pair[k])),
+                            "{name}({:e}) in lane {k}: {} vs {}",
+                            pair[k],
+                            got[k],
+                            scalar(pair[k])
+                        );
+                    }
+                }
+            }
+        }
+        check::<F2>(&xs);
+        check::<ScalarPair>(&xs);
     }
 }

@@ -3,7 +3,10 @@
 //!
 //! This module owns the tyre's force law only; the slip state `tan α′` belongs to the caller
 //! (vehicle model), which advances it with [`relax_tan_alpha`] and passes it to
-//! [`MfTyre::forces`], or, for the four wheels of a step at once, to [`forces_n`].
+//! [`MfTyre::forces`], or, for the four wheels of a step at once, to [`forces_pairs`]: each
+//! axle's two wheels in the two lanes of one instruction (`lanes::F2`), the two axles side by
+//! side. The formula is written once, against `lanes::Real`, so one wheel (f64) and a pair get
+//! the same operations and each lane the single wheel's result bit for bit.
 //!
 //! Conventions (MODEL.md §1): ISO-W axes. The slip input is α* = tan α · sgn(Vcx); with
 //! PKY1 < 0 the lateral force opposes the slip (Fy < 0 for α > 0) and the aligning moment
@@ -18,7 +21,8 @@
 
 use std::f64::consts::FRAC_2_PI;
 
-use super::trig::{atan, cos, sin};
+use super::lanes::{F2, Pair, Real};
+use super::trig::{atan_lanes, cos_lanes, sin_lanes};
 use crate::setup::{MfCoefficients, MfVersion};
 
 /// Keeps By finite when Cy·Dy → 0. Tiny on purpose: Chrono's +0.1 visibly lowers By.
@@ -224,17 +228,20 @@ impl MfTyre {
     /// (PKY2 Fz0'))); MF 6.x: the sine's factor 2 becomes PKY4. 0 for Fz ≤ 0.
     #[inline]
     pub fn cornering_stiffness(&self, fz_n: f64) -> f64 {
-        if !is_positive(fz_n) {
-            return 0.0;
-        }
+        self.cornering_stiffness_lanes(fz_n)
+    }
+
+    /// [`MfTyre::cornering_stiffness`] of each lane.
+    #[inline]
+    fn cornering_stiffness_lanes<T: Real>(&self, fz_n: T) -> T {
         let x = fz_n * self.kya_inv_den;
         let sine = if self.kya_exp == 2.0 {
             // sin(2 atan x) = 2x/(1+x²): saves two transcendental calls on the common path.
-            2.0 * x / (1.0 + x * x)
+            (x * 2.0) / (x * x + 1.0)
         } else {
-            sin(self.kya_exp * atan(x))
+            sin_lanes(atan_lanes(x) * self.kya_exp)
         };
-        self.kya_scale * sine
+        T::select(is_positive(fz_n), sine * self.kya_scale, T::splat(0.0))
     }
 
     /// Lateral friction μy(Fz) = (PDY1 + PDY2 dfz) LMUY, not below 0 (a large negative PDY2
@@ -305,18 +312,20 @@ impl MfTyre {
         forces_n([self], [fz_n], [tan_alpha])[0]
     }
 
-    /// Stage 1 of [`forces_n`]: the load-dependent factors and the arguments of the inner
+    /// Stage 1 of [`forces_staged`]: the load-dependent factors and the arguments of the inner
     /// atans, no transcendental call.
     #[inline]
-    fn slip_factors(&self, fz_n: f64, tan_alpha: f64) -> SlipFactors {
-        let dfz = self.dfz(fz_n);
-        let kya = self.cornering_stiffness(fz_n);
-        let dy = (self.mu0 + self.mu1 * dfz).max(0.0) * fz_n;
-        let by = kya / (self.cy * dy + EPS_BY);
-        let shy = self.shy0 + self.shy1 * dfz;
-        let svy = fz_n * (self.svy0 + self.svy1 * dfz);
+    fn slip_factors<T: Real>(&self, fz_n: T, tan_alpha: T) -> SlipFactors<T> {
+        let dfz = (fz_n - self.fz0_n) * self.inv_fz0;
+        let kya = self.cornering_stiffness_lanes(fz_n);
+        let dy = (dfz * self.mu1 + self.mu0).max_const(0.0) * fz_n;
+        let by = kya / (dy * self.cy + EPS_BY);
+        let shy = dfz * self.shy1 + self.shy0;
+        let svy = fz_n * (dfz * self.svy1 + self.svy0);
         let alpha_y = tan_alpha + shy;
-        let ey = ((self.ey0 + self.ey1 * dfz) * (1.0 - self.pey3 * signum0(alpha_y))).min(1.0);
+        // 1 − PEY3·sgn αy, written −(…) + 1: the same value.
+        let ey =
+            ((dfz * self.ey1 + self.ey0) * (-(signum0(alpha_y) * self.pey3) + 1.0)).min_const(1.0);
         SlipFactors {
             dfz,
             kya,
@@ -326,135 +335,191 @@ impl MfTyre {
             svy,
             ey,
             bx: by * alpha_y,
-            alpha_t: tan_alpha + self.sht0 + self.sht1 * dfz,
-            bt: self.bt0 + dfz * (self.bt1 + self.bt2 * dfz),
-            et_poly: self.et0 + dfz * (self.et1 + self.et2 * dfz),
+            alpha_t: (tan_alpha + self.sht0) + dfz * self.sht1,
+            bt: dfz * (dfz * self.bt2 + self.bt1) + self.bt0,
+            et_poly: dfz * (dfz * self.et2 + self.et1) + self.et0,
         }
     }
 
-    /// Stage 2 of [`forces_n`]: the curvature terms (the inner atans), giving the arguments of
-    /// the outer atans of Fy and of the pneumatic trail.
+    /// Stage 2 of [`forces_staged`]: the curvature terms (the inner atans), giving the
+    /// arguments of the outer atans of Fy and of the pneumatic trail. A lane whose curvature
+    /// factor is 0 keeps its plain argument; the atans run only if a lane needs them.
     #[inline]
-    fn curved_args(&self, f: &SlipFactors) -> (f64, f64) {
+    fn curved_args<T: Real>(&self, f: &SlipFactors<T>) -> (T, T) {
+        let zero = T::splat(0.0);
         let bx = f.bx;
-        let arg_y = if f.ey != 0.0 {
-            bx - f.ey * (bx - atan(bx))
+        let curved_y = f.ey.ne(zero);
+        let arg_y = if T::any(curved_y) {
+            T::select(curved_y, bx - f.ey * (bx - atan_lanes(bx)), bx)
         } else {
             bx
         };
         let btat = f.bt * f.alpha_t;
-        let arg_t = if f.et_poly != 0.0 {
+        let curved_t = f.et_poly.ne(zero);
+        let arg_t = if T::any(curved_t) {
             let et = if self.et_atan != 0.0 {
-                f.et_poly * (1.0 + self.et_atan * atan(f.bt * self.ct * f.alpha_t))
+                f.et_poly * (atan_lanes(f.bt * self.ct * f.alpha_t) * self.et_atan + 1.0)
             } else {
                 f.et_poly
             }
-            .min(1.0);
-            btat - et * (btat - atan(btat))
+            .min_const(1.0);
+            T::select(curved_t, btat - et * (btat - atan_lanes(btat)), btat)
         } else {
             btat
         };
         (arg_y, arg_t)
     }
 
-    /// Stage 4 of [`forces_n`]: from the outer angles Cy·atan(…) and Ct·atan(…), the force, the
-    /// pneumatic trail and the residual moment. Fz ≤ 0 (or NaN) gives zero, a lifted wheel.
+    /// Stage 4 of [`forces_staged`]: from the outer angles Cy·atan(…) and Ct·atan(…), the
+    /// force, the pneumatic trail and the residual moment. Fz ≤ 0 (or NaN) gives zero, a lifted
+    /// wheel.
     #[inline]
-    fn assemble(
+    fn assemble<T: Real>(
         &self,
-        fz_n: f64,
-        tan_alpha: f64,
-        f: &SlipFactors,
-        (angle_y, angle_t): (f64, f64),
-    ) -> TyreForces {
-        if !is_positive(fz_n) {
-            return TyreForces::default();
-        }
-        let fy = f.dy * sin(angle_y) + f.svy;
+        fz_n: T,
+        tan_alpha: T,
+        f: &SlipFactors<T>,
+        (angle_y, angle_t): (T, T),
+    ) -> ForceLanes<T> {
+        let zero = T::splat(0.0);
+        let fy = f.dy * sin_lanes(angle_y) + f.svy;
 
         // Aligning moment: pneumatic trail times force, plus residual moment.
         // cos α from the tan α state, no trig call.
-        let cos_alpha = 1.0 / (1.0 + tan_alpha * tan_alpha).sqrt();
-        let dt = fz_n * (self.dt0 + self.dt1 * f.dfz);
-        let trail = dt * cos(angle_t) * cos_alpha;
+        let cos_alpha = T::splat(1.0) / (tan_alpha * tan_alpha + 1.0).sqrt();
+        let dt = fz_n * (f.dfz * self.dt1 + self.dt0);
+        let trail = dt * cos_lanes(angle_t) * cos_alpha;
 
-        let dr = fz_n * (self.dr0 + self.dr1 * f.dfz);
-        let mzr = if dr != 0.0 {
-            // SHf = SHy + SVy/Kyα; kya is < 0 for Fz > 0 (validated PKY1 < 0), guard anyway.
-            let shf = if f.kya != 0.0 {
-                f.shy + f.svy / f.kya
-            } else {
-                f.shy
-            };
-            let br = self.br0 + self.qbz10 * f.by * self.cy;
-            let bar = br * (tan_alpha + shf);
-            // cos(atan x) = 1/√(1+x²)
-            dr * cos_alpha / (1.0 + bar * bar).sqrt()
-        } else {
-            0.0
-        };
+        let dr = fz_n * (f.dfz * self.dr1 + self.dr0);
+        // SHf = SHy + SVy/Kyα; kya is < 0 for Fz > 0 (validated PKY1 < 0), guard anyway.
+        let shf = T::select(f.kya.ne(zero), f.shy + f.svy / f.kya, f.shy);
+        let br = f.by * self.qbz10 * self.cy + self.br0;
+        let bar = br * (tan_alpha + shf);
+        // cos(atan x) = 1/√(1+x²)
+        let mzr = T::select(dr.ne(zero), dr * cos_alpha / (bar * bar + 1.0).sqrt(), zero);
 
-        TyreForces {
-            fy_n: fy,
-            mz_nm: -trail * fy + mzr,
-            kya_n_per_rad: f.kya,
+        let on_ground = is_positive(fz_n);
+        ForceLanes {
+            fy_n: T::select(on_ground, fy, zero),
+            mz_nm: T::select(on_ground, -trail * fy + mzr, zero),
+            kya_n_per_rad: T::select(on_ground, f.kya, zero),
         }
     }
 }
 
-/// The values of one tyre that pass between the stages of [`forces_n`].
+/// The values of one tyre (or lane pair) that pass between the stages of [`forces_staged`].
 #[derive(Debug, Clone, Copy)]
-struct SlipFactors {
-    dfz: f64,
-    kya: f64,
-    dy: f64,
-    by: f64,
-    shy: f64,
-    svy: f64,
-    ey: f64,
+struct SlipFactors<T> {
+    dfz: T,
+    kya: T,
+    dy: T,
+    by: T,
+    shy: T,
+    svy: T,
+    ey: T,
     /// By·αy, the argument of Fy's curvature term.
-    bx: f64,
-    alpha_t: f64,
-    bt: f64,
-    et_poly: f64,
+    bx: T,
+    alpha_t: T,
+    bt: T,
+    et_poly: T,
 }
 
-/// [`MfTyre::forces`] of N tyres, tyre `i` with its own coefficients, load and slip, bit for
-/// bit the same values, computed stage by stage: the N tyres' inner atans, then their outer
-/// atans, then their sines and cosines. One tyre's force is a serial chain (atan → atan → sin,
-/// about 100 ns, `examples/tyre_bench.rs`) too long for the CPU to start the next tyre's
-/// before it ends; side by side the N chains overlap.
+/// [`TyreForces`] of each lane.
+#[derive(Debug, Clone, Copy)]
+struct ForceLanes<T> {
+    fy_n: T,
+    mz_nm: T,
+    kya_n_per_rad: T,
+}
+
+/// The Magic Formula of N tyres (or N lane pairs), tyre `i` with its own coefficients, load
+/// and slip, computed stage by stage: the N inner atans, then the N outer atans, then the
+/// sines and cosines. One tyre's force is a serial chain (atan → atan → sin, about 100 ns,
+/// `examples/tyre_bench.rs`) too long for the CPU to start the next tyre's before it ends;
+/// side by side the N chains overlap.
+#[inline]
+fn forces_staged<T: Real, const N: usize>(
+    tyres: [&MfTyre; N],
+    fz_n: [T; N],
+    tan_alpha: [T; N],
+) -> [ForceLanes<T>; N] {
+    let factors: [SlipFactors<T>; N] =
+        std::array::from_fn(|i| tyres[i].slip_factors(fz_n[i], tan_alpha[i]));
+    let args: [(T, T); N] = std::array::from_fn(|i| tyres[i].curved_args(&factors[i]));
+    // Stage 3: the outer atans.
+    let angles: [(T, T); N] = std::array::from_fn(|i| {
+        (
+            atan_lanes(args[i].0) * tyres[i].cy,
+            atan_lanes(args[i].1) * tyres[i].ct,
+        )
+    });
+    std::array::from_fn(|i| tyres[i].assemble(fz_n[i], tan_alpha[i], &factors[i], angles[i]))
+}
+
+/// [`MfTyre::forces`] of N tyres side by side (see [`forces_staged`]), bit for bit the same
+/// values.
 #[inline]
 pub fn forces_n<const N: usize>(
     tyres: [&MfTyre; N],
     fz_n: [f64; N],
     tan_alpha: [f64; N],
 ) -> [TyreForces; N] {
-    let factors: [SlipFactors; N] =
-        std::array::from_fn(|i| tyres[i].slip_factors(fz_n[i], tan_alpha[i]));
-    let args: [(f64, f64); N] = std::array::from_fn(|i| tyres[i].curved_args(&factors[i]));
-    // Stage 3: the outer atans.
-    let angles: [(f64, f64); N] =
-        std::array::from_fn(|i| (tyres[i].cy * atan(args[i].0), tyres[i].ct * atan(args[i].1)));
-    std::array::from_fn(|i| tyres[i].assemble(fz_n[i], tan_alpha[i], &factors[i], angles[i]))
+    forces_staged(tyres, fz_n, tan_alpha).map(|f| TyreForces {
+        fy_n: f.fy_n,
+        mz_nm: f.mz_nm,
+        kya_n_per_rad: f.kya_n_per_rad,
+    })
 }
 
-/// x > 0, false for NaN: a NaN load or relaxation length takes the "no tyre" branch.
+/// [`MfTyre::forces`] of N pairs of wheels, pair `i` on tyre `i` (an axle: the same
+/// coefficients, each wheel its own load and slip), each pair's two wheels in the two lanes of
+/// one instruction ([`F2`]), bit for bit the values of [`MfTyre::forces`].
 #[inline]
-fn is_positive(x: f64) -> bool {
-    x > 0.0
+pub fn forces_pairs<const N: usize>(
+    tyres: [&MfTyre; N],
+    fz_n: [[f64; 2]; N],
+    tan_alpha: [[f64; 2]; N],
+) -> [[TyreForces; 2]; N] {
+    forces_pairs_as::<F2, N>(tyres, fz_n, tan_alpha)
 }
 
-/// sgn with sgn(0) = 0, as the MF equations use it.
+/// [`forces_pairs`] with the pair type `P`.
 #[inline]
-fn signum0(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
+fn forces_pairs_as<P: Pair, const N: usize>(
+    tyres: [&MfTyre; N],
+    fz_n: [[f64; 2]; N],
+    tan_alpha: [[f64; 2]; N],
+) -> [[TyreForces; 2]; N] {
+    forces_staged(tyres, fz_n.map(P::new), tan_alpha.map(P::new)).map(|f| {
+        let (fy, mz, kya) = (
+            f.fy_n.to_array(),
+            f.mz_nm.to_array(),
+            f.kya_n_per_rad.to_array(),
+        );
+        [0, 1].map(|k| TyreForces {
+            fy_n: fy[k],
+            mz_nm: mz[k],
+            kya_n_per_rad: kya[k],
+        })
+    })
+}
+
+/// x > 0 of each lane, false for NaN: a NaN load or relaxation length takes the "no tyre"
+/// branch.
+#[inline]
+fn is_positive<T: Real>(x: T) -> T::Mask {
+    x.gt(T::splat(0.0))
+}
+
+/// sgn with sgn(0) = 0 (and 0 for NaN), as the MF equations use it.
+#[inline]
+fn signum0<T: Real>(x: T) -> T {
+    let zero = T::splat(0.0);
+    T::select(
+        x.gt(zero),
+        T::splat(1.0),
+        T::select(x.lt(zero), T::splat(-1.0), zero),
+    )
 }
 
 /// One step of the first-order slip lag (σα/|Vcx|)·d(tan α′)/dt + tan α′ = tan α_kin
@@ -525,13 +590,28 @@ mod tests {
         }
     }
 
-    #[test]
-    fn forces_n_gives_each_tyre_its_own_forces_bit_for_bit() {
+    /// The default car's front tyre coefficients, written inline in the preset.
+    fn default_front_coefficients() -> MfCoefficients {
         let setup = crate::setup::load::default_setup().unwrap();
         let crate::setup::TyreSource::Coefficients(c) = &setup.tyres.front else {
             panic!("the default preset writes its tyre inline");
         };
-        let front = MfTyre::new(c).unwrap();
+        (**c).clone()
+    }
+
+    /// The bits of a tyre's outputs, for comparisons to the bit.
+    fn bits(f: TyreForces) -> (u64, u64, u64) {
+        (
+            f.fy_n.to_bits(),
+            f.mz_nm.to_bits(),
+            f.kya_n_per_rad.to_bits(),
+        )
+    }
+
+    #[test]
+    fn forces_n_gives_each_tyre_its_own_forces_bit_for_bit() {
+        let c = default_front_coefficients();
+        let front = MfTyre::new(&c).unwrap();
         // A rear tyre that differs in every load and curvature term, so a tyre that took its
         // neighbour's coefficients would show.
         let rear = MfTyre::new(&MfCoefficients {
@@ -543,17 +623,10 @@ mod tests {
             qbz1: c.qbz1 * 1.1,
             qez1: c.qez1 - 0.5,
             qdz1: c.qdz1 * 0.8,
-            ..(**c).clone()
+            ..c.clone()
         })
         .unwrap();
         let tyres = [&front, &front, &rear, &rear];
-        let bits = |f: TyreForces| {
-            (
-                f.fy_n.to_bits(),
-                f.mz_nm.to_bits(),
-                f.kya_n_per_rad.to_bits(),
-            )
-        };
         let mut compared = 0;
         for k in 0..4000_u32 {
             let x = f64::from(k);
@@ -583,6 +656,74 @@ mod tests {
         assert!(compared > 10_000, "most wheels carried load: {compared}");
         // The two axles really differ.
         assert_ne!(front.forces(4000.0, 0.05), rear.forces(4000.0, 0.05));
+    }
+
+    /// The pair path against the single-wheel one, lane by lane, to the bit: each lane of an
+    /// SSE2 instruction must be the scalar operation. The tyres cover lanes that take
+    /// different ways through the formula: a lifted or NaN wheel beside a loaded one, one lane
+    /// on centre (sin and cos without reduction) beside one in a skid (with it), and a tyre
+    /// whose curvature factors are 0 on one lane and not on the other (Ey with PEY3 = 1 is 0
+    /// for α > 0; Et with QEZ1 = 0, QEZ2 = 1 is 0 at the nominal load).
+    #[test]
+    fn forces_pairs_give_each_lane_the_single_wheel_forces_bit_for_bit() {
+        let c = default_front_coefficients();
+        let front = MfTyre::new(&c).unwrap();
+        let half_curved = MfTyre::new(&MfCoefficients {
+            pey1: 0.4,
+            pey2: 0.0,
+            pey3: 1.0,
+            qez1: 0.0,
+            qez2: 1.0,
+            qez3: 0.0,
+            ..c.clone()
+        })
+        .unwrap();
+        let nominal = front.nominal_load_n();
+        let (mut compared, mut mixed_paths) = (0, 0);
+        for k in 0..6000_u32 {
+            let x = f64::from(k);
+            let load = |lane: u32| match (k * 7 + lane * 3) % 101 {
+                0 => 0.0,
+                1 => -250.0,
+                2 => f64::NAN,
+                3 => nominal,
+                m => 110.0 * f64::from(m),
+            };
+            let fz = [[load(0), load(1)], [load(2), load(3)]];
+            let slip = [[0, 1], [2, 3]].map(|lanes| {
+                lanes.map(|i: u32| {
+                    let scale = [0.004, 0.02, 0.2, 1.5][((k + i) % 4) as usize];
+                    (0.37 * x + 1.3 * f64::from(i)).sin() * scale
+                })
+            });
+            let tyres = [&front, &half_curved];
+            let sse2_or_native = forces_pairs(tyres, fz, slip);
+            let portable = forces_pairs_as::<crate::model::lanes::ScalarPair, 2>(tyres, fz, slip);
+            for axle in 0..2 {
+                for lane in 0..2 {
+                    let alone = tyres[axle].forces(fz[axle][lane], slip[axle][lane]);
+                    for pairs in [&sse2_or_native, &portable] {
+                        assert_eq!(
+                            bits(pairs[axle][lane]),
+                            bits(alone),
+                            "axle {axle} lane {lane}, Fz {} N, tan α {}",
+                            fz[axle][lane],
+                            slip[axle][lane]
+                        );
+                    }
+                    compared += usize::from(alone.fy_n != 0.0);
+                }
+                let magnitude = slip[axle].map(f64::abs);
+                mixed_paths += usize::from(
+                    (magnitude[0] < 0.01) != (magnitude[1] < 0.01) && fz[axle][0] > 0.0,
+                );
+            }
+        }
+        assert!(compared > 20_000, "most wheels carried load: {compared}");
+        assert!(
+            mixed_paths > 1000,
+            "lanes on different paths: {mixed_paths}"
+        );
     }
 
     #[test]

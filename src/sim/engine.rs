@@ -703,9 +703,9 @@ impl<'a> Stepper<'a> {
                         .clamp(-sc.max_force_n, sc.max_force_n)
                 };
 
-                // Three passes over the wheels: kinematics and slip lag; the four tyres'
-                // forces side by side (`tyre::forces_n`: their serial chains overlap); the sums,
-                // in wheel order.
+                // Three passes over the wheels: kinematics and slip lag; the four tyres' forces,
+                // an axle's pair in the lanes of one instruction and the axles side by side
+                // (`tyre::forces_pairs`: their serial chains overlap); the sums, in wheel order.
                 let mut cd = [0.0; 4];
                 let mut sd = [0.0; 4];
                 let mut vcx = [0.0; 4];
@@ -742,9 +742,14 @@ impl<'a> Stepper<'a> {
                 let forces: [(f64, f64); 4] = if linear_tyres {
                     std::array::from_fn(|i| (model.linear_stiffness[i] * slip[i], 0.0))
                 } else {
+                    // Each axle's two wheels in the two lanes of one instruction.
                     let (front, rear) = (&model.tyres[0].mf, &model.tyres[1].mf);
-                    crate::model::tyre::forces_n([front, front, rear, rear], loads, slip)
-                        .map(|f| (f.fy_n, f.mz_nm))
+                    let [[fl, fr], [rl, rr]] = crate::model::tyre::forces_pairs(
+                        [front, rear],
+                        [[loads[FL], loads[FR]], [loads[RL], loads[RR]]],
+                        [[slip[FL], slip[FR]], [slip[RL], slip[RR]]],
+                    );
+                    [fl, fr, rl, rr].map(|f| (f.fy_n, f.mz_nm))
                 };
 
                 let mut sum_fx = -veh.drag_coefficient * body.vx_mps * body.vx_mps.abs();
