@@ -31,10 +31,10 @@ use crate::setup::{BstCurve, BstForm, EcuParams};
 #[derive(Debug, Clone)]
 enum Curve {
     /// Seed eq. 5, Figure-6 reading: the rack assist force for torque T is (T/A)^(1/B).
-    PowerLaw { a: f64, inv_b: f64 },
+    PowerLaw { inv_a: f64, inv_b: f64 },
     /// Seed eq. 5, total-force reading: the driver torque for a total rack force is A·F^B; the
     /// assist supplies the rest.
-    PowerLawTotal { a: f64, inv_b: f64 },
+    PowerLawTotal { inv_a: f64, inv_b: f64 },
     /// Assist vs torsion-bar torque; extrapolated with the last slope.
     Table {
         swt_nm: Vec<f64>,
@@ -47,12 +47,13 @@ enum Curve {
 impl Curve {
     fn new(c: &BstCurve, form: BstForm) -> Self {
         match form {
+            // 1/A: the tick multiplies (a division is three to four multiplications' latency).
             BstForm::PowerLaw => Curve::PowerLaw {
-                a: c.a,
+                inv_a: 1.0 / c.a,
                 inv_b: 1.0 / c.b,
             },
             BstForm::PowerLawTotal => Curve::PowerLawTotal {
-                a: c.a,
+                inv_a: 1.0 / c.a,
                 inv_b: 1.0 / c.b,
             },
             BstForm::Boost => Curve::Boost {
@@ -70,20 +71,20 @@ impl Curve {
     /// Assist magnitude and its gradient d(assist)/d|T| at torque magnitude `t_abs`.
     fn assist(&self, t_abs: f64, pinion_radius_m: f64) -> (f64, f64) {
         match self {
-            Curve::PowerLaw { a, inv_b } => {
+            Curve::PowerLaw { inv_a, inv_b } => {
                 if t_abs <= 0.0 {
                     return (0.0, 0.0);
                 }
                 // F_assist = (T/A)^(1/B); d/dT of r_p·F is (1/B)·r_p·F/T.
-                let assist = pinion_radius_m * pow_positive(t_abs / a, *inv_b);
+                let assist = pinion_radius_m * pow_positive(t_abs * inv_a, *inv_b);
                 (assist, inv_b * assist / t_abs)
             }
-            Curve::PowerLawTotal { a, inv_b } => {
+            Curve::PowerLawTotal { inv_a, inv_b } => {
                 if t_abs <= 0.0 {
                     return (0.0, 0.0);
                 }
                 // F_total = (T/A)^(1/B); assist = r_p·F_total − T, never negative.
-                let force = pow_positive(t_abs / a, *inv_b);
+                let force = pow_positive(t_abs * inv_a, *inv_b);
                 let assist = pinion_radius_m * force - t_abs;
                 if assist <= 0.0 {
                     (0.0, 0.0)
@@ -217,8 +218,11 @@ pub struct EcuOutput {
 #[derive(Debug, Clone)]
 pub struct Ecu {
     bst: Bst,
-    torsion_bar_stiffness_nm_per_rad: f64,
-    sample_s: f64,
+    /// Reciprocals of the constants the tick divides by (torsion-bar stiffness, sample time,
+    /// fade torques, rate scale): it multiplies instead, a division costing three to four
+    /// multiplications' latency, eight of them a tick.
+    inv_torsion_bar_stiffness: f64,
+    sample_rate_hz: f64,
     compensator_on: bool,
     lead_time_s: f64,
     torque_rate_gain_s: f64,
@@ -227,18 +231,18 @@ pub struct Ecu {
     return_speeds_mps: Vec<f64>,
     return_stiffness_nm_per_deg: Vec<f64>,
     return_rate_damping: f64,
-    return_fade_nm: f64,
+    inv_return_fade_nm: f64,
     return_max_nm: f64,
     damping_gain: f64,
     damping_speeds_mps: Vec<f64>,
     damping_nms_per_rad: Vec<f64>,
-    damping_fade_nm: f64,
+    inv_damping_fade_nm: f64,
     /// BST factor × friction-compensation gain.
     friction_comp_gain: f64,
     friction_comp_speeds_mps: Vec<f64>,
     friction_comp_nm: Vec<f64>,
-    friction_comp_rate_scale_rad_s: f64,
-    friction_comp_fade_nm: f64,
+    inv_friction_comp_rate_scale: f64,
+    inv_friction_comp_fade_nm: f64,
     friction_comp_max_nm: f64,
     sw_rate_decay: f64,
     /// BST factor × inertia-compensation gain.
@@ -281,8 +285,8 @@ impl Ecu {
         let ic = &p.inertia_compensation;
         Self {
             bst: Bst::new(&p.bst, pinion_radius_m),
-            torsion_bar_stiffness_nm_per_rad,
-            sample_s,
+            inv_torsion_bar_stiffness: 1.0 / torsion_bar_stiffness_nm_per_rad,
+            sample_rate_hz: 1.0 / sample_s,
             compensator_on: p.compensator.enabled,
             lead_time_s: p.compensator.lead_time_s,
             torque_rate_gain_s: p.compensator.torque_rate_gain_s,
@@ -291,17 +295,17 @@ impl Ecu {
             return_speeds_mps: kph_to_mps(&p.active_return.speeds_kph),
             return_stiffness_nm_per_deg: p.active_return.stiffness_nm_per_deg.clone(),
             return_rate_damping: p.active_return.rate_damping_nms_per_rad,
-            return_fade_nm: p.active_return.fade_torque_nm,
+            inv_return_fade_nm: 1.0 / p.active_return.fade_torque_nm,
             return_max_nm: p.active_return.max_torque_nm,
             damping_gain: p.active_damping.gain,
             damping_speeds_mps: kph_to_mps(&p.active_damping.speeds_kph),
             damping_nms_per_rad: p.active_damping.damping_nms_per_rad.clone(),
-            damping_fade_nm: p.active_damping.fade_torque_nm,
+            inv_damping_fade_nm: 1.0 / p.active_damping.fade_torque_nm,
             friction_comp_gain: p.bst.gain * fc.gain,
             friction_comp_speeds_mps: kph_to_mps(&fc.speeds_kph),
             friction_comp_nm: fc.torque_nm.clone(),
-            friction_comp_rate_scale_rad_s: fc.rate_scale_rad_s,
-            friction_comp_fade_nm: fc.fade_torque_nm,
+            inv_friction_comp_rate_scale: 1.0 / fc.rate_scale_rad_s,
+            inv_friction_comp_fade_nm: 1.0 / fc.fade_torque_nm,
             friction_comp_max_nm: fc.max_torque_nm,
             sw_rate_decay: lowpass_decay(fc.rate_filter_s, sample_s),
             inertia_comp_gain: p.bst.gain * ic.gain,
@@ -329,7 +333,7 @@ impl Ecu {
 
         // Filtered derivative of the sensed torque: the phase lead that stabilises the loop.
         let raw_rate = match self.previous_torque_nm {
-            Some(prev) => (t_s - prev) / self.sample_s,
+            Some(prev) => (t_s - prev) * self.sample_rate_hz,
             None => 0.0,
         };
         self.previous_torque_nm = Some(t_s);
@@ -347,11 +351,11 @@ impl Ecu {
                 &self.damping_nms_per_rad,
                 input.speed_mps,
             );
-        let damping_fade = 1.0 / (1.0 + (t_s / self.damping_fade_nm).powi(2));
+        let damping_fade = 1.0 / (1.0 + (t_s * self.inv_damping_fade_nm).powi(2));
         let damping_nm = -damping * input.pinion_rate_rad_s * damping_fade;
 
         // SWA estimate: pinion angle plus torsion-bar twist.
-        let sw_angle_rad = input.pinion_angle_rad + t_s / self.torsion_bar_stiffness_nm_per_rad;
+        let sw_angle_rad = input.pinion_angle_rad + t_s * self.inv_torsion_bar_stiffness;
         let swa_estimate_deg = sw_angle_rad * DEG_PER_RAD;
         let (friction_comp_nm, inertia_comp_nm) = self.compensation(sw_angle_rad, input);
         let return_stiffness = self.return_gain
@@ -360,7 +364,7 @@ impl Ecu {
                 &self.return_stiffness_nm_per_deg,
                 input.speed_mps,
             );
-        let return_fade = (1.0 - t_s.abs() / self.return_fade_nm).max(0.0);
+        let return_fade = (1.0 - t_s.abs() * self.inv_return_fade_nm).max(0.0);
         let return_nm = (-return_stiffness * swa_estimate_deg * return_fade)
             .clamp(-self.return_max_nm, self.return_max_nm)
             - self.return_rate_damping * input.pinion_rate_rad_s * return_fade;
@@ -385,12 +389,13 @@ impl Ecu {
     /// docs for why not from the rack): filtered first and second differences of θ_s.
     fn compensation(&mut self, sw_angle_rad: f64, input: &EcuInputs) -> (f64, f64) {
         let raw_rate = match self.previous_sw_angle_rad {
-            Some(prev) => (sw_angle_rad - prev) / self.sample_s,
+            Some(prev) => (sw_angle_rad - prev) * self.sample_rate_hz,
             None => 0.0,
         };
         self.previous_sw_angle_rad = Some(sw_angle_rad);
         self.sw_rate_rad_s = raw_rate + (self.sw_rate_rad_s - raw_rate) * self.sw_rate_decay;
-        let raw_acceleration = (self.sw_rate_rad_s - self.previous_sw_rate_rad_s) / self.sample_s;
+        let raw_acceleration =
+            (self.sw_rate_rad_s - self.previous_sw_rate_rad_s) * self.sample_rate_hz;
         self.previous_sw_rate_rad_s = self.sw_rate_rad_s;
         self.sw_acceleration_rad_s2 = raw_acceleration
             + (self.sw_acceleration_rad_s2 - raw_acceleration) * self.sw_acceleration_decay;
@@ -403,8 +408,8 @@ impl Ecu {
                     input.speed_mps,
                 ))
             .min(self.friction_comp_max_nm);
-            let fade = 1.0 / (1.0 + (input.torque_nm / self.friction_comp_fade_nm).powi(2));
-            t0 * super::exp::tanh(self.sw_rate_rad_s / self.friction_comp_rate_scale_rad_s) * fade
+            let fade = 1.0 / (1.0 + (input.torque_nm * self.inv_friction_comp_fade_nm).powi(2));
+            t0 * super::exp::tanh(self.sw_rate_rad_s * self.inv_friction_comp_rate_scale) * fade
         } else {
             0.0
         };

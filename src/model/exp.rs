@@ -20,6 +20,7 @@
 //! same on any machine and thread count.
 
 use super::exp_table::EXP2_SIXTY_FOURTHS;
+use super::lanes::Real;
 
 /// 64/ln 2.
 const SIXTY_FOUR_OVER_LN2: f64 = 92.332_482_616_893_66;
@@ -31,12 +32,14 @@ const TO_INT: f64 = 1.5 / f64::EPSILON;
 
 /// eʳ − 1 on |r| ≤ ln 2/128: Σ rⁿ/n!, n = 1..6, as r + r²·(1/2 + r/6) + r⁴·(1/24 + r/120 +
 /// r²/720).
+/// Written once for f64 and the pairs of [`Real`], constants on the right (IEEE addition and
+/// multiplication commute exactly, so each lane is the f64 result bit for bit).
 #[inline]
-fn expm1_poly(r: f64) -> f64 {
+fn expm1_poly<T: Real>(r: T) -> T {
     let z = r * r;
-    let low = 0.5 + r * 1.666_666_666_666_666_6e-1;
+    let low = r * 1.666_666_666_666_666_6e-1 + 0.5;
     let high =
-        (4.166_666_666_666_666_4e-2 + r * 8.333_333_333_333_333e-3) + z * 1.388_888_888_888_889e-3;
+        (r * 8.333_333_333_333_333e-3 + 4.166_666_666_666_666_4e-2) + z * 1.388_888_888_888_889e-3;
     r + (z * low + (z * z) * high)
 }
 
@@ -66,6 +69,25 @@ pub fn exp(x: f64) -> f64 {
     // j = k mod 64 in 0..64, m = ⌊k/64⌋ (an arithmetic shift rounds toward −∞).
     let (hi, lo) = EXP2_SIXTY_FOURTHS[(k & 63) as usize];
     (hi + (hi * expm1_poly(r) + lo)) * pow2(k >> 6)
+}
+
+/// [`exp`] of each lane, bit for bit: the reduction and the polynomial in the lanes, the table
+/// row and the scale looked up per lane. A lane outside |x| < 700 (or NaN) sends the pair
+/// through [`exp`] lane by lane.
+#[inline]
+pub fn exp_lanes<T: Real>(x: T) -> T {
+    if !T::all(x.abs().lt(T::splat(700.0))) {
+        return x.map(exp);
+    }
+    // As `reduce`, in the lanes: k is an integer-valued f64 below 2¹⁷ in magnitude.
+    let k = (x * SIXTY_FOUR_OVER_LN2 + TO_INT) - TO_INT;
+    let r = (x - k * L1) - k * L2;
+    let (hi, lo, scale, _) = k.gather4(|k| {
+        let k = k as i64;
+        let (hi, lo) = EXP2_SIXTY_FOURTHS[(k & 63) as usize];
+        (hi, lo, pow2(k >> 6), 0.0)
+    });
+    (hi + (hi * expm1_poly(r) + lo)) * scale
 }
 
 /// eˣ − 1 for |x| < 700 without the cancellation of exp(x) − 1 near 0:
@@ -146,6 +168,52 @@ mod tests {
             assert!(ulps(exp(x), x.exp()) <= 2.0, "exp({x:e})");
         }
         assert!(worst > 0.0, "the sweep compared something");
+    }
+
+    /// `exp_lanes` against `exp`, to the bit, for both pair types: the slip lag's decays, the
+    /// whole reduced range, its edges at ±700 and beyond (one lane in range beside one out),
+    /// ±0, ±∞ and NaN.
+    #[test]
+    fn exp_lanes_equal_exp_bit_for_bit() {
+        use crate::model::lanes::{F2, Pair, ScalarPair, tests::same};
+        let mut state = 0x5851_f42d_4c95_7f2d_u64;
+        let mut xs: Vec<f64> = vec![
+            0.0,
+            -0.0,
+            699.999,
+            -699.999,
+            700.0,
+            -700.0,
+            745.2,
+            -800.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        xs.extend((0..40_000).map(|i| {
+            let u = uniform(&mut state);
+            if i % 2 == 0 {
+                -40.0 * u
+            } else {
+                1400.0 * u - 700.0
+            }
+        }));
+        fn check<P: Pair>(xs: &[f64]) {
+            for pair in xs.windows(2) {
+                let got = exp_lanes(P::new([pair[0], pair[1]])).to_array();
+                for k in 0..2 {
+                    assert!(
+                        same(got[k], exp(pair[k])),
+                        "exp({:e}) in lane {k}: {} vs {}",
+                        pair[k],
+                        got[k],
+                        exp(pair[k])
+                    );
+                }
+            }
+        }
+        check::<F2>(&xs);
+        check::<ScalarPair>(&xs);
     }
 
     /// A xorshift in [0, 1): the sweeps are the same on every run.

@@ -24,6 +24,12 @@ pub struct SteeringGeometry {
     pub scrub_radius_m: f64,
     pub jacking_m_per_rad: f64,
     pub friction: LuGre,
+    /// 1/r_p, 1/l_sa and 1/m_eq: the step multiplies by them. A division costs three to four
+    /// multiplications' latency, and these sit on the step's serial chain (rack → torsion bar →
+    /// ECU → rack; rack → wheel steer → tyres → rack), twelve of them a step.
+    inv_pinion_radius: f64,
+    inv_steering_arm: f64,
+    inv_equivalent_mass: f64,
 }
 
 impl SteeringGeometry {
@@ -51,14 +57,35 @@ impl SteeringGeometry {
             scrub_radius_m: p.scrub_radius_m,
             jacking_m_per_rad: p.jacking_m_per_rad,
             friction: LuGre::new(&p.friction),
+            inv_pinion_radius: 1.0 / pinion_radius_m,
+            inv_steering_arm: 1.0 / p.steering_arm_m,
+            inv_equivalent_mass: 1.0 / equivalent_mass_kg,
         }
+    }
+
+    /// Pinion angle θ_p of the rack position [rad].
+    #[inline]
+    pub fn pinion_angle_rad(&self, rack: &RackState) -> f64 {
+        rack.position_m * self.inv_pinion_radius
+    }
+
+    /// Pinion rate of the rack velocity [rad/s].
+    #[inline]
+    pub fn pinion_rate_rad_s(&self, rack: &RackState) -> f64 {
+        rack.velocity_mps * self.inv_pinion_radius
+    }
+
+    /// The rack force of a kingpin moment summed over the front wheels [N].
+    #[inline]
+    pub fn rack_force_of_kingpin_moment_n(&self, moment_nm: f64) -> f64 {
+        moment_nm * self.inv_steering_arm
     }
 
     /// Torsion-bar torque (what the sensor and the robot measure) for the input shaft and rack.
     #[inline]
     pub fn torsion_bar_torque(&self, input_rad: f64, input_rate: f64, rack: &RackState) -> f64 {
-        let pinion = rack.position_m / self.pinion_radius_m;
-        let pinion_rate = rack.velocity_mps / self.pinion_radius_m;
+        let pinion = self.pinion_angle_rad(rack);
+        let pinion_rate = self.pinion_rate_rad_s(rack);
         self.torsion_bar_stiffness_nm_per_rad * (input_rad - pinion)
             + self.torsion_bar_damping_nms_per_rad * (input_rate - pinion_rate)
     }
@@ -66,7 +93,7 @@ impl SteeringGeometry {
     /// Road-wheel steer angle of the rack (linear linkage).
     #[inline]
     pub fn rack_steer_rad(&self, rack: &RackState) -> f64 {
-        rack.position_m / self.steering_arm_m
+        rack.position_m * self.inv_steering_arm
     }
 
     /// Kingpin moment of one front wheel (s = +1 left, −1 right), MODEL.md §4.2 linearised.
@@ -99,10 +126,10 @@ impl SteeringGeometry {
         let friction_n = self
             .friction
             .update(&mut rack.bristle_m, rack.velocity_mps, step_s);
-        let force = torsion_bar_nm / self.pinion_radius_m + assist_force_n + tyre_force_n
+        let force = torsion_bar_nm * self.inv_pinion_radius + assist_force_n + tyre_force_n
             - friction_n
             - self.rack_damping_ns_per_m * rack.velocity_mps;
-        rack.velocity_mps += force / self.equivalent_mass_kg * step_s;
+        rack.velocity_mps += force * self.inv_equivalent_mass * step_s;
         rack.position_m += rack.velocity_mps * step_s;
         friction_n
     }
@@ -121,11 +148,13 @@ pub struct RackState {
 pub struct LuGre {
     coulomb_n: f64,
     static_n: f64,
-    stribeck_velocity_mps: f64,
     sigma0: f64,
     sigma1: f64,
-    damping_velocity_mps: f64,
     viscous: f64,
+    /// 1/v_s and 1/v_d: the bristle update multiplies by them (it is on the rack's serial
+    /// chain, see [`SteeringGeometry`]).
+    inv_stribeck_velocity: f64,
+    inv_damping_velocity: f64,
 }
 
 impl LuGre {
@@ -134,11 +163,11 @@ impl LuGre {
         Self {
             coulomb_n: p.coulomb_n,
             static_n: p.static_n,
-            stribeck_velocity_mps: p.stribeck_velocity_mps,
             sigma0: p.bristle_stiffness_n_per_m,
             sigma1: p.bristle_damping_ns_per_m,
-            damping_velocity_mps: p.bristle_damping_velocity_mps,
             viscous: p.viscous_ns_per_m,
+            inv_stribeck_velocity: 1.0 / p.stribeck_velocity_mps,
+            inv_damping_velocity: 1.0 / p.bristle_damping_velocity_mps,
         }
     }
 
@@ -148,7 +177,7 @@ impl LuGre {
         if self.sigma0 <= 0.0 || self.coulomb_n <= 0.0 && self.static_n <= 0.0 {
             return self.viscous * v;
         }
-        let vr = v / self.stribeck_velocity_mps;
+        let vr = v * self.inv_stribeck_velocity;
         let g = self.coulomb_n + (self.static_n - self.coulomb_n) * gauss(vr);
         let z_old = *z;
         let z_ss = if v == 0.0 {
@@ -159,8 +188,9 @@ impl LuGre {
         let decay = super::exp::exp(-self.sigma0 * v.abs() * step_s / g);
         let z_new = z_ss + (z_old - z_ss) * decay;
         *z = z_new;
-        let z_rate = (z_new - z_old) / step_s;
-        let vd = v / self.damping_velocity_mps;
+        // 1/step_s is the same every step: out of the loop once inlined.
+        let z_rate = (z_new - z_old) * (1.0 / step_s);
+        let vd = v * self.inv_damping_velocity;
         self.sigma0 * z_new + self.sigma1 * gauss(vd) * z_rate + self.viscous * v
     }
 }

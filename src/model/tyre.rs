@@ -305,6 +305,21 @@ impl MfTyre {
         }
     }
 
+    /// [`MfTyre::relaxation_length_m`] of each lane, bit for bit: the PAC2002 law in the lanes
+    /// (the engine's slip lag takes an axle's two wheels at once), MF 6.x lane by lane.
+    #[inline]
+    pub fn relaxation_length_lanes<T: Real>(&self, fz_n: T) -> T {
+        match self.relaxation {
+            Relaxation::Pac2002 { scale_m, inv_den } => {
+                let x = fz_n * inv_den;
+                // The scalar's scale_m·2·x/(1 + x²), constants on the right.
+                let sigma = (x * (scale_m * 2.0)) / (x * x + 1.0);
+                T::select(is_positive(fz_n), sigma, T::splat(0.0))
+            }
+            Relaxation::Mf6 { .. } => fz_n.map(|fz| self.relaxation_length_m(fz)),
+        }
+    }
+
     /// Pure-slip Fy and Mz at load `fz_n` and slip `tan_alpha` (= α* = tan α·sgn Vcx, usually
     /// the relaxed state tan α′). Fz ≤ 0 (wheel lift) or NaN gives zero forces.
     #[inline]
@@ -542,6 +557,24 @@ pub fn relax_tan_alpha(
     kinematic + (prev - kinematic) * decay
 }
 
+/// [`relax_tan_alpha`] of each lane, bit for bit (an axle's two wheels at once). A lane without
+/// lag computes a decay it does not use: the mask then picks its kinematic slip.
+#[inline]
+pub fn relax_tan_alpha_lanes<T: Real>(
+    prev: T,
+    kinematic: T,
+    vcx_abs_mps: T,
+    sigma_m: T,
+    dt_s: f64,
+) -> T {
+    let decay = super::exp::exp_lanes(-vcx_abs_mps.abs() * dt_s / sigma_m);
+    T::select(
+        is_positive(sigma_m),
+        kinematic + (prev - kinematic) * decay,
+        kinematic,
+    )
+}
+
 /// Linear-mode tyre: Fy = Kyα(Fz_static)·tan α, Mz = 0. The stiffness is frozen at the static
 /// load so linear references (bicycle model, MODEL.md §9.2) hold exactly.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -664,6 +697,70 @@ mod tests {
     /// on centre (sin and cos without reduction) beside one in a skid (with it), and a tyre
     /// whose curvature factors are 0 on one lane and not on the other (Ey with PEY3 = 1 is 0
     /// for α > 0; Et with QEZ1 = 0, QEZ2 = 1 is 0 at the nominal load).
+    /// The slip lag's lane versions against the single-wheel functions, to the bit, for both
+    /// pair types: the PAC2002 and the MF 6.1 relaxation length over loads that include wheel
+    /// lift and NaN, and the lag with σα = 0 (no lag) beside a lagging lane and decays from
+    /// none to total.
+    #[test]
+    fn the_slip_lag_in_lanes_equals_the_single_wheel_lag_bit_for_bit() {
+        use crate::model::lanes::{Pair, ScalarPair, tests::same};
+        let c = default_front_coefficients();
+        let pac = MfTyre::new(&c).unwrap();
+        let mf6 = MfTyre::new(&MfCoefficients {
+            version: MfVersion::Mf61,
+            lateral_stiffness: 157_632.5,
+            ..c.clone()
+        })
+        .unwrap();
+        fn check<P: Pair>(tyres: [&MfTyre; 2]) -> usize {
+            let mut lagged = 0;
+            for k in 0..4000_u32 {
+                let x = f64::from(k);
+                let load = |lane: u32| match (k * 7 + lane * 3) % 53 {
+                    0 => 0.0,
+                    1 => -250.0,
+                    2 => f64::NAN,
+                    m => 170.0 * f64::from(m),
+                };
+                let fz = [load(0), load(1)];
+                let prev = [(0.37 * x).sin() * 0.05, (0.11 * x).cos() * 0.02];
+                let kinematic = [(0.23 * x).sin() * 0.08, (0.53 * x).sin() * 0.01];
+                let vcx = [0.0, 0.2, 1.0, 30.0, -45.0][(k % 5) as usize];
+                let vcx = [vcx, -0.5 * vcx + 3.0];
+                for tyre in tyres {
+                    let sigma = tyre.relaxation_length_lanes(P::new(fz)).to_array();
+                    for lane in 0..2 {
+                        let alone = tyre.relaxation_length_m(fz[lane]);
+                        assert!(same(sigma[lane], alone), "σα at Fz {} N", fz[lane]);
+                    }
+                    let got = relax_tan_alpha_lanes(
+                        P::new(prev),
+                        P::new(kinematic),
+                        P::new(vcx),
+                        P::new(sigma),
+                        1e-3,
+                    )
+                    .to_array();
+                    for lane in 0..2 {
+                        let alone = relax_tan_alpha(
+                            prev[lane],
+                            kinematic[lane],
+                            vcx[lane],
+                            sigma[lane],
+                            1e-3,
+                        );
+                        assert!(same(got[lane], alone), "lag with σα {} m", sigma[lane]);
+                        lagged += usize::from(alone != kinematic[lane]);
+                    }
+                }
+            }
+            lagged
+        }
+        let lagged = check::<F2>([&pac, &mf6]);
+        assert!(lagged > 10_000, "most lanes lagged: {lagged}");
+        check::<ScalarPair>([&pac, &mf6]);
+    }
+
     #[test]
     fn forces_pairs_give_each_lane_the_single_wheel_forces_bit_for_bit() {
         let c = default_front_coefficients();

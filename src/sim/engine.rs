@@ -7,6 +7,7 @@ use std::path::Path;
 use super::cancel::Cancel;
 use super::trace::{Trace, ch};
 use crate::model::ecu::{Ecu, EcuInputs, Motor};
+use crate::model::lanes::{F2, Pair, Real};
 use crate::model::steering::{RackState, SteeringGeometry};
 use crate::model::trig;
 use crate::model::tyre::MfTyre;
@@ -651,8 +652,8 @@ impl<'a> Stepper<'a> {
                 motor.command(*delayed_command, motor_speed);
                 let out = ecu.tick(&EcuInputs {
                     torque_nm: *sensed_torque,
-                    pinion_angle_rad: rack.position_m / geo.pinion_radius_m,
-                    pinion_rate_rad_s: rack.velocity_mps / geo.pinion_radius_m,
+                    pinion_angle_rad: geo.pinion_angle_rad(rack),
+                    pinion_rate_rad_s: geo.pinion_rate_rad_s(rack),
                     speed_mps: body.vx_mps,
                 });
                 *delayed_command = out.command_nm / motor_scale;
@@ -703,41 +704,59 @@ impl<'a> Stepper<'a> {
                         .clamp(-sc.max_force_n, sc.max_force_n)
                 };
 
-                // Three passes over the wheels: kinematics and slip lag; the four tyres' forces,
-                // an axle's pair in the lanes of one instruction and the axles side by side
-                // (`tyre::forces_pairs`: their serial chains overlap); the sums, in wheel order.
+                // Three passes over the wheels, each taking an axle's two wheels in the two
+                // lanes of one instruction (`model::lanes`, bit for bit the single-wheel
+                // arithmetic): kinematics and slip lag; the four tyres' forces, the axles side
+                // by side (`tyre::forces_pairs`: their serial chains overlap); the sums, in
+                // wheel order.
                 let mut cd = [0.0; 4];
                 let mut sd = [0.0; 4];
                 let mut vcx = [0.0; 4];
                 let mut slip = [0.0; 4];
-                for i in 0..4 {
-                    let axle = &model.tyres[i / 2];
-                    let (x_i, y_i) = veh.wheel_xy_m[i];
-                    let vx_i = body.vx_mps - body.yaw_rate_rad_s * y_i;
-                    let vy_i = body.vy_mps + body.yaw_rate_rad_s * x_i;
-                    (sd[i], cd[i]) = trig::sin_cos(steer[i]);
-                    vcx[i] = vx_i * cd[i] + vy_i * sd[i];
-                    let vcy = -vx_i * sd[i] + vy_i * cd[i];
-                    let tan_kin = vcy / vcx[i].abs().max(axle.vx_low_mps);
+                for (axle_index, axle) in model.tyres.iter().enumerate() {
+                    let wheels = [2 * axle_index, 2 * axle_index + 1];
+                    let lanes = |per_wheel: &[f64; 4]| F2::new(wheels.map(|i| per_wheel[i]));
+                    let x_i = F2::new(wheels.map(|i| veh.wheel_xy_m[i].0));
+                    let y_i = F2::new(wheels.map(|i| veh.wheel_xy_m[i].1));
+                    let vx_i = F2::splat(body.vx_mps) - y_i * body.yaw_rate_rad_s;
+                    let vy_i = F2::splat(body.vy_mps) + x_i * body.yaw_rate_rad_s;
+                    let steer_i = lanes(&steer);
+                    let (sd_i, cd_i) = (trig::sin_lanes(steer_i), trig::cos_lanes(steer_i));
+                    let vcx_i = vx_i * cd_i + vy_i * sd_i;
+                    let vcy = -vx_i * sd_i + vy_i * cd_i;
+                    let tan_kin = vcy / vcx_i.abs().max_const(axle.vx_low_mps);
                     // The force at t comes from the relaxed slip at t; the lag then advances it
                     // with the exact exponential for the step's kinematic slip. Using the state
                     // before its update keeps the scheme consistent with the rest of the
                     // semi-implicit step, and it converges (the on-centre torque moves 0.15 %
                     // from h = 1 to 0.5 ms, against 1 % when the updated slip was used).
-                    slip[i] = if model.options.relaxation {
-                        let sigma = axle.mf.relaxation_length_m(loads[i]).max(1e-3);
-                        let relaxed = tan_alpha[i];
-                        tan_alpha[i] = crate::model::tyre::relax_tan_alpha(
+                    let slip_i = if model.options.relaxation {
+                        let sigma = axle
+                            .mf
+                            .relaxation_length_lanes(lanes(&loads))
+                            .max_const(1e-3);
+                        let relaxed = lanes(tan_alpha);
+                        let next = crate::model::tyre::relax_tan_alpha_lanes(
                             relaxed,
                             tan_kin,
-                            vcx[i].abs(),
+                            vcx_i.abs(),
                             sigma,
                             h,
-                        );
+                        )
+                        .to_array();
+                        for (lane, &i) in wheels.iter().enumerate() {
+                            tan_alpha[i] = next[lane];
+                        }
                         relaxed
                     } else {
                         tan_kin
                     };
+                    for (lane, &i) in wheels.iter().enumerate() {
+                        sd[i] = sd_i.to_array()[lane];
+                        cd[i] = cd_i.to_array()[lane];
+                        vcx[i] = vcx_i.to_array()[lane];
+                        slip[i] = slip_i.to_array()[lane];
+                    }
                 }
                 let forces: [(f64, f64); 4] = if linear_tyres {
                     std::array::from_fn(|i| (model.linear_stiffness[i] * slip[i], 0.0))
@@ -773,7 +792,7 @@ impl<'a> Stepper<'a> {
                         tyre_rack_force += geo.kingpin_moment(side, fy, mz, fx, fz, steer[i]);
                     }
                 }
-                tyre_rack_force /= geo.steering_arm_m;
+                tyre_rack_force = geo.rack_force_of_kingpin_moment_n(tyre_rack_force);
                 let body_forces = BodyForces {
                     fx_n: sum_fx,
                     fy_n: sum_fy,
