@@ -2,8 +2,9 @@
 //! coefficients, each its own load and slip), and the [`Real`] trait the formula is written
 //! against, so one text serves one wheel (f64) and a pair ([`F2`]).
 //!
-//! [`F2`] is [`Sse2Pair`] on x86_64 (SSE2 is part of its baseline: one instruction for both
-//! lanes) and [`ScalarPair`] elsewhere. Both are always compiled, so the tests check both here.
+//! [`F2`] is `Sse2Pair` on x86_64 (SSE2 is part of its baseline: one instruction for both
+//! lanes) and [`ScalarPair`] elsewhere. [`ScalarPair`] is compiled everywhere, so on x86_64 the
+//! tests check both against the scalar code.
 //! Every operation is the IEEE-754 operation of each lane, rounded the same way, with no fused
 //! multiply-add, so a lane's result is the scalar code's bit for bit on any machine; the one
 //! exception, the sign of a zero tie in `min_const` / `max_const`, is at [`Real::min_const`].
@@ -492,16 +493,27 @@ pub(crate) mod tests {
                 assert_eq!(pick(v.ne(w)).to_array(), [want(x != y), want(y != x)]);
                 assert_eq!(P::all(v.lt(w)), x < y && y < x);
                 assert_eq!(P::any(v.lt(w)), x < y || y < x);
+                // Masks set in both lanes, in neither and in one: `all` and `any` must tell
+                // them apart, or the functions would silently take their lane-by-lane
+                // fallback on every call.
+                // x ≤ x holds exactly when x is not NaN.
+                assert_eq!(P::all(v.le(v)), !x.is_nan() && !y.is_nan());
+                assert_eq!(P::any(v.le(v)), !x.is_nan() || !y.is_nan());
+                assert_eq!(P::all(v.ne(v)), x.is_nan() && y.is_nan());
+                assert_eq!(P::any(v.ne(v)), x.is_nan() || y.is_nan());
             }
             // Against the constants the tyre uses; a zero lane against 0 is the documented tie.
             for c in [1.0, 0.5, -3.0, 0.0] {
                 if x == 0.0 && c == 0.0 {
                     continue;
                 }
-                let got = P::splat(x).min_const(c).to_array()[0];
-                assert!(same(got, x.min(c)), "min({x}, {c}): {got}");
-                let got = P::splat(x).max_const(c).to_array()[0];
-                assert!(same(got, x.max(c)), "max({x}, {c}): {got}");
+                // x in each lane beside another value, so a lane mix-up shows.
+                for (lanes, k) in [([x, 0.75], 0), ([-0.75, x], 1)] {
+                    let got = P::new(lanes).min_const(c).to_array()[k];
+                    assert!(same(got, x.min(c)), "min({x}, {c}) in lane {k}: {got}");
+                    let got = P::new(lanes).max_const(c).to_array()[k];
+                    assert!(same(got, x.max(c)), "max({x}, {c}) in lane {k}: {got}");
+                }
             }
         }
     }

@@ -188,7 +188,7 @@ impl LuGre {
         let decay = super::exp::exp(-self.sigma0 * v.abs() * step_s / g);
         let z_new = z_ss + (z_old - z_ss) * decay;
         *z = z_new;
-        // 1/step_s is the same every step: out of the loop once inlined.
+        // 1/step_s does not depend on the state: it runs beside the serial chain, not on it.
         let z_rate = (z_new - z_old) * (1.0 / step_s);
         let vd = v * self.inv_damping_velocity;
         self.sigma0 * z_new + self.sigma1 * gauss(vd) * z_rate + self.viscous * v

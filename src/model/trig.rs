@@ -367,6 +367,21 @@ mod tests {
         assert!(atan(-f64::NAN).is_nan());
     }
 
+    /// atan is pinned to the bits of the scalar code before it was written for lanes
+    /// (a284572), for the reason given at the tyre's pinned forces: 200 000 points over ±0.01,
+    /// ±0.5, ±4, ±90 and ±1e6 (every cell, the cell of 0 and the cell of ∞).
+    #[test]
+    fn atan_keeps_the_bits_of_the_scalar_code() {
+        let values = (0..200_000_u32).map(|k| {
+            let x = (f64::from(k) * 0.618_033_988_749_895).fract();
+            atan((x * 2.0 - 1.0) * [0.01, 0.5, 4.0, 90.0, 1e6][(k % 5) as usize])
+        });
+        assert_eq!(
+            crate::model::tyre::tests::fnv_of_bits(values),
+            0xb8fb_92db_c4ac_27df
+        );
+    }
+
     /// The lane versions against the scalar functions, to the bit, for both pair types, with
     /// the two lanes on different paths (no reduction beside a reduction, a cell beside
     /// another) and the awkward values: ±0, ±∞, NaN, 1e300.

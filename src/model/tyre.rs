@@ -471,8 +471,8 @@ fn forces_staged<T: Real, const N: usize>(
     std::array::from_fn(|i| tyres[i].assemble(fz_n[i], tan_alpha[i], &factors[i], angles[i]))
 }
 
-/// [`MfTyre::forces`] of N tyres side by side (see [`forces_staged`]), bit for bit the same
-/// values.
+/// The pure-slip forces of N tyres side by side, stage by stage so their serial chains
+/// (atan → atan → sin) overlap; [`MfTyre::forces`] is this with N = 1.
 #[inline]
 pub fn forces_n<const N: usize>(
     tyres: [&MfTyre; N],
@@ -606,7 +606,7 @@ impl LinearTyre {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     #[test]
@@ -691,12 +691,6 @@ mod tests {
         assert_ne!(front.forces(4000.0, 0.05), rear.forces(4000.0, 0.05));
     }
 
-    /// The pair path against the single-wheel one, lane by lane, to the bit: each lane of an
-    /// SSE2 instruction must be the scalar operation. The tyres cover lanes that take
-    /// different ways through the formula: a lifted or NaN wheel beside a loaded one, one lane
-    /// on centre (sin and cos without reduction) beside one in a skid (with it), and a tyre
-    /// whose curvature factors are 0 on one lane and not on the other (Ey with PEY3 = 1 is 0
-    /// for α > 0; Et with QEZ1 = 0, QEZ2 = 1 is 0 at the nominal load).
     /// The slip lag's lane versions against the single-wheel functions, to the bit, for both
     /// pair types: the PAC2002 and the MF 6.1 relaxation length over loads that include wheel
     /// lift and NaN, and the lag with σα = 0 (no lag) beside a lagging lane and decays from
@@ -761,6 +755,52 @@ mod tests {
         check::<ScalarPair>([&pac, &mf6]);
     }
 
+    /// FNV-1a of the bits of a sequence of numbers.
+    pub(crate) fn fnv_of_bits(values: impl IntoIterator<Item = f64>) -> u64 {
+        values.into_iter().fold(0xcbf2_9ce4_8422_2325, |h, x| {
+            x.to_bits().to_le_bytes().iter().fold(h, |h, &b| {
+                (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+            })
+        })
+    }
+
+    /// The single-wheel forces are pinned to the bits of the scalar code before the formula
+    /// was written for lanes (a284572): the lane tests compare the generic formula with itself
+    /// at f64, so a reordered operation would pass them; this one it fails. The grid crosses
+    /// wheel lift, NaN, on-centre and skid slips, for PAC2002 and for an MF 6.1 Kyα (the
+    /// atan/sin path of the cornering stiffness). The hash was printed by that build.
+    #[test]
+    fn single_wheel_forces_keep_the_bits_of_the_scalar_formula() {
+        let c = default_front_coefficients();
+        let mf6 = MfCoefficients {
+            version: MfVersion::Mf61,
+            lateral_stiffness: 157_632.5,
+            pky4: 1.9896,
+            ..c.clone()
+        };
+        let tyres = [MfTyre::new(&c).unwrap(), MfTyre::new(&mf6).unwrap()];
+        let outputs = tyres.iter().flat_map(|tyre| {
+            (0..3000_u32).flat_map(move |k| {
+                let fz = match k % 37 {
+                    0 => 0.0,
+                    1 => -250.0,
+                    2 => f64::NAN,
+                    m => 260.0 * f64::from(m),
+                };
+                let slip = (0.37 * f64::from(k)).sin() * [0.004, 0.02, 0.2, 1.5][(k % 4) as usize];
+                let f = tyre.forces(fz, slip);
+                [f.fy_n, f.mz_nm]
+            })
+        });
+        assert_eq!(fnv_of_bits(outputs), 0x306c_91d3_7b12_c9c9);
+    }
+
+    /// The pair path against the single-wheel one, lane by lane, to the bit: each lane of an
+    /// SSE2 instruction must be the scalar operation. The tyres cover lanes that take
+    /// different ways through the formula: a lifted or NaN wheel beside a loaded one, one lane
+    /// on centre (sin and cos without reduction) beside one in a skid (with it), and a tyre
+    /// whose curvature factors are 0 on one lane and not on the other (Ey with PEY3 = 1 is 0
+    /// for α > 0; Et with QEZ1 = 0, QEZ2 = 1 is 0 at the nominal load).
     #[test]
     fn forces_pairs_give_each_lane_the_single_wheel_forces_bit_for_bit() {
         let c = default_front_coefficients();

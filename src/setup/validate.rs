@@ -165,8 +165,19 @@ impl Checker {
         self.require(v.is_finite(), path, "a finite number", v)
     }
 
-    /// A number > 0, at most its [`limits::param_max`] where the field has one.
+    /// A number > 0, at most its [`limits::param_max`] where the field has one. Not a
+    /// subnormal: the model multiplies by the reciprocals of such fields (fade torques, the
+    /// Stribeck velocity, ...), and 1/x of a subnormal overflows to ∞, so the sim would meet
+    /// 0·∞ where the quotient was 0.
     fn positive(&mut self, path: &str, v: f64) -> bool {
+        if v > 0.0 && v < f64::MIN_POSITIVE {
+            return self.require(
+                false,
+                path,
+                "a number > 0 of at least 2.2250738585072014e-308 (the smallest normal double)",
+                v,
+            );
+        }
         match limits::param_max(path) {
             Some((hi, unit)) => self.range(path, v, 0.0, true, hi, unit),
             None => self.require(v.is_finite() && v > 0.0, path, "a finite number > 0", v),
@@ -1198,6 +1209,24 @@ mod tests {
                 "greater than min (2)".to_string()
             )]
         );
+    }
+
+    /// A subnormal "positive" field is refused, naming it: the model multiplies by its
+    /// reciprocal, which would be ∞. The smallest normal double itself is taken.
+    #[test]
+    fn a_subnormal_positive_field_is_rejected_by_name() {
+        let mut s = crate::setup::load::default_setup().expect("the default preset");
+        s.ecu.active_damping.fade_torque_nm = 1e-310;
+        s.steering.friction.stribeck_velocity_mps = f64::MIN_POSITIVE;
+        let problems = validation_problems(&s);
+        assert_eq!(problems.len(), 1, "{problems:?}");
+        assert_eq!(problems[0].path, "ecu.active_damping.fade_torque_nm");
+        assert!(
+            problems[0].expected.contains("smallest normal"),
+            "{:?}",
+            problems[0]
+        );
+        assert_eq!(problems[0].found, 1e-310_f64.to_string());
     }
 
     #[test]

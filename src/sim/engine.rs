@@ -704,11 +704,12 @@ impl<'a> Stepper<'a> {
                         .clamp(-sc.max_force_n, sc.max_force_n)
                 };
 
-                // Three passes over the wheels, each taking an axle's two wheels in the two
-                // lanes of one instruction (`model::lanes`, bit for bit the single-wheel
+                // Three passes over the wheels. The first two take an axle's two wheels in the
+                // two lanes of one instruction (`model::lanes`, bit for bit the single-wheel
                 // arithmetic): kinematics and slip lag; the four tyres' forces, the axles side
-                // by side (`tyre::forces_pairs`: their serial chains overlap); the sums, in
-                // wheel order.
+                // by side (`tyre::forces_pairs`: their serial chains overlap). The third sums
+                // the forces one wheel at a time, in wheel order, so the sums are the scalar
+                // code's.
                 let mut cd = [0.0; 4];
                 let mut sd = [0.0; 4];
                 let mut vcx = [0.0; 4];
