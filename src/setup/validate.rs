@@ -129,6 +129,17 @@ fn check_target(c: &mut Checker, p: &str, t: &Target) {
     c.non_negative(&format!("{p}.weight"), t.weight);
 }
 
+/// A found value as a message shows it: plain decimals, but an exponent far from 1, where the
+/// plain form of 1e-310 would be 300 digits.
+fn number_text(v: f64) -> String {
+    let a = v.abs();
+    if a.is_finite() && a != 0.0 && !(1e-6..1e15).contains(&a) {
+        format!("{v:e}")
+    } else {
+        v.to_string()
+    }
+}
+
 /// Collects problems; each check returns whether the value passed.
 #[derive(Default)]
 struct Checker {
@@ -146,7 +157,7 @@ impl Checker {
 
     fn require(&mut self, ok: bool, path: &str, expected: impl Into<String>, v: f64) -> bool {
         if !ok {
-            self.push(path, expected, v.to_string());
+            self.push(path, expected, number_text(v));
         }
         ok
     }
@@ -1226,7 +1237,7 @@ mod tests {
             "{:?}",
             problems[0]
         );
-        assert_eq!(problems[0].found, 1e-310_f64.to_string());
+        assert_eq!(problems[0].found, "1e-310");
     }
 
     #[test]
