@@ -43,18 +43,39 @@ fn expm1_poly<T: Real>(r: T) -> T {
     r + (z * low + (z * z) * high)
 }
 
-/// x = k·ln 2/64 + r with k the nearest integer to x·64/ln 2 and |r| ≲ ln 2/128, for
-/// |x| < 700 (|k| < 2¹⁷, so k·L1 is exact and x − k·L1 cancels without error).
+/// x = k·ln 2/64 + r with k the nearest integer to x·64/ln 2 (as an integer-valued number) and
+/// |r| ≲ ln 2/128, for |x| < 700 (|k| < 2¹⁷, so k·L1 is exact and x − k·L1 cancels without
+/// error). Generic, so a pair of lanes reduces with the same operations.
 #[inline]
-fn reduce(x: f64) -> (i64, f64) {
+fn reduce<T: Real>(x: T) -> (T, T) {
     let k = (x * SIXTY_FOUR_OVER_LN2 + TO_INT) - TO_INT;
-    ((k as i64), (x - k * L1) - k * L2)
+    (k, (x - k * L1) - k * L2)
 }
 
 /// 2ᵐ for |m| ≤ 1010, from its exponent bits (the normal range).
 #[inline]
 fn pow2(m: i64) -> f64 {
     f64::from_bits(((m + 1023) as u64) << 52)
+}
+
+/// The table row 2^(j/64) (hi, lo) and the scale 2ᵐ of k = 64·m + j: j = k mod 64 in 0..64,
+/// m = ⌊k/64⌋ (an arithmetic shift rounds toward −∞).
+#[inline]
+fn table_and_scale(k: i64) -> (f64, f64, f64) {
+    let (hi, lo) = EXP2_SIXTY_FOURTHS[(k & 63) as usize];
+    (hi, lo, pow2(k >> 6))
+}
+
+/// eˣ for |x| < 700, each lane: the reduction and the polynomial in the lanes, the table row
+/// and the scale looked up per lane.
+#[inline]
+fn exp_in_range<T: Real>(x: T) -> T {
+    let (k, r) = reduce(x);
+    let (hi, lo, scale, _) = k.gather4(|k| {
+        let (hi, lo, scale) = table_and_scale(k as i64);
+        (hi, lo, scale, 0.0)
+    });
+    (hi + (hi * expm1_poly(r) + lo)) * scale
 }
 
 /// eˣ, within two ulps of std; exp(0) = 1 exactly.
@@ -65,29 +86,17 @@ pub fn exp(x: f64) -> f64 {
     if !in_range {
         return x.exp();
     }
-    let (k, r) = reduce(x);
-    // j = k mod 64 in 0..64, m = ⌊k/64⌋ (an arithmetic shift rounds toward −∞).
-    let (hi, lo) = EXP2_SIXTY_FOURTHS[(k & 63) as usize];
-    (hi + (hi * expm1_poly(r) + lo)) * pow2(k >> 6)
+    exp_in_range(x)
 }
 
-/// [`exp`] of each lane, bit for bit: the reduction and the polynomial in the lanes, the table
-/// row and the scale looked up per lane. A lane outside |x| < 700 (or NaN) sends the pair
-/// through [`exp`] lane by lane.
+/// [`exp`] of each lane, bit for bit (the same [`exp_in_range`]). A lane outside |x| < 700 (or
+/// NaN) sends the pair through [`exp`] lane by lane.
 #[inline]
 pub fn exp_lanes<T: Real>(x: T) -> T {
     if !T::all(x.abs().lt(T::splat(700.0))) {
         return x.map(exp);
     }
-    // As `reduce`, in the lanes: k is an integer-valued f64 below 2¹⁷ in magnitude.
-    let k = (x * SIXTY_FOUR_OVER_LN2 + TO_INT) - TO_INT;
-    let r = (x - k * L1) - k * L2;
-    let (hi, lo, scale, _) = k.gather4(|k| {
-        let k = k as i64;
-        let (hi, lo) = EXP2_SIXTY_FOURTHS[(k & 63) as usize];
-        (hi, lo, pow2(k >> 6), 0.0)
-    });
-    (hi + (hi * expm1_poly(r) + lo)) * scale
+    exp_in_range(x)
 }
 
 /// eˣ − 1 for |x| < 700 without the cancellation of exp(x) − 1 near 0:
@@ -96,8 +105,7 @@ pub fn exp_lanes<T: Real>(x: T) -> T {
 #[inline]
 fn expm1_reduced(x: f64) -> f64 {
     let (k, r) = reduce(x);
-    let (hi, lo) = EXP2_SIXTY_FOURTHS[(k & 63) as usize];
-    let scale = pow2(k >> 6);
+    let (hi, lo, scale) = table_and_scale(k as i64);
     (scale * hi - 1.0) + scale * (hi * expm1_poly(r) + lo)
 }
 

@@ -220,7 +220,7 @@ impl MfTyre {
     }
 
     #[inline]
-    fn dfz(&self, fz_n: f64) -> f64 {
+    fn dfz<T: Real>(&self, fz_n: T) -> T {
         (fz_n - self.fz0_n) * self.inv_fz0
     }
 
@@ -331,7 +331,7 @@ impl MfTyre {
     /// atans, no transcendental call.
     #[inline]
     fn slip_factors<T: Real>(&self, fz_n: T, tan_alpha: T) -> SlipFactors<T> {
-        let dfz = (fz_n - self.fz0_n) * self.inv_fz0;
+        let dfz = self.dfz(fz_n);
         let kya = self.cornering_stiffness_lanes(fz_n);
         let dy = (dfz * self.mu1 + self.mu0).max_const(0.0) * fz_n;
         let by = kya / (dy * self.cy + EPS_BY);
@@ -474,7 +474,7 @@ fn forces_staged<T: Real, const N: usize>(
 /// The pure-slip forces of N tyres side by side, stage by stage so their serial chains
 /// (atan → atan → sin) overlap; [`MfTyre::forces`] is this with N = 1.
 #[inline]
-pub fn forces_n<const N: usize>(
+fn forces_n<const N: usize>(
     tyres: [&MfTyre; N],
     fz_n: [f64; N],
     tan_alpha: [f64; N],

@@ -731,7 +731,9 @@ impl<'a> Stepper<'a> {
                     // before its update keeps the scheme consistent with the rest of the
                     // semi-implicit step, and it converges (the on-centre torque moves 0.15 %
                     // from h = 1 to 0.5 ms, against 1 % when the updated slip was used).
-                    let slip_i = if model.options.relaxation {
+                    // The slip the forces use, and tan α′ for the next step (unchanged without
+                    // relaxation).
+                    let (slip_i, tan_alpha_next) = if model.options.relaxation {
                         let sigma = axle
                             .mf
                             .relaxation_length_lanes(lanes(&loads))
@@ -743,20 +745,14 @@ impl<'a> Stepper<'a> {
                             vcx_i.abs(),
                             sigma,
                             h,
-                        )
-                        .to_array();
-                        for (lane, &i) in wheels.iter().enumerate() {
-                            tan_alpha[i] = next[lane];
-                        }
-                        relaxed
+                        );
+                        (relaxed, next)
                     } else {
-                        tan_kin
+                        (tan_kin, lanes(tan_alpha))
                     };
+                    let per_lane = [sd_i, cd_i, vcx_i, slip_i, tan_alpha_next].map(F2::to_array);
                     for (lane, &i) in wheels.iter().enumerate() {
-                        sd[i] = sd_i.to_array()[lane];
-                        cd[i] = cd_i.to_array()[lane];
-                        vcx[i] = vcx_i.to_array()[lane];
-                        slip[i] = slip_i.to_array()[lane];
+                        [sd[i], cd[i], vcx[i], slip[i], tan_alpha[i]] = per_lane.map(|v| v[lane]);
                     }
                 }
                 let forces: [(f64, f64); 4] = if linear_tyres {
