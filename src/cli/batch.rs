@@ -147,9 +147,10 @@ pub(super) fn batch_cmd(
     let wall_s = started.elapsed().as_secs_f64();
     let bad_count = bad_lines.load(Ordering::Relaxed);
     progress::note(&format!(
-        "batch: {written} evaluated ({with_error} with an error), {} already done, {bad_count} \
-         bad lines; {wall_s:.1} s, {:.2} evaluations/s on {threads} threads",
+        "batch: {written} evaluated ({with_error} with an error), {} already done, {}; \
+         {wall_s:.1} s, {:.2} evaluations/s on {threads} threads",
         skipped.load(Ordering::Relaxed),
+        counted(bad_count, "bad line", "bad lines"),
         if wall_s > 0.0 {
             written as f64 / wall_s
         } else {
@@ -158,12 +159,18 @@ pub(super) fn batch_cmd(
     ));
     if bad_count > 0 {
         return Err(bad(anyhow!(
-            "{}: {bad_count} lines could not be read (listed above); every other line has its result in {}",
+            "{}: {} not be read (listed above); every other line has its result in {}",
             input.display(),
+            counted(bad_count, "line could", "lines could"),
             out.display()
         )));
     }
     Ok(())
+}
+
+/// `n` with its noun in the singular or the plural: "1 bad line", "2 bad lines".
+fn counted(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
 }
 
 /// The input's lines as jobs, read as they are needed. A line that cannot be read (not UTF-8,
@@ -291,5 +298,17 @@ fn same_file(a: &Path, b: &Path) -> bool {
     match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
         (Ok(a), Ok(b)) => a == b,
         _ => false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::counted;
+
+    #[test]
+    fn counts_take_the_singular_only_for_one() {
+        assert_eq!(counted(0, "bad line", "bad lines"), "0 bad lines");
+        assert_eq!(counted(1, "bad line", "bad lines"), "1 bad line");
+        assert_eq!(counted(2, "line could", "lines could"), "2 lines could");
     }
 }
