@@ -4,7 +4,7 @@
 //! that steers during the settle, a coast that begins inside it) the run falls back to rest and is
 //! still the same.
 
-use epas_tuner::manoeuvre::inputs::{Hold, Ramp, SineWithDwell, Sweep, Weave};
+use epas_tuner::manoeuvre::inputs::{Hold, Ramp, SineWithDwell, Sweep, SweepInput, Weave};
 use epas_tuner::sim::Trace;
 use epas_tuner::sim::engine::{
     Model, RunSpec, SettledStart, SpeedMode, SteerInput, settle, settle_steps, simulate,
@@ -48,7 +48,7 @@ fn weave() -> Weave {
     }
 }
 
-fn sweep() -> Sweep {
+fn sweep() -> SweepInput {
     Sweep {
         amplitude_deg: 15.0,
         start_hz: 0.2,
@@ -58,6 +58,7 @@ fn sweep() -> Sweep {
         settle_s: 3.0,
         rest_s: 1.0,
     }
+    .input()
 }
 
 fn swd() -> SineWithDwell {

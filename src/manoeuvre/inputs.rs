@@ -195,19 +195,45 @@ pub struct Sweep {
     pub rest_s: f64,
 }
 
-impl SteerInput for Sweep {
+impl Sweep {
+    /// The input that steers this sweep, with the constants of its phase worked out once (the
+    /// ln of the frequency ratio was a libm call every step).
+    pub fn input(&self) -> SweepInput {
+        let ln_k = (self.end_hz / self.start_hz).ln();
+        SweepInput {
+            amplitude_rad: self.amplitude_deg * DEG,
+            ln_k,
+            phase_scale: 2.0 * PI * self.start_hz * self.sweep_s / ln_k,
+            rate_scale: 2.0 * PI * self.start_hz,
+            shape: self.clone(),
+        }
+    }
+}
+
+/// A [`Sweep`] as it is sampled: the shape and its phase constants.
+#[derive(Debug, Clone)]
+pub struct SweepInput {
+    shape: Sweep,
+    amplitude_rad: f64,
+    ln_k: f64,
+    /// 2π f0 T / ln(f1/f0): the phase per unit of (f1/f0)^(t/T) − 1.
+    phase_scale: f64,
+    /// 2π f0: the phase rate per unit of (f1/f0)^(t/T).
+    rate_scale: f64,
+}
+
+impl SteerInput for SweepInput {
     fn sample(&mut self, t: f64, _: &Feedback) -> (f64, f64) {
-        let tau = t - self.settle_s;
-        if tau <= 0.0 || tau >= self.sweep_s {
+        let shape = &self.shape;
+        let tau = t - shape.settle_s;
+        if tau <= 0.0 || tau >= shape.sweep_s {
             return (0.0, 0.0);
         }
-        let a = self.amplitude_deg * DEG;
-        let k = self.end_hz / self.start_hz;
-        let ln_k = k.ln();
-        let growth = exp::exp(ln_k * tau / self.sweep_s);
-        let phase = 2.0 * PI * self.start_hz * self.sweep_s / ln_k * (growth - 1.0);
-        let phase_rate = 2.0 * PI * self.start_hz * growth;
-        let (w, w_rate) = tukey(tau, self.sweep_s, self.taper_s);
+        let a = self.amplitude_rad;
+        let growth = exp::exp(self.ln_k * tau / shape.sweep_s);
+        let phase = self.phase_scale * (growth - 1.0);
+        let phase_rate = self.rate_scale * growth;
+        let (w, w_rate) = tukey(tau, shape.sweep_s, shape.taper_s);
         let (s, c) = trig::sin_cos(phase);
         (a * w * s, a * (w_rate * s + w * phase_rate * c))
     }
@@ -215,10 +241,10 @@ impl SteerInput for Sweep {
         t >= self.max_duration_s()
     }
     fn max_duration_s(&self) -> f64 {
-        self.settle_s + self.sweep_s + self.rest_s
+        self.shape.settle_s + self.shape.sweep_s + self.shape.rest_s
     }
     fn straight_until_s(&self) -> f64 {
-        self.settle_s
+        self.shape.settle_s
     }
 }
 
@@ -336,7 +362,8 @@ mod tests {
                 taper_s: 2.0,
                 settle_s: 3.0,
                 rest_s: 5.0,
-            },
+            }
+            .input(),
             3.01,
             92.0,
         );

@@ -369,7 +369,8 @@ pub fn run_plan(
                         taper_s: s.taper_s,
                         settle_s: s.settle_s,
                         rest_s: s.rest_s,
-                    };
+                    }
+                    .input();
                     let r = simulate_from(
                         model,
                         &RunSpec {

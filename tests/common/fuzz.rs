@@ -1005,15 +1005,18 @@ fn simulated_bases() -> &'static [Table] {
                 after_s: 3.0,
             }),
             // Shorter than FS-100-ay3's 90 s to keep the set-up quick; same band and ay level.
-            Box::new(Sweep {
-                amplitude_deg: 12.0,
-                start_hz: 0.2,
-                end_hz: 4.0,
-                sweep_s: 30.0,
-                taper_s: 2.0,
-                settle_s: 3.0,
-                rest_s: 3.0,
-            }),
+            Box::new(
+                Sweep {
+                    amplitude_deg: 12.0,
+                    start_hz: 0.2,
+                    end_hz: 4.0,
+                    sweep_s: 30.0,
+                    taper_s: 2.0,
+                    settle_s: 3.0,
+                    rest_s: 3.0,
+                }
+                .input(),
+            ),
             // RS-100: 13.5 °/s from a 3 s straight to 0.55 g, held 1 s.
             Box::new(Ramp::new(1.0, 13.5, 3.0, 0.55, 180.0, 1.0)),
         ];
