@@ -480,6 +480,46 @@ fn a_batch_of_one_is_the_single_ask() {
     assert_eq!(batch_trace(branin_config(7), 1, 20), trace(7, 20));
 }
 
+/// As the studies ask: the whole remaining design in one round, then rounds of `q`.
+fn design_first_trace(config: EgoConfig, q: usize, evals: usize) -> Vec<u64> {
+    let mut ego = Ego::new(config).unwrap();
+    let mut t = Vec::new();
+    let mut rounds = 0;
+    while ego.evaluations() < evals {
+        let want = q.max(ego.design_remaining()).min(evals - ego.evaluations());
+        let batch = ego.ask_batch(want).unwrap();
+        assert_eq!(batch.len(), want);
+        for s in batch {
+            let r = ego.tell(&s.x, branin(&s.x)).unwrap();
+            t.extend(s.x.iter().map(|v| v.to_bits()));
+            t.extend(r.theta.iter().map(|v| v.to_bits()));
+            t.push(s.log_ei.unwrap_or(0.0).to_bits());
+        }
+        rounds += 1;
+    }
+    // 5 design points in the first round, then one round per point.
+    assert_eq!(rounds, 1 + evals - 5);
+    t
+}
+
+#[test]
+fn the_design_asked_at_once_gives_the_single_ask_trace() {
+    // The design points do not depend on results, so asking them together (and evaluating them
+    // side by side) must leave every later proposal, θ and EI exactly as asking one at a time.
+    assert_eq!(ego_design_remaining(), 5);
+    assert_eq!(design_first_trace(branin_config(42), 1, 14), trace(42, 14));
+    assert_eq!(design_first_trace(branin_config(7), 1, 20), trace(7, 20));
+}
+
+fn ego_design_remaining() -> usize {
+    let mut ego = Ego::new(branin_config(1)).unwrap();
+    let before = ego.design_remaining();
+    let s = ego.ask().unwrap();
+    assert_eq!(ego.design_remaining(), before - 1);
+    ego.tell(&s.x, branin(&s.x)).unwrap();
+    before
+}
+
 #[test]
 fn a_batch_of_two_is_two_distinct_points_away_from_the_data() {
     for fantasy in [BatchFantasy::KrigingBeliever, BatchFantasy::ConstantLiarMin] {

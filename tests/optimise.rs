@@ -190,7 +190,8 @@ fn one_seed_gives_bit_identical_histories_on_one_and_two_threads() {
     assert_eq!(bits(&a), bits(&b));
     assert_eq!(a.history.len(), 8);
     let rounds: Vec<usize> = a.history.iter().map(|h| h.round).collect();
-    assert_eq!(rounds, [0, 0, 1, 1, 2, 2, 3, 3]);
+    // The 5 design points in one round, then rounds of 2.
+    assert_eq!(rounds, [0, 0, 0, 0, 0, 1, 1, 2]);
 }
 
 #[test]

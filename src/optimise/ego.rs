@@ -162,6 +162,13 @@ impl Ego {
         self.d
     }
 
+    /// Initial-design points not yet asked for. They do not depend on any result, so a caller
+    /// may ask for all of them at once and evaluate them side by side: telling them in order
+    /// gives the same state as asking and telling them one by one.
+    pub fn design_remaining(&self) -> usize {
+        self.design.len()
+    }
+
     /// Number of told evaluations (failed included).
     pub fn evaluations(&self) -> usize {
         self.obs.len()

@@ -520,10 +520,18 @@ impl Runner<'_> {
         }
     }
 
-    /// Evaluates `setup` on the groups the metrics need.
-    fn evaluate(&mut self, setup: &Setup, metric_ids: &[String]) -> Result<Evaluation, EvalError> {
-        self.evaluations += 1;
-        (self.evaluator)(setup, &self.options_for(metric_ids), &|_| {})
+    /// Evaluates independent setups side by side, each on the groups its metrics need; the
+    /// results come back in the order of `jobs`.
+    fn evaluate_all(
+        &mut self,
+        jobs: &[(Setup, Vec<String>)],
+    ) -> Vec<Result<Evaluation, EvalError>> {
+        self.evaluations += jobs.len();
+        let evaluator = self.evaluator;
+        let this = &*self;
+        jobs.par_iter()
+            .map(|(setup, ids)| evaluator(setup, &this.options_for(ids), &|_| {}))
+            .collect()
     }
 
     /// A guard evaluation of `setup`: on `groups`, or the whole plan for `None`.
@@ -657,7 +665,10 @@ impl Runner<'_> {
                 self.stopped = true;
                 break;
             }
-            let suggestions = match ego.ask_batch(batch) {
+            // The initial design's points do not depend on any result: a round takes all that
+            // are left, evaluated side by side, whatever the batch size. Told in order, they
+            // give the history of asking them one by one (only `round` tells them apart).
+            let suggestions = match ego.ask_batch(batch.max(ego.design_remaining())) {
                 Ok(s) => s,
                 Err(EgoError::Stopped(_)) => break,
                 Err(e) => return Err(e.into()),

@@ -390,8 +390,15 @@ fn batches_of_one_and_two_both_find_the_guarded_optimum_and_record_their_rounds(
             step.best_x
         );
         assert_eq!(result.history.len(), 30);
+        // The initial design (2·2 + 1 points) is one round, then rounds of `batch`.
+        let design = 2 * toy_params().len() + 1;
         for (i, h) in result.history.iter().enumerate() {
-            assert_eq!((h.iteration, h.round), (i, i / batch), "batch {batch}");
+            let round = if i < design {
+                0
+            } else {
+                1 + (i - design) / batch
+            };
+            assert_eq!((h.iteration, h.round), (i, round), "batch {batch}");
         }
         // Every candidate and re-check was one evaluator call, counted once.
         assert_eq!(calls.len(), result.evaluations);

@@ -1,7 +1,8 @@
 //! The seed paper's three-step process: i) one optimisation per metric over the BST
 //! parameters, side by side where the pool has two threads or more; ii) the eq. 7 weights by
-//! central differences at each single optimum; iii) the weighted multi-metric optimisation (eq. 8);
-//! iv) the global step on the next parameter with the BST fixed.
+//! central differences at each single optimum, their points side by side; iii) the weighted
+//! multi-metric optimisation (eq. 8); iv) the global step on the next parameter with the BST
+//! fixed. Each step's initial design is one round, evaluated side by side (see `optimise`).
 
 use super::{
     MetricWeight, Runner, StepResult, StudyError, StudyResult, ThreeStepSpec, apply, step_started,
@@ -82,40 +83,54 @@ pub(super) fn three_step(
         }
     }
     // ii) Eq. 7: ω = (dM/dA)_opt / M_opt, by central differences at each metric's optimum.
+    // The 3 points of every metric are independent, so all of them are evaluated side by side;
+    // their results are then read in the order they were once evaluated in turn, so the first
+    // failure in that order is the one reported.
     let p = &t.bst[t.weight_param];
     let h = t.weight_step * (p.max - p.min);
-    let mut weights = Vec::new();
+    let mut jobs = Vec::new();
+    let mut spans = Vec::new();
     for (id, x_opt) in t.metrics.iter().zip(&optima) {
-        // The metric at A = a: Ok(None) when it was refused there; a cancellation stays one
-        // (it stops the study like any step), and any other failure says what failed.
-        let at = |runner: &mut Runner<'_>, a: f64| -> Result<Option<f64>, EvalError> {
-            let mut x = x_opt.clone();
-            x[t.weight_param] = a.clamp(p.min, p.max);
-            let s = apply(setup, &t.bst, &x)
-                .map_err(|e| EvalError::Plan(format!("eq. 7 point A = {a}: {e}")))?;
-            let e = runner.evaluate(&s, std::slice::from_ref(id))?;
-            Ok(e.metrics.iter().find(|m| &m.id == id).and_then(|m| m.value))
-        };
         let a0 = x_opt[t.weight_param];
         let (lo, hi) = ((a0 - h).max(p.min), (a0 + h).min(p.max));
-        let mut sample = |a: f64| match at(runner, a) {
-            Ok(v) => Ok(v),
-            Err(EvalError::Cancelled) => Err(None),
-            Err(e) => Err(Some(StudyError::Invalid(format!(
-                "eq. 7 weight of {id}: the evaluation at A = {a} failed: {e}"
-            )))),
-        };
-        let samples = (|| Ok((sample(lo)?, sample(hi)?, sample(a0)?)))();
-        let weight = match samples {
-            Err(None) => {
-                runner.stopped = true;
-                return finish(runner, setup.clone(), steps, Vec::new());
+        for a in [lo, hi, a0] {
+            let mut x = x_opt.clone();
+            x[t.weight_param] = a.clamp(p.min, p.max);
+            let s = apply(setup, &t.bst, &x).map_err(|e| {
+                StudyError::Invalid(format!(
+                    "eq. 7 weight of {id}: the evaluation at A = {a} failed: {}",
+                    EvalError::Plan(format!("eq. 7 point A = {a}: {e}"))
+                ))
+            })?;
+            jobs.push((s, vec![id.clone()]));
+        }
+        spans.push((lo, hi, a0));
+    }
+    let results = runner.evaluate_all(&jobs);
+    let mut weights = Vec::new();
+    for ((id, (lo, hi, a0)), samples) in t.metrics.iter().zip(spans).zip(results.chunks(3)) {
+        // The metric at each point: None when it was refused there; a cancellation stops the
+        // study like any step, and any other failure says what failed.
+        let mut values = [None; 3];
+        for ((value, result), a) in values.iter_mut().zip(samples).zip([lo, hi, a0]) {
+            match result {
+                Ok(e) => *value = e.metrics.iter().find(|m| &m.id == id).and_then(|m| m.value),
+                Err(EvalError::Cancelled) => {
+                    runner.stopped = true;
+                    return finish(runner, setup.clone(), steps, Vec::new());
+                }
+                Err(e) => {
+                    return Err(StudyError::Invalid(format!(
+                        "eq. 7 weight of {id}: the evaluation at A = {a} failed: {e}"
+                    )));
+                }
             }
-            Err(Some(e)) => return Err(e),
-            Ok((Some(m_lo), Some(m_hi), Some(m0))) if m0.abs() > 1e-12 && hi > lo => {
+        }
+        let weight = match values {
+            [Some(m_lo), Some(m_hi), Some(m0)] if m0.abs() > 1e-12 && hi > lo => {
                 ((m_hi - m_lo) / (hi - lo) / m0).abs()
             }
-            Ok(_) => {
+            _ => {
                 return Err(StudyError::Invalid(format!(
                     "eq. 7 weight of {id}: the metric was refused (or is 0) near its optimum"
                 )));
