@@ -126,8 +126,11 @@ fn the_history_records_every_iteration_with_x_cost_metrics_and_theta() {
     let budgets = ThreeStepSpec::paper();
     let expected = 3 * budgets.budget_single + budgets.budget_multi + budgets.budget_global;
     assert_eq!(r.history.len(), expected);
-    assert!(
-        r.evaluations > expected,
+    // Every evaluation counted once: the iterations, the eq. 7 differences (3 per metric) and
+    // the guard's (its start and the re-checks).
+    assert_eq!(
+        r.evaluations,
+        expected + 3 * budgets.metrics.len() + r.guard.evaluations,
         "the eq. 7 differences are extra evaluations"
     );
     for rec in &r.history {

@@ -81,14 +81,15 @@ fn enabled() -> bool {
 /// (METRICS.md §7), and 1.0 is an excursion of a whole range width.
 pub const REFUSED_GUARD_PENALTY: f64 = 1.0;
 
-/// Points per EGO round when a study file does not say. 1, not 2: on the paper's three-step
-/// process a batch of 2 traded outcomes rather than matching them (single T9 stayed at its
-/// start, J 2.98 vs 2.52, which moved the eq. 7 weights; the end T10 came 7.6 points closer to
-/// its target, T1 5.8 and T9 1.3 points further), so 2 is an opt-in (README, "Studies").
+/// Points per EGO round after the initial design when a study file does not say. 1, not 2:
+/// on the paper's three-step process a batch of 2 loses outcome (README, "Studies": with the
+/// multi and global steps at 2 the final cost was worse on each of seeds 1–4, with Kriging
+/// believer and constant-liar fantasies alike), so 2 is an opt-in.
 pub const DEFAULT_BATCH: usize = 1;
 
-/// The allowed `batch` values: more points per round than this gains nothing on the machines the
-/// tool targets and leaves EGO proposing mostly on fantasies.
+/// The allowed `batch` values (points per round after the initial design, which is one round
+/// of its own): more than this gains nothing on the machines the tool targets and leaves EGO
+/// proposing mostly on fantasies.
 pub const BATCH_RANGE: std::ops::RangeInclusive<usize> = 1..=8;
 
 fn default_batch() -> usize {
@@ -101,7 +102,7 @@ fn check_batch(batch: usize) -> Result<usize, StudyError> {
         Ok(batch)
     } else {
         Err(StudyError::Invalid(format!(
-            "batch = {batch}: the points evaluated together per EGO round must be {}–{}",
+            "batch = {batch}: the points evaluated together per EGO round after the initial design must be {}–{}",
             BATCH_RANGE.start(),
             BATCH_RANGE.end()
         )))
@@ -213,7 +214,8 @@ pub struct IterationRecord {
     pub step: String,
     pub iteration: usize,
     /// The EGO round of the step (0-based): the points of one round were proposed together
-    /// and evaluated in parallel (one point per round with `batch` 1).
+    /// and evaluated in parallel. Round 0 holds the initial design (its points depend on no
+    /// result); after it, a round has `batch` points.
     pub round: usize,
     pub x: Vec<f64>,
     /// The cost told to EGO: J, plus `guard_penalty` when a guard was lost. `None` when the
@@ -340,7 +342,7 @@ pub struct StudyResult {
 type RoundPoint = (
     Vec<f64>,
     Result<Setup, String>,
-    Result<(f64, Evaluation), String>,
+    Result<(f64, Evaluation), CandidateFailure>,
 );
 
 /// Shared run state of a study.
@@ -361,6 +363,30 @@ struct Runner<'a> {
     announced: bool,
 }
 
+/// Why a candidate has no cost.
+#[derive(Debug, Clone, PartialEq)]
+enum CandidateFailure {
+    /// The study was cancelled while the candidate was evaluated: it has no result to tell.
+    Cancelled,
+    /// The candidate failed (a run, a refused metric): told to EGO as a failure, with why.
+    Failed(String),
+}
+
+impl From<String> for CandidateFailure {
+    fn from(why: String) -> Self {
+        Self::Failed(why)
+    }
+}
+
+impl From<EvalError> for CandidateFailure {
+    fn from(e: EvalError) -> Self {
+        match e {
+            EvalError::Cancelled => Self::Cancelled,
+            e => Self::Failed(e.to_string()),
+        }
+    }
+}
+
 /// The cost a candidate is told to EGO, with its nominal evaluation: J of the nominal car, or
 /// with robust tuning the quantile of J over the variants.
 fn candidate_cost(
@@ -370,8 +396,8 @@ fn candidate_cost(
     targets_setup: &Setup,
     options: &EvalOptions,
     metrics: &[MetricWeight],
-) -> Result<(f64, Evaluation), String> {
-    let nominal = evaluator(candidate, options, &|_| {}).map_err(|e| e.to_string())?;
+) -> Result<(f64, Evaluation), CandidateFailure> {
+    let nominal = evaluator(candidate, options, &|_| {})?;
     let j = weighted_cost(&nominal, targets_setup, metrics)?;
     match robust {
         None => Ok((j, nominal)),
@@ -520,17 +546,21 @@ impl Runner<'_> {
         }
     }
 
-    /// Evaluates independent setups side by side, each on the groups its metrics need; the
-    /// results come back in the order of `jobs`.
+    /// Evaluates independent setups side by side, each on the groups its metrics need, and
+    /// returns the results in the order of `jobs`; a job that is already an error stays that
+    /// error (it is not evaluated, nor counted).
     fn evaluate_all(
         &mut self,
-        jobs: &[(Setup, Vec<String>)],
+        jobs: Vec<Result<(Setup, Vec<String>), EvalError>>,
     ) -> Vec<Result<Evaluation, EvalError>> {
-        self.evaluations += jobs.len();
+        self.evaluations += jobs.iter().filter(|j| j.is_ok()).count();
         let evaluator = self.evaluator;
         let this = &*self;
-        jobs.par_iter()
-            .map(|(setup, ids)| evaluator(setup, &this.options_for(ids), &|_| {}))
+        jobs.into_par_iter()
+            .map(|job| {
+                let (setup, ids) = job?;
+                evaluator(&setup, &this.options_for(&ids), &|_| {})
+            })
             .collect()
     }
 
@@ -685,7 +715,7 @@ impl Runner<'_> {
                         // A cancelled evaluation is caught by the flag check below, before
                         // EGO is told.
                         Ok(s) => candidate_cost(evaluator, robust, s, setup, &options, metrics),
-                        Err(e) => Err(e.clone()),
+                        Err(e) => Err(CandidateFailure::Failed(e.clone())),
                     };
                     (x, candidate, evaluated)
                 })
@@ -699,6 +729,17 @@ impl Runner<'_> {
             // Then one by one in index order, as a round of one would: the guard re-check
             // depends on the best so far, which the earlier points of the round may have moved.
             for (x, candidate, evaluated) in evaluated {
+                // A point whose evaluation the cancel cut short has nothing to tell, and neither
+                // have the ones after it. The points before it finished: they are told, so a
+                // study stopped in a round keeps them, as one stopped between rounds does.
+                let evaluated = match evaluated {
+                    Ok(done) => Ok(done),
+                    Err(CandidateFailure::Failed(why)) => Err(why),
+                    Err(CandidateFailure::Cancelled) => {
+                        self.stopped = true;
+                        break 'rounds;
+                    }
+                };
                 // Guards: free ones always, the others only where the point would be the new
                 // best.
                 let mut guard_lost = Vec::new();
@@ -714,15 +755,16 @@ impl Runner<'_> {
                         && !known_feasible
                     {
                         guard_checked = true;
+                        let recheck = self.evaluate_for_guards(s, Some(guard_groups.clone()));
+                        // A cancelled re-check decides nothing: the point is not told.
+                        if matches!(recheck, Err(EvalError::Cancelled)) {
+                            self.stopped = true;
+                            break 'rounds;
+                        }
                         // A failed re-check leaves every checked guard refused.
-                        let recheck = self.evaluate_for_guards(s, Some(guard_groups.clone())).ok();
                         (guard_lost, guard_penalty) =
-                            lost_guards(&checked_guards, recheck.as_ref());
+                            lost_guards(&checked_guards, recheck.ok().as_ref());
                     }
-                }
-                if self.cancel.is_cancelled() {
-                    self.stopped = true;
-                    break 'rounds;
                 }
                 let (report, cost, failure, eval) = match evaluated {
                     Ok((c, e)) => {

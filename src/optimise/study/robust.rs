@@ -6,7 +6,7 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{Evaluator, MetricWeight, weighted_cost};
+use super::{CandidateFailure, Evaluator, MetricWeight, weighted_cost};
 use crate::evaluation::EvalOptions;
 use crate::optimise::robustness::{RobustnessSpec, quantile};
 use crate::setup::Setup;
@@ -76,20 +76,27 @@ impl RobustObjective {
         targets_setup: &Setup,
         options: &EvalOptions,
         metrics: &[MetricWeight],
-    ) -> Result<f64, String> {
-        let costs: Vec<Result<f64, String>> = self
+    ) -> Result<f64, CandidateFailure> {
+        let costs: Vec<Result<f64, CandidateFailure>> = self
             .samples
             .par_iter()
             .enumerate()
             .map(|(k, sample)| {
                 let variant = self.spec.variants.variant(candidate, sample)?;
-                let eval = evaluator(&variant, options, &|_| {}).map_err(|e| e.to_string())?;
-                weighted_cost(&eval, targets_setup, metrics)
-                    .map_err(|e| format!("vehicle variant {k}: {e}"))
+                let eval = evaluator(&variant, options, &|_| {})?;
+                Ok(weighted_cost(&eval, targets_setup, metrics)
+                    .map_err(|e| format!("vehicle variant {k}: {e}"))?)
             })
             .collect();
-        let mut costs = costs.into_iter().collect::<Result<Vec<f64>, String>>()?;
+        // One variant cut short by a cancel leaves the candidate without a result at all.
+        if costs.contains(&Err(CandidateFailure::Cancelled)) {
+            return Err(CandidateFailure::Cancelled);
+        }
+        let mut costs = costs
+            .into_iter()
+            .collect::<Result<Vec<f64>, CandidateFailure>>()?;
         costs.sort_by(f64::total_cmp);
-        quantile(&costs, self.spec.quantile).ok_or_else(|| "no vehicle variants".to_owned())
+        quantile(&costs, self.spec.quantile)
+            .ok_or_else(|| CandidateFailure::Failed("no vehicle variants".to_owned()))
     }
 }

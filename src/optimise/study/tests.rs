@@ -520,3 +520,126 @@ fn a_cancellation_during_the_eq7_weights_stops_the_study_instead_of_failing_it()
     assert_eq!(steps, ["single T1", "single T2"]);
     assert!(result.weights.is_empty());
 }
+
+/// A cancel during the initial design's round keeps the design points that finished before it:
+/// they are told and reported, and the best of them is the step's result, as when each point
+/// was its own round. One thread, so the evaluations run in index order.
+#[test]
+fn a_cancel_inside_the_design_round_keeps_the_points_that_finished() {
+    let calls = Mutex::new(Vec::new());
+    let evaluator = |s: &Setup, o: &EvalOptions, _: &(dyn Fn(Progress) + Sync)| {
+        let n = calls.lock().map(|c| c.len()).unwrap_or(0);
+        if n == 3 {
+            o.cancel.cancel();
+        }
+        if o.cancel.is_cancelled() {
+            return Err(EvalError::Cancelled);
+        }
+        toy_evaluate(&calls, s, o)
+    };
+    let spec = StudySpec::Optimisation(OptimisationSpec {
+        name: "toy".into(),
+        params: toy_params(),
+        metrics: vec![MetricWeight {
+            id: "T1".into(),
+            weight: 1.0,
+        }],
+        budget: 20,
+        seed: 3,
+        guard: GuardSpec { enabled: false },
+        robust: None,
+        batch: 1,
+    });
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("pool");
+    let result = pool
+        .install(|| {
+            run_study_with(
+                &evaluator,
+                &toy_setup(),
+                &spec,
+                &EvalOptions::default(),
+                &|_| {},
+            )
+        })
+        .expect("a cancelled study still returns its result");
+    assert!(result.stopped);
+    // The design has 2·2 + 1 points; the 4th evaluation was cut short.
+    assert_eq!(result.history.len(), 3, "{:?}", result.history);
+    assert!(
+        result
+            .history
+            .iter()
+            .all(|h| h.round == 0 && h.cost.is_some())
+    );
+    let best = result.steps[0]
+        .best_cost
+        .expect("the best of the finished points");
+    let lowest = result
+        .history
+        .iter()
+        .filter_map(|h| h.cost)
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(best, lowest);
+    assert_ne!(
+        result.tuned,
+        toy_setup(),
+        "the step moved to its best point"
+    );
+}
+
+/// A study at batch 1 (its initial design now one round, evaluated side by side) tells EGO
+/// exactly what a plain ask/evaluate/tell loop does: the same points and costs, bit for bit.
+#[test]
+fn a_batch_one_study_is_the_plain_ask_and_tell_loop() {
+    let (budget, metrics) = (12, ["T1", "T2"]);
+    let weights: Vec<MetricWeight> = metrics
+        .iter()
+        .map(|id| MetricWeight {
+            id: (*id).into(),
+            weight: 1.0,
+        })
+        .collect();
+    let (result, _) = run_toy_batch(false, budget, 1).expect("runs");
+
+    let setup = toy_setup();
+    let params = toy_params();
+    let mut config = EgoConfig::new(params.iter().map(|p| (p.min, p.max)).collect(), 3);
+    config.initial_design = InitialDesign::StartPlusLhs {
+        start: Some(start_point(&setup, &params).expect("start")),
+        n: 2 * params.len() + 1,
+    };
+    config.max_evaluations = Some(budget);
+    config.auto_transform = false;
+    let mut ego = Ego::new(config).expect("config");
+    let calls = Mutex::new(Vec::new());
+    let mut plain = Vec::new();
+    for _ in 0..budget {
+        let x = ego.ask().expect("a point").x;
+        let candidate = apply(&setup, &params, &x).expect("in the box");
+        let groups: Vec<String> = metrics.iter().map(|m| (*m).to_owned()).collect();
+        let options = EvalOptions {
+            only_groups: Some(groups_for_metrics(&groups)),
+            ..EvalOptions::default()
+        };
+        let eval = toy_evaluate(&calls, &candidate, &options).expect("evaluates");
+        let cost = weighted_cost(&eval, &setup, &weights).expect("a cost");
+        ego.tell(&x, cost).expect("told");
+        plain.push((x, cost));
+    }
+    let bits = |x: &[f64], c: f64| {
+        (
+            x.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            c.to_bits(),
+        )
+    };
+    let study: Vec<_> = result
+        .history
+        .iter()
+        .map(|h| bits(&h.x, h.cost.expect("a cost")))
+        .collect();
+    let plain: Vec<_> = plain.iter().map(|(x, c)| bits(x, *c)).collect();
+    assert_eq!(study, plain);
+}

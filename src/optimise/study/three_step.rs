@@ -84,31 +84,28 @@ pub(super) fn three_step(
     }
     // ii) Eq. 7: ω = (dM/dA)_opt / M_opt, by central differences at each metric's optimum.
     // The 3 points of every metric are independent, so all of them are evaluated side by side;
-    // their results are then read in the order they were once evaluated in turn, so the first
-    // failure in that order is the one reported.
+    // their results are then read in the order they were once evaluated in turn (per metric:
+    // A − h, A + h, A), so the first failure in that order is the one reported.
     let p = &t.bst[t.weight_param];
     let h = t.weight_step * (p.max - p.min);
+    let mut points = Vec::new();
     let mut jobs = Vec::new();
-    let mut spans = Vec::new();
     for (id, x_opt) in t.metrics.iter().zip(&optima) {
         let a0 = x_opt[t.weight_param];
         let (lo, hi) = ((a0 - h).max(p.min), (a0 + h).min(p.max));
         for a in [lo, hi, a0] {
             let mut x = x_opt.clone();
             x[t.weight_param] = a.clamp(p.min, p.max);
-            let s = apply(setup, &t.bst, &x).map_err(|e| {
-                StudyError::Invalid(format!(
-                    "eq. 7 weight of {id}: the evaluation at A = {a} failed: {}",
-                    EvalError::Plan(format!("eq. 7 point A = {a}: {e}"))
-                ))
-            })?;
-            jobs.push((s, vec![id.clone()]));
+            let job = apply(setup, &t.bst, &x)
+                .map(|s| (s, vec![id.clone()]))
+                .map_err(|e| EvalError::Plan(format!("eq. 7 point A = {a}: {e}")));
+            jobs.push(job);
         }
-        spans.push((lo, hi, a0));
+        points.push((lo, hi, a0));
     }
-    let results = runner.evaluate_all(&jobs);
+    let results = runner.evaluate_all(jobs);
     let mut weights = Vec::new();
-    for ((id, (lo, hi, a0)), samples) in t.metrics.iter().zip(spans).zip(results.chunks(3)) {
+    for ((id, &(lo, hi, a0)), samples) in t.metrics.iter().zip(&points).zip(results.chunks(3)) {
         // The metric at each point: None when it was refused there; a cancellation stops the
         // study like any step, and any other failure says what failed.
         let mut values = [None; 3];
