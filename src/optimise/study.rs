@@ -712,8 +712,8 @@ impl Runner<'_> {
                     let x = suggestion.x;
                     let candidate = apply(setup, params, &x).map_err(|e| e.to_string());
                     let evaluated = match &candidate {
-                        // A cancelled evaluation is caught by the flag check below, before
-                        // EGO is told.
+                        // A cancelled evaluation comes back as `CandidateFailure::Cancelled`:
+                        // the tell loop below stops there, before EGO is told.
                         Ok(s) => candidate_cost(evaluator, robust, s, setup, &options, metrics),
                         Err(e) => Err(CandidateFailure::Failed(e.clone())),
                     };
