@@ -147,10 +147,18 @@ pub fn peak_prominences(x: &[f64]) -> Vec<(usize, f64)> {
 /// Indices (ascending) of the maxima and minima of `x` whose prominence is at least
 /// `min_prominence` (minima are the maxima of `−x`).
 pub fn prominent_extrema(x: &[f64], min_prominence: f64) -> Vec<usize> {
-    let negated: Vec<f64> = x.iter().map(|v| -v).collect();
-    let mut out: Vec<usize> = peak_prominences(x)
+    // The maxima and the minima are independent passes over the record: side by side, as this
+    // check sits on the serial tail of every study candidate (after its weave, before EGO).
+    let (maxima, minima) = rayon::join(
+        || peak_prominences(x),
+        || {
+            let negated: Vec<f64> = x.iter().map(|v| -v).collect();
+            peak_prominences(&negated)
+        },
+    );
+    let mut out: Vec<usize> = maxima
         .into_iter()
-        .chain(peak_prominences(&negated))
+        .chain(minima)
         .filter(|(_, p)| *p >= min_prominence)
         .map(|(i, _)| i)
         .collect();
@@ -608,8 +616,13 @@ fn check_inner(spec: SmoothnessSpec, trace: &Trace) -> BlockResult<Smoothness> {
             // driver who is a little off the hint. Counting per exact cycle keeps a clean loop
             // at 2.0, not 2.0001.
             let freq = w.cycles as f64 / (w.len() as f64 * sample_interval_s(t)?);
-            let extrema = extrema_per_cycle_in(t, swt, freq, window.clone())?;
-            let fit = harmonic_residual(w.slice(t)?, w.slice(swt)?, freq, HARMONICS)?;
+            // Two independent figures of the same cycles, side by side (see prominent_extrema);
+            // a refusal of the first still wins over one of the second.
+            let (extrema, fit) = rayon::join(
+                || extrema_per_cycle_in(t, swt, freq, window.clone()),
+                || harmonic_residual(w.slice(t)?, w.slice(swt)?, freq, HARMONICS),
+            );
+            let (extrema, fit) = (extrema?, fit?);
             Ok(Smoothness::judged(
                 vec![
                     CheckFigure::new(
