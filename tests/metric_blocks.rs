@@ -146,6 +146,39 @@ fn loop_half_width_and_slope_are_exact() {
     assert!(rel(s.loading, k) < 1e-9 && rel(s.unloading, k) < 1e-9);
 }
 
+#[test]
+fn crossings_at_many_levels_are_the_single_level_crossings() {
+    let (k, h) = (0.08, 0.6);
+    let (t, x, y) = synthetic_loop(k, h);
+    let w = cycle_window(&t, &x, 0.2, 1, 4).unwrap();
+    let (xw, yw) = (w.slice(&x).unwrap(), w.slice(&y).unwrap());
+    let rule = BranchRule::default();
+    let levels: Vec<f64> = (0..21).map(|i| -20.0 + 2.0 * f64::from(i)).collect();
+    let many = branch_crossings_levels(xw, yw, &levels, rule).unwrap();
+    assert_eq!(many.len(), levels.len());
+    for (c, &level) in many.iter().zip(&levels) {
+        assert_eq!(*c, branch_crossings_with(xw, yw, level, rule).unwrap());
+        assert!(
+            rel(c.midline, k * level) < 1e-9 || level == 0.0,
+            "at {level}"
+        );
+    }
+    // A level beyond the loop is refused, and that refusal is the one returned, as a loop of
+    // single-level calls stopping at its first refusal would.
+    let with_outside = [0.0, 40.0, -50.0];
+    let refused = branch_crossings_levels(xw, yw, &with_outside, rule).unwrap_err();
+    assert_eq!(
+        refused,
+        branch_crossings_with(xw, yw, 40.0, rule).unwrap_err()
+    );
+    // Inputs the single-level block refuses are refused here too.
+    let short = branch_crossings_levels(&xw[..2], &yw[..2], &levels, rule).unwrap_err();
+    assert_eq!(
+        short,
+        branch_crossings_with(&xw[..2], &yw[..2], 0.0, rule).unwrap_err()
+    );
+}
+
 // ---------------------------------------------------------------- A2: first harmonic
 
 #[test]

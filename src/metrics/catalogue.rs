@@ -6,8 +6,9 @@ use super::refusal::{BlockResult, Refusal};
 use super::report::MetricValue;
 use super::{
     Bandwidth, BranchRule, EtfeOptions, FreqResponse, MIN_COHERENCE_MEASURED, SteerDirection,
-    WelchOptions, branch_crossings, branch_gradient, branch_gradient_symmetric,
-    branch_slopes_selected, cycle_window, etfe, etfe_with, first_harmonic, fmvss_swd,
+    WelchOptions, branch_crossings, branch_crossings_levels, branch_gradient,
+    branch_gradient_symmetric, branch_slopes_selected, cycle_window, etfe, etfe_with,
+    first_harmonic, fmvss_swd,
     freq::{F_MAX_HZ, F_REF_HZ, PRE_REST_S, default_grid_hz},
     ramp::{ols, value_at_time},
     range_gradient, welch_h1,
@@ -442,11 +443,15 @@ fn sensitivity_ratio(w: &WeaveWindow, s_ay_g_per_100deg: f64) -> BlockResult<f64
         return Err(Refusal::new("the 0.1 g level lies outside the weave"));
     }
     let n = 21;
-    let mut mid = Vec::with_capacity(n);
-    for k in 0..n {
-        let level = -delta_01 + 2.0 * delta_01 * k as f64 / (n - 1) as f64;
-        mid.push((level, branch_crossings(&w.swa, &w.ay, level)?.midline));
-    }
+    let levels: Vec<f64> = (0..n)
+        .map(|k| -delta_01 + 2.0 * delta_01 * k as f64 / (n - 1) as f64)
+        .collect();
+    let crossings = branch_crossings_levels(&w.swa, &w.ay, &levels, BranchRule::default())?;
+    let mid: Vec<(f64, f64)> = levels
+        .iter()
+        .zip(&crossings)
+        .map(|(&level, c)| (level, c.midline))
+        .collect();
     let half = 0.1 * w.swa_amplitude_deg;
     let mut s_min = f64::INFINITY;
     for &(x0, _) in &mid {

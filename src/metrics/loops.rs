@@ -228,6 +228,33 @@ pub fn branch_crossings_with(
     rule: BranchRule,
 ) -> BlockResult<Crossings> {
     let rate_max = check_loop_inputs(x, y)?;
+    crossings_checked(x, y, x0, rule, rate_max)
+}
+
+/// A3 at each of `levels` of one loop, in order: what [`branch_crossings_with`] gives at each,
+/// the first refusal included, with the inputs checked once instead of once a level (R4 reads
+/// 21 levels of the same weave window).
+pub fn branch_crossings_levels(
+    x: &[f64],
+    y: &[f64],
+    levels: &[f64],
+    rule: BranchRule,
+) -> BlockResult<Vec<Crossings>> {
+    let rate_max = check_loop_inputs(x, y)?;
+    levels
+        .iter()
+        .map(|&x0| crossings_checked(x, y, x0, rule, rate_max))
+        .collect()
+}
+
+/// A3 on inputs [`check_loop_inputs`] passed, `rate_max` being what it returned.
+fn crossings_checked(
+    x: &[f64],
+    y: &[f64],
+    x0: f64,
+    rule: BranchRule,
+    rate_max: f64,
+) -> BlockResult<Crossings> {
     let min_rate = rule.min_rate_fraction * rate_max;
     let (mut sum_up, mut n_up, mut sum_down, mut n_down) = (0.0, 0usize, 0.0, 0usize);
     let last = x.len() - 1;

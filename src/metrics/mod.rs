@@ -43,8 +43,8 @@ pub use freq::{
 pub use harmonic::{Harmonic, first_harmonic, single_bin};
 pub use loops::{
     BranchRule, BranchSlopes, Crossings, SymmetricGradient, Window, branch_crossings,
-    branch_crossings_with, branch_gradient, branch_gradient_symmetric, branch_slopes,
-    branch_slopes_selected, cycle_window,
+    branch_crossings_levels, branch_crossings_with, branch_gradient, branch_gradient_symmetric,
+    branch_slopes, branch_slopes_selected, cycle_window,
 };
 pub use ramp::{
     LinearFit, Passage, first_passage, local_gradient, ols, ols_slices, range_fit, range_gradient,
