@@ -183,7 +183,7 @@ mod tests {
     /// ±0, ±∞ and NaN.
     #[test]
     fn exp_lanes_equal_exp_bit_for_bit() {
-        use crate::model::lanes::{F2, Pair, ScalarPair, tests::same};
+        use crate::model::lanes::{F2, ScalarPair, tests::assert_lanes_match};
         let mut state = 0x5851_f42d_4c95_7f2d_u64;
         let mut xs: Vec<f64> = vec![
             0.0,
@@ -206,22 +206,8 @@ mod tests {
                 1400.0 * u - 700.0
             }
         }));
-        fn check<P: Pair>(xs: &[f64]) {
-            for pair in xs.windows(2) {
-                let got = exp_lanes(P::new([pair[0], pair[1]])).to_array();
-                for k in 0..2 {
-                    assert!(
-                        same(got[k], exp(pair[k])),
-                        "exp({:e}) in lane {k}: {} vs {}",
-                        pair[k],
-                        got[k],
-                        exp(pair[k])
-                    );
-                }
-            }
-        }
-        check::<F2>(&xs);
-        check::<ScalarPair>(&xs);
+        assert_lanes_match::<F2>(exp_lanes, exp, "exp", &xs);
+        assert_lanes_match::<ScalarPair>(exp_lanes, exp, "exp", &xs);
     }
 
     /// A xorshift in [0, 1): the sweeps are the same on every run.

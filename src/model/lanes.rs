@@ -461,6 +461,28 @@ pub(crate) mod tests {
         a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
     }
 
+    /// `lanes` of each two neighbours of `xs` equals `scalar` of each, bit for bit, in both
+    /// lanes: every value is seen once in each lane, beside a different one.
+    pub(crate) fn assert_lanes_match<P: Pair>(
+        lanes: fn(P) -> P,
+        scalar: fn(f64) -> f64,
+        name: &str,
+        xs: &[f64],
+    ) {
+        for pair in xs.windows(2) {
+            let got = lanes(P::new([pair[0], pair[1]])).to_array();
+            for k in 0..2 {
+                assert!(
+                    same(got[k], scalar(pair[k])),
+                    "{name}({:e}) in lane {k}: {} vs {}",
+                    pair[k],
+                    got[k],
+                    scalar(pair[k])
+                );
+            }
+        }
+    }
+
     /// Each lane operation of `P` against its scalar, over pairs of awkward values.
     fn operations_match<P: Pair>() {
         for &x in &SPECIAL {

@@ -387,7 +387,7 @@ mod tests {
     /// another) and the awkward values: ±0, ±∞, NaN, 1e300.
     #[test]
     fn lanes_equal_the_scalar_functions_bit_for_bit() {
-        use crate::model::lanes::{F2, Pair, ScalarPair, tests::same};
+        use crate::model::lanes::{F2, Pair, ScalarPair, tests::assert_lanes_match};
         let mut rng = Rng(0x0123_4567_89ab_cdef);
         let mut xs: Vec<f64> = vec![
             0.0,
@@ -405,28 +405,10 @@ mod tests {
             let m = [0.05, 0.7, 2.2, 40.0][i % 4];
             (rng.next() * 2.0 - 1.0) * m
         }));
-        /// A lane function, its scalar and its name.
-        type Case<P> = (fn(P) -> P, fn(f64) -> f64, &'static str);
         fn check<P: Pair>(xs: &[f64]) {
-            let fns: [Case<P>; 3] = [
-                (atan_lanes::<P>, atan, "atan"),
-                (sin_lanes::<P>, sin, "sin"),
-                (cos_lanes::<P>, cos, "cos"),
-            ];
-            for pair in xs.windows(2) {
-                for (lanes, scalar, name) in fns {
-                    let got = lanes(P::new([pair[0], pair[1]])).to_array();
-                    for k in 0..2 {
-                        assert!(
-                            same(got[k], scalar(pair[k])),
-                            "{name}({:e}) in lane {k}: {} vs {}",
-                            pair[k],
-                            got[k],
-                            scalar(pair[k])
-                        );
-                    }
-                }
-            }
+            assert_lanes_match::<P>(atan_lanes, atan, "atan", xs);
+            assert_lanes_match::<P>(sin_lanes, sin, "sin", xs);
+            assert_lanes_match::<P>(cos_lanes, cos, "cos", xs);
         }
         check::<F2>(&xs);
         check::<ScalarPair>(&xs);
