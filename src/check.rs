@@ -52,6 +52,10 @@ pub struct MetricCheck {
     pub tolerance: Option<f64>,
     /// Why the metric fails the gate (empty when it passes).
     pub failures: Vec<String>,
+    /// Extra figures a reader wants beside the value (T9 at its other thresholds, see
+    /// [`MetricResult::threshold_note`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
 }
 
 /// One plan case's verdict.
@@ -200,6 +204,7 @@ fn metric_check(
         change,
         tolerance: allowed,
         failures,
+        note: m.threshold_note(),
     }
 }
 

@@ -692,7 +692,7 @@ fn fmt_target(min: f64, max: f64) -> String {
     }
 }
 
-/// `realism: 28/30 inside (outside: T6 0.4820 N·m/deg [0.1, 0.35], …; refused: E1) (…)`.
+/// `realism: 27/30 inside (outside: T6 0.4840 N·m/deg [0.1, 0.4], …; refused: E4) (…)`.
 fn realism_line(r: &RealismReport) -> String {
     let mut notes = Vec::new();
     if !r.outside.is_empty() {
@@ -767,6 +767,9 @@ fn print_table(metrics: &[MetricResult]) -> CliResult {
         );
         if let Some(reason) = &m.refused {
             outln!("     └ refused: {reason}");
+        }
+        if let Some(note) = m.threshold_note() {
+            outln!("     └ {note}");
         }
     }
     Ok(())

@@ -6,6 +6,7 @@
 use std::sync::Arc;
 
 use crate::evaluation::Evaluation;
+use crate::metrics::catalogue::weave_discard_cycles;
 use crate::metrics::loops::{MIN_CYCLES, cycle_window};
 use crate::setup::{CaseGroup, Setup, TestPlan};
 use crate::sim::{Trace, ch};
@@ -23,9 +24,6 @@ pub const SWEEP_CASE: &str = "FS-100-ay3";
 pub const SWD_POINTS_PER_RUN: usize = 400;
 /// Prefix of the sine-with-dwell cases.
 pub const SWD_PREFIX: &str = "SWD-";
-/// Whole cycles the weave metrics drop after the first accepted crossing (A1 of the
-/// catalogue's `weave_window`): the hysteresis shows the same window.
-pub const WEAVE_DISCARD_CYCLES: usize = 1;
 
 /// A named, downsampled (x, y) series.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -195,8 +193,9 @@ fn downsampled(xs: &[f64], ys: &[f64], name: &str, max_points: usize) -> Option<
 }
 
 /// SWT over SWA of a weave's steady cycles only: the analysis window of the weave metrics
-/// (`cycle_window` with [`WEAVE_DISCARD_CYCLES`] and [`MIN_CYCLES`], as the catalogue's
-/// `weave_window` finds it: after the fade-in and the first full cycle). Err with the reason
+/// (`cycle_window` with [`weave_discard_cycles`] and [`MIN_CYCLES`], as the catalogue's
+/// `weave_window` finds it: after the fade-in and the first full cycle, or 2 s above 0.5 Hz).
+/// Err with the reason
 /// when the window cannot be found; the start transient is never returned instead.
 pub fn steady_cycles(
     trace: &Trace,
@@ -213,8 +212,8 @@ pub fn steady_cycles(
         channel(ch::SWA_DEG)?,
         channel(ch::SWT_NM)?,
     );
-    let window =
-        cycle_window(t, swa, freq_hz, WEAVE_DISCARD_CYCLES, MIN_CYCLES).map_err(|r| r.reason)?;
+    let window = cycle_window(t, swa, freq_hz, weave_discard_cycles(freq_hz), MIN_CYCLES)
+        .map_err(|r| r.reason)?;
     let cut = |x: &[f64]| x.get(window.start..window.end).map(<[f64]>::to_vec);
     let (Some(tw), Some(swa_w), Some(swt_w)) = (cut(t), cut(swa), cut(swt)) else {
         return Err(format!(

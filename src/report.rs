@@ -417,7 +417,10 @@ pub fn html(report: &CheckReport, plots: &PlotData, baseline: Option<&PlotData>)
             page,
             "<tr><td>{}</td><td>{}</td><td>{} {}</td><td>{} … {}</td><td>{}</td><td>{}</td><td>{verdict}</td></tr>",
             escape(&m.id),
-            escape(&m.name),
+            escape(&m.name)
+                + &m.note
+                    .as_deref()
+                    .map_or_else(String::new, |n| format!("<br><small>{}</small>", escape(n))),
             num(m.value),
             escape(&m.unit),
             num(m.target_min),

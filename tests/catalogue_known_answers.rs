@@ -240,6 +240,11 @@ const K_LEFT: f64 = 0.12;
 const K_RIGHT: f64 = 0.10;
 
 fn ramp_trace(sign: f64, k_nm_per_deg: f64, speed: &dyn Fn(f64) -> f64) -> Trace {
+    ramp_trace_with(sign, &|d| k_nm_per_deg * d, speed)
+}
+
+/// The analytic ramp with the torque rise s·(TH − TH0) = `rise`(|δH|).
+fn ramp_trace_with(sign: f64, rise: &dyn Fn(f64) -> f64, speed: &dyn Fn(f64) -> f64) -> Trace {
     let t = times(0.01, 3.0 + 0.55 * U_DEG_PER_G / 13.5 + 2.0);
     let swa: Vec<f64> = t
         .iter()
@@ -249,9 +254,7 @@ fn ramp_trace(sign: f64, k_nm_per_deg: f64, speed: &dyn Fn(f64) -> f64) -> Trace
     trace(vec![
         (
             ch::SWT_NM,
-            swa.iter()
-                .map(|d| 0.15 + sign * k_nm_per_deg * d.abs())
-                .collect(),
+            swa.iter().map(|d| 0.15 + sign * rise(d.abs())).collect(),
         ),
         (ch::SIDESLIP_DEG, ay.iter().map(|a| -1.5 * a).collect()),
         (ch::ROLL_DEG, ay.iter().map(|a| 4.0 * a).collect()),
@@ -260,6 +263,62 @@ fn ramp_trace(sign: f64, k_nm_per_deg: f64, speed: &dyn Fn(f64) -> f64) -> Trace
         (ch::AY_G, ay),
         (ch::T_S, t),
     ])
+}
+
+/// A ramp whose rack breaks away: the torque rise s·(TH − TH0) is the torsion-bar twist
+/// `K_TB`·|δ| until it reaches the breakaway torque `T_BREAK`, then `T_BREAK` + `K_SLIDE`·(|δ| −
+/// δ_b) as the assist takes over (MODEL.md §11.1's picture of T9).
+fn breakaway_ramp(sign: f64) -> Trace {
+    let delta_b = T_BREAK / K_TB;
+    let rise = |d: f64| {
+        if d <= delta_b {
+            K_TB * d
+        } else {
+            T_BREAK + K_SLIDE * (d - delta_b)
+        }
+    };
+    ramp_trace_with(sign, &rise, &|_| 100.0)
+}
+
+/// Torsion-bar stiffness of [`breakaway_ramp`] [N·m/deg], its breakaway torque [N·m] and
+/// the slope after breakaway [N·m/deg].
+const K_TB: f64 = 2.0;
+const T_BREAK: f64 = 1.2;
+const K_SLIDE: f64 = 0.12;
+
+#[test]
+fn t9_reads_each_threshold_on_a_ramp_with_breakaway() {
+    // T* = 1.5 N·m (the default, METRICS.md T9 card): past breakaway at 0.6°, so 0.6 + 0.3 /
+    // 0.12 = 3.1°. At 0.5 and 1.0 N·m the rack is still stuck and T9 is the torsion-bar
+    // twist alone: 0.25° and 0.5°, blind to the assist (why the default moved to 1.5).
+    let (left, right) = (breakaway_ramp(1.0), breakaway_ramp(-1.0));
+    let opts = MetricOptions::default();
+    assert_eq!(opts.deadband_torque_nm, 1.5);
+    let m = ramp_metrics(&[&left, &right], &opts, Some(100.0));
+    let at = |torque: f64| {
+        if torque <= T_BREAK {
+            torque / K_TB
+        } else {
+            T_BREAK / K_TB + (torque - T_BREAK) / K_SLIDE
+        }
+    };
+    // At 100 Hz (0.135° a sample) δ0 is 0 exactly, as in the ramp above, and A5 interpolates
+    // linearly: exact on each straight piece, and no threshold falls in the sample interval
+    // that holds the kink (0.54° … 0.675°).
+    assert_rel(value(&m, "T9"), at(1.5), 1e-9, "T9 at 1.5 N·m");
+    assert_rel(
+        detail(&m, "T9", "mean_at_0_5_nm_deg"),
+        at(0.5),
+        1e-9,
+        "T9 at 0.5 N·m",
+    );
+    assert_rel(
+        detail(&m, "T9", "mean_at_1_0_nm_deg"),
+        at(1.0),
+        1e-9,
+        "T9 at 1.0 N·m",
+    );
+    assert_eq!(detail(&m, "T9", "threshold_nm"), 1.5);
 }
 
 #[test]

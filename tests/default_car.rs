@@ -2,9 +2,13 @@
 //! §11.1) and against the seed's Figure-12 sensitivity pattern.
 
 use epas_tuner::evaluation::{EvalOptions, Evaluation, evaluate};
+use epas_tuner::manoeuvre::inputs::Weave;
 use epas_tuner::metrics::realism::{COUNTED_METRICS, realism_report};
-use epas_tuner::metrics::smoothness::Status;
+use epas_tuner::metrics::smoothness::{SmoothnessSpec, Status, check_case};
 use epas_tuner::setup::{Setup, default_setup};
+use epas_tuner::sim::Trace;
+use epas_tuner::sim::engine::{Model, RunSpec, simulate};
+use rayon::prelude::*;
 
 fn sedan() -> Setup {
     default_setup().expect("the embedded default preset loads")
@@ -19,12 +23,16 @@ fn value(e: &Evaluation, id: &str) -> Option<f64> {
 }
 
 #[test]
-#[ignore = "open (issue 9): E4 is refused while the stable SWD runs fail the 3.5 Hz low-pass residual, which leaves 26/30 inside; run with --ignored"]
-fn default_car_is_realistic_and_its_loops_are_smooth() {
+fn default_car_is_realistic_and_its_ramps_sweeps_and_weaves_are_smooth() {
     let e = full_evaluation(&sedan());
     assert!(e.cases.iter().all(|c| c.ok), "every case runs");
 
-    // Realism (METRICS.md §5.4): at least 27 of the 30 counted metrics, T1–T4 always.
+    // Realism (METRICS.md §5.4, revised: T6 0.10–0.40, T9 1–6° at T* = 1.5 N·m): 27 of the
+    // 30 counted metrics, T1–T4 always among them. Issue 22 asks for 28: blocked, because E4
+    // is refused while the stable SWD runs fail the revised SWD rule (see below), and T6
+    // (0.48, near-centre assist of the seed's BST) and R5 (1.06, torsion-bar twist under that
+    // progressive assist) stay outside. The test pins exactly that, so a change either way
+    // shows.
     let report = realism_report(&e.metrics);
     assert_eq!(report.counted, COUNTED_METRICS);
     assert!(
@@ -34,22 +42,29 @@ fn default_car_is_realistic_and_its_loops_are_smooth() {
         report.counted,
         report.outside
     );
+    let outside: Vec<&str> = report.outside.iter().map(|o| o.id.as_str()).collect();
+    assert_eq!(outside, ["T6", "R5"], "{:?}", report.outside);
     for id in ["T1", "T2", "T3", "T4"] {
-        assert!(
-            report.outside.iter().all(|o| o.id != id),
-            "{id} is outside its realism range: {:?}",
-            report.outside
-        );
+        assert!(!outside.contains(&id), "{id} is outside its realism range");
     }
+    // T9 at the revised threshold is inside 1–6°, and the card's lower thresholds show the
+    // torsion-bar twist before breakaway (0.5 N·m below 1.0 N·m, both under 1.5 N·m).
+    let t9 = e.metrics.iter().find(|m| m.id == "T9").expect("T9");
+    let at_1_5 = t9.value.expect("T9 at 1.5 N m");
+    let at_0_5 = t9.details["mean_at_0_5_nm_deg"];
+    let at_1_0 = t9.details["mean_at_1_0_nm_deg"];
+    assert!((1.0..=6.0).contains(&at_1_5), "T9 = {at_1_5} deg");
+    assert!(
+        at_0_5 < at_1_0 && at_1_0 < at_1_5,
+        "{at_0_5} {at_1_0} {at_1_5}"
+    );
+    assert_eq!(t9.details["threshold_nm"], 1.5);
     // The published anchors (MODEL.md §11.1): friction feel between Norman's 0.9 and
     // Higuchi & Sakai's 1.6 N m, far from the 1.9 N m of unassisted rack friction.
     let t1 = value(&e, "T1").expect("friction feel");
     assert!((0.9..=1.6).contains(&t1), "T1 = {t1} N m");
 
     // Loop smoothness (MODEL.md §6.3b): every ramp, sweep and weave of the plan passes.
-    // Open (issue 9): the stable SWD runs fail the 3.5 Hz low-pass residual (7.7–15 %) on the
-    // torque spike where the FMVSS profile stops the wheel with a step in its rate at
-    // completion of steer; spinning SWD runs are a result and go unchecked by design.
     for c in e.cases.iter().filter(|c| !c.id.starts_with("SWD")) {
         let s = c
             .smoothness
@@ -57,6 +72,71 @@ fn default_car_is_realistic_and_its_loops_are_smooth() {
             .expect("every run with a trace is checked");
         assert_eq!(s.status, Status::Passed, "{}: {:?}", c.id, s.reason);
     }
+    // The stable SWD runs fail the revised rule as written (blocked, issue 22): the commanded
+    // SWA's own residual over the window is 1.26–1.32 %, not the 14.9 % the spec's rationale
+    // quotes (that is the residual of the SWA *rate*), so the limit is ≈ 4.3 % and the
+    // runs' 7.7–15.1 % fail it; an unassisted steering gives 6.25 % on SWD-L-01.
+    let swd = e
+        .cases
+        .iter()
+        .find(|c| c.id == "SWD-L-01")
+        .expect("SWD-L-01");
+    let figure = &swd.smoothness.as_ref().expect("checked").checks[0];
+    let input = figure.input_pct.expect("judged net of the input");
+    assert!((1.0..1.5).contains(&input), "r_SWA = {input} %");
+    assert!(!figure.passed && figure.value > 7.0, "{figure:?}");
+}
+
+/// A weave of `amplitude_deg` at `freq_hz` and `speed_kph` after 3 s at rest: a one-cycle
+/// fade-in as in the plan, then enough cycles for the A1 window at any frequency (it drops
+/// at least 2 s above 0.5 Hz, `weave_discard_cycles`).
+fn weave(model: &Model, speed_kph: f64, freq_hz: f64, amplitude_deg: f64) -> Trace {
+    let mut input = Weave {
+        amplitude_deg,
+        freq_hz,
+        cycles: 8,
+        fade_in_cycles: 1,
+        settle_s: 3.0,
+    };
+    simulate(model, &RunSpec::at_speed(speed_kph), &mut input).expect("the weave runs")
+}
+
+#[test]
+fn the_default_cars_weave_loops_are_smooth_from_60_to_140_kph_0_1_to_1_hz_2_to_30_deg() {
+    // MODEL.md §6.3b: "the default car must pass … in weaves anywhere from 60 to 140 km/h, 0.1
+    // to 1 Hz and 2 to 30° amplitude". The 8 corners of that box and 4 points inside it.
+    let model = Model::new(&sedan(), None).expect("the default car builds");
+    let mut grid = Vec::new();
+    for speed in [60.0, 140.0] {
+        for freq in [0.1, 1.0] {
+            for amp in [2.0, 30.0] {
+                grid.push((speed, freq, amp));
+            }
+        }
+    }
+    grid.extend([
+        (100.0, 0.2, 10.0),
+        (80.0, 0.5, 5.0),
+        (120.0, 0.3, 20.0),
+        (100.0, 0.7, 15.0),
+    ]);
+    assert!(grid.len() >= 12);
+    let failures: Vec<String> = grid
+        .par_iter()
+        .filter_map(|&(speed, freq, amp)| {
+            let s = check_case(
+                SmoothnessSpec::Weave { freq_hz: freq },
+                &weave(&model, speed, freq, amp),
+            );
+            (s.status != Status::Passed).then(|| {
+                format!(
+                    "{speed} km/h {freq} Hz {amp}°: {:?} {:?}",
+                    s.reason, s.checks
+                )
+            })
+        })
+        .collect();
+    assert!(failures.is_empty(), "{failures:#?}");
 }
 
 /// `(max/min − 1)·100` of a metric over the sweep, as the seed's eq. 3 / Figure 12.

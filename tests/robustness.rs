@@ -89,8 +89,10 @@ fn a_seed_gives_the_same_report_on_any_thread_count_and_the_spreads_are_its_vari
     assert_eq!(row["max"].as_f64(), Some(t9[11]));
     assert_eq!(row["p95"].as_f64(), quantile(&t9, 0.95));
     assert!(t9[11] > t9[0], "the variants differ: {t9:?}");
-    // T9's target is 3-4 deg, which the default car misses in every variant.
-    assert_eq!(row["within_share"].as_f64(), Some(0.0));
+    // T9's target is 3–4 deg (at T* = 1.5 N·m); the default car's 2.92 deg sits just below it,
+    // so the share is that of the variants that reach it.
+    let within = t9.iter().filter(|v| (3.0..=4.0).contains(*v)).count();
+    assert_eq!(row["within_share"].as_f64(), Some(within as f64 / 12.0));
 
     // A variant is the single evaluation of its setup, bit for bit.
     let setup = load_setup(&preset).unwrap();

@@ -397,7 +397,7 @@ fn a_ramp_is_checked_from_its_start_against_2_hz() {
     let why = s.failure().unwrap();
     assert!(
         why.starts_with("ripple: low-pass residual ")
-            && why.ends_with("% against 2 Hz (allowed 3 %)"),
+            && why.ends_with("% against 2 Hz (allowed 3.12 %: the commanded SWA's own 0.12 % + 3)"),
         "{why}"
     );
 }
@@ -407,7 +407,12 @@ fn a_coarse_sweep_record_clamps_the_cutoff_below_nyquist_and_says_so() {
     // Recorded at 20 Hz, a sweep to 4 Hz would want a 20 Hz low-pass, above Nyquist (10 Hz).
     let t: Vec<f64> = (0..2000).map(|i| i as f64 * 0.05).collect();
     let swt: Vec<f64> = t.iter().map(|t| (2.0 * PI * 0.5 * t).sin()).collect();
-    let trace = Trace::from_columns(vec![(ch::T_S.into(), t), (ch::SWT_NM.into(), swt)]);
+    let swa: Vec<f64> = swt.iter().map(|v| 10.0 * v).collect();
+    let trace = Trace::from_columns(vec![
+        (ch::T_S.into(), t),
+        (ch::SWT_NM.into(), swt),
+        (ch::SWA_DEG.into(), swa),
+    ]);
     let s = check_case(SmoothnessSpec::Sweep { end_hz: 4.0 }, &trace);
     assert_eq!(s.status, Status::Passed, "{s:?}");
     assert_eq!(s.checks[0].cutoff_hz, Some(8.0));
@@ -573,6 +578,69 @@ fn an_swd_run_is_checked_from_bos_to_cos_plus_1_s_only_while_the_car_stays_stabl
         "{why}"
     );
     assert!(s.checks.is_empty() && s.failure().is_none());
+}
+
+/// The left-first 100° SWD run of [`swd_trace`] with SWT exactly proportional to the
+/// commanded SWA, plus `ripple_nm` at 20 Hz while the wheel moves.
+fn swd_follows_input(ripple_nm: f64) -> Trace {
+    let base = swd_trace(false, 0.0);
+    let (t, swa) = (base.get(ch::T_S).unwrap(), base.get(ch::SWA_DEG).unwrap());
+    let timing = epas_tuner::metrics::swd_profile::swd_timing(0.7, 0.5);
+    let swt: Vec<f64> = t
+        .iter()
+        .zip(swa)
+        .map(|(t, swa)| {
+            let moving = *t > SWD_START_S && *t < SWD_START_S + timing.completion_s;
+            0.03 * swa
+                + if moving {
+                    ripple_nm * (2.0 * PI * 20.0 * t).sin()
+                } else {
+                    0.0
+                }
+        })
+        .collect();
+    let columns = [
+        ch::T_S,
+        ch::SWA_DEG,
+        ch::AY_G,
+        ch::YAW_RATE_DPS,
+        ch::SPEED_KPH,
+    ]
+    .into_iter()
+    .map(|c| (c.to_string(), base.get(c).unwrap().to_vec()))
+    .chain([(ch::SWT_NM.to_string(), swt)])
+    .collect();
+    Trace::from_columns(columns)
+}
+
+#[test]
+fn an_swd_run_is_judged_net_of_the_commanded_swas_own_residual() {
+    // MODEL.md §6.3b (revised): fail when r_SWT > r_SWA + 3 points, both against the same
+    // 3.5 Hz low-pass over BOS … COS + 1 s. SWT proportional to the SWA has exactly the SWA's
+    // residual, whatever the profile's corners put above 3.5 Hz.
+    let s = check_case(SWD_SPEC, &swd_follows_input(0.0));
+    assert_eq!(s.status, Status::Passed, "{s:?}");
+    let c = &s.checks[0];
+    let input = c.input_pct.expect("the input's residual is reported");
+    assert!(rel(c.value, input) < 1e-9, "{} vs {input}", c.value);
+    assert!(rel(c.limit, input + MAX_RESIDUAL_PCT) < 1e-12, "{c:?}");
+    // Known answer: SciPy's butter(4, 3.5/500) + filtfilt of the same 100° profile over the
+    // same window leaves 1.3121 % (the profile's corners where the wheel starts, dwells and
+    // stops); the 14.9 % MODEL.md quotes is the residual of the SWA *rate*, not of the SWA.
+    assert!((input - 1.3121).abs() < 0.01, "r_SWA = {input} %");
+    assert!(
+        s.note.as_deref().is_some_and(|n| n.contains("BOS")),
+        "{s:?}"
+    );
+
+    // 0.2 N·m at 20 Hz on the ≈ 2.2 N·m RMS torque adds ≈ 6 % of residual: it fails, and the
+    // reason names the input's share of the limit.
+    let s = check_case(SWD_SPEC, &swd_follows_input(0.2));
+    assert_eq!(s.status, Status::Failed, "{s:?}");
+    let c = &s.checks[0];
+    assert!(c.value > c.limit && c.value > input + 3.0, "{c:?}");
+    let why = s.failure().unwrap();
+    assert!(why.contains("the commanded SWA's own 1.32 % + 3"), "{why}");
 }
 
 fn swd_run(id: &str, trace: Trace) -> CaseRun {

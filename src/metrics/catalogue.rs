@@ -299,6 +299,23 @@ pub struct WeaveWindow {
 pub const WEAVE_DISCARD_CYCLES: usize = 1;
 /// Fewest whole weave cycles the on-centre metrics accept (A8).
 pub const WEAVE_MIN_CYCLES: usize = 4;
+/// The dropped cycles span at least this long [s]. A1 drops one cycle, which at the plan's
+/// 0.2 Hz is 5 s; at 1 Hz it is 0.5 s past a one-cycle fade-in, and the car is still in its
+/// lateral transient (measured at 140 km/h, ±30°: ay 4 % over its steady amplitude in that
+/// cycle, 0.9 % in the next). Steady cycles are what A1 and MODEL.md §6.3b ask for, so above
+/// 0.5 Hz as many whole cycles are dropped as make 2 s; at and below it nothing changes.
+pub const WEAVE_DISCARD_MIN_S: f64 = 2.0;
+
+/// Cycles a weave at `freq_hz` drops after its first accepted crossing: one (A1), or as many
+/// as span [`WEAVE_DISCARD_MIN_S`].
+pub fn weave_discard_cycles(freq_hz: f64) -> usize {
+    let by_time = (WEAVE_DISCARD_MIN_S * freq_hz).ceil();
+    if by_time.is_finite() && by_time > WEAVE_DISCARD_CYCLES as f64 {
+        by_time as usize
+    } else {
+        WEAVE_DISCARD_CYCLES
+    }
+}
 
 /// A1 on a weave: the integer-cycle window of the SWA, the steady cycles after the first. The
 /// on-centre metrics and the loop-smoothness check both read this window, so they judge the
@@ -308,7 +325,7 @@ pub fn weave_cycle_window(trace: &Trace, freq_hz: f64) -> BlockResult<super::Win
         channel(trace, ch::T_S)?,
         channel(trace, ch::SWA_DEG)?,
         freq_hz,
-        WEAVE_DISCARD_CYCLES,
+        weave_discard_cycles(freq_hz),
         WEAVE_MIN_CYCLES,
     )
 }
@@ -576,8 +593,10 @@ fn deadband_and_buildup(
     Ok((deadband, fit.slope, r.sign))
 }
 
-/// The two thresholds T9 is reported at besides the preset's own (METRICS.md T9 card, §5.4).
-pub const DEADBAND_THRESHOLDS_NM: [f64; 2] = [0.5, 1.0];
+/// The two thresholds T9 is reported at besides the preset's own (METRICS.md T9 card, §5.4:
+/// T* = 1.5 N·m by default, also reported at 0.5 and 1.0 N·m), with the `details` key of each.
+pub const DEADBAND_THRESHOLDS_NM: [(f64, &str); 2] =
+    [(0.5, "mean_at_0_5_nm_deg"), (1.0, "mean_at_1_0_nm_deg")];
 
 /// T9 with its extra figures: the runs to the left and right, their difference, and the mean
 /// at both card thresholds (a threshold a run never reaches is left out).
@@ -605,16 +624,13 @@ fn torque_deadband(
     if let (Some(l), Some(r)) = (left, right) {
         value = value.with_detail("abs_left_minus_right_deg", (l - r).abs());
     }
-    for (threshold, name) in DEADBAND_THRESHOLDS_NM
-        .iter()
-        .zip(["mean_at_0_5_nm_deg", "mean_at_1_0_nm_deg"])
-    {
+    for &(threshold, name) in &DEADBAND_THRESHOLDS_NM {
         let at = mean_of(
             traces
                 .iter()
                 .map(|t| {
                     ramp_part(t, speed_kph)
-                        .and_then(|r| r.deadband(*threshold))
+                        .and_then(|r| r.deadband(threshold))
                         .map(|d| d.1)
                 })
                 .collect(),
@@ -693,7 +709,11 @@ pub fn ramp_metrics(
         )
     };
     vec![
-        ("T9", torque_deadband(traces, &db, speed_kph)),
+        (
+            "T9",
+            torque_deadband(traces, &db, speed_kph)
+                .map(|v| v.with_detail("threshold_nm", opts.deadband_torque_nm)),
+        ),
         plain(
             "T10",
             mean_of(db.iter().map(|r| r.clone().map(|v| v.1)).collect()),

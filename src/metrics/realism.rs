@@ -58,10 +58,15 @@ pub const REALISM_RANGES: [RealismRange; 32] = [
     ),
     card("T4", 1.5, 3.0),
     card("T5", 0.01, 0.05),
-    card("T6", 0.10, 0.35),
+    published(
+        "T6",
+        0.10,
+        0.40,
+        "§5.4: a published designed car gives 0.37 N·m/deg at 97 km/h; the card says 0.10–0.35",
+    ),
     card("T7", 0.6, 2.4),
     card("T8", 1.0, 6.0),
-    published("T9", 2.0, 8.0, "§5.4: 2–8 deg at the default T* = 1.0 N·m"),
+    published("T9", 1.0, 6.0, "§5.4: 1–6 deg at the default T* = 1.5 N·m"),
     card("T10", 0.08, 0.25),
     card("T11", 3.0, 10.0),
     card("T12", -20.0, 30.0),
@@ -234,7 +239,8 @@ mod tests {
         let range = |id: &str| realism_range(id).and_then(|r| r.range);
         assert_eq!(range("T1"), Some((0.5, 1.6)));
         assert_eq!(range("T3"), Some((5.0, 15.0)));
-        assert_eq!(range("T9"), Some((2.0, 8.0)));
+        assert_eq!(range("T6"), Some((0.10, 0.40)));
+        assert_eq!(range("T9"), Some((1.0, 6.0)));
         assert_eq!(range("R2"), Some((0.8, 1.6)));
         assert_eq!(range("E4"), Some((1.83, 4.0)));
         assert_eq!(range("T12"), Some((-20.0, 30.0)));
@@ -247,8 +253,8 @@ mod tests {
     fn the_report_counts_inside_outside_and_refused() {
         let metrics = vec![
             metric("T1", "N·m", Some(0.9)),      // inside
-            metric("T6", "N·m/deg", Some(0.48)), // above 0.35
-            metric("T9", "deg", Some(2.0)),      // on the lower bound: inside
+            metric("T6", "N·m/deg", Some(0.48)), // above 0.40
+            metric("T9", "deg", Some(1.0)),      // on the lower bound: inside
             metric("R2", "g/100deg", Some(1.7)), // above 1.6 (the card's 1.8 no longer applies)
             metric("S2", "deg/g", Some(-1.7)),   // inside a negative range
             metric("E2", "%", Some(700.0)),      // informational: not counted
@@ -265,7 +271,7 @@ mod tests {
                 r.outside[0].max,
                 r.outside[0].unit.as_str()
             ),
-            (0.10, 0.35, "N·m/deg")
+            (0.10, 0.40, "N·m/deg")
         );
         // The 25 counted metrics not in the list and the refused E4 are neither in nor out.
         assert_eq!(r.refused.len(), 25);

@@ -98,6 +98,26 @@ impl MetricResult {
         }
     }
 
+    /// T9's threshold and its value at the card's other thresholds, as a table prints it
+    /// under the value: "at T* = 1.5 N·m; at 0.5 N·m 0.4032 deg, at 1.0 N·m 0.8790 deg";
+    /// `None` for other metrics.
+    pub fn threshold_note(&self) -> Option<String> {
+        let threshold = self.details.get("threshold_nm")?;
+        let mut note = format!("at T* = {threshold} N·m");
+        let others: Vec<String> = super::catalogue::DEADBAND_THRESHOLDS_NM
+            .iter()
+            .filter_map(|&(threshold_nm, key)| {
+                let v = self.details.get(key)?;
+                Some(format!("at {threshold_nm:.1} N·m {v:.4} {}", self.unit))
+            })
+            .collect();
+        if !others.is_empty() {
+            note.push_str("; ");
+            note.push_str(&others.join(", "));
+        }
+        Some(note)
+    }
+
     /// A row without a value, e.g. for a metric not evaluated yet.
     pub fn without_value(
         id: impl Into<String>,
@@ -143,5 +163,44 @@ impl From<&Target> for TargetRange {
             min: t.min,
             max: t.max,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn t9(details: &[(&str, f64)]) -> MetricResult {
+        MetricResult {
+            id: "T9".into(),
+            name: "Torque deadband (ramp)".into(),
+            unit: "deg".into(),
+            value: Some(3.1),
+            censored: None,
+            refused: None,
+            target: None,
+            within: None,
+            details: details.iter().map(|(k, v)| (k.to_string(), *v)).collect(),
+        }
+    }
+
+    #[test]
+    fn the_threshold_note_names_t_star_and_the_other_thresholds_it_reached() {
+        let full = t9(&[
+            ("threshold_nm", 1.5),
+            ("mean_at_0_5_nm_deg", 0.25),
+            ("mean_at_1_0_nm_deg", 0.5),
+        ]);
+        assert_eq!(
+            full.threshold_note().as_deref(),
+            Some("at T* = 1.5 N·m; at 0.5 N·m 0.2500 deg, at 1.0 N·m 0.5000 deg")
+        );
+        // A threshold the ramp never reached is left out; a metric without T* has no note.
+        let part = t9(&[("threshold_nm", 1.5), ("mean_at_0_5_nm_deg", 0.25)]);
+        assert_eq!(
+            part.threshold_note().as_deref(),
+            Some("at T* = 1.5 N·m; at 0.5 N·m 0.2500 deg")
+        );
+        assert_eq!(t9(&[("left_deg", 3.0)]).threshold_note(), None);
     }
 }

@@ -7,7 +7,8 @@
 //!   clean loop has 2, allowed ≤ 2.5), and [`harmonic_residual`], what a least-squares fit by a
 //!   constant and 9 harmonics of the drive frequency leaves (allowed ≤ 3 %);
 //! * non-periodic runs (ramp, sweep, sine with dwell): [`lowpass_residual`], what a zero-phase
-//!   low-pass at max(2 Hz, 5 × the highest commanded frequency) leaves (allowed ≤ 3 %);
+//!   low-pass at max(2 Hz, 5 × the highest commanded frequency) leaves, net of what the
+//!   commanded SWA's own residual over the same window explains (allowed r_SWA + 3 points);
 //! * [`check_case`]: which figures a manoeuvre gets, over which window, and the [`Smoothness`]
 //!   verdict the evaluation uses to refuse the metrics read from a rippling run.
 //!
@@ -42,7 +43,11 @@ pub const MAX_EXTREMA_PER_CYCLE: f64 = 2.5;
 /// Harmonics of the drive frequency in the periodic fit. Friction corners under angle control
 /// are spread over ≈ 1° of SWA, so they live in these; what is left is ripple.
 pub const HARMONICS: usize = 9;
-/// Largest accepted residual, harmonic or low-pass [%].
+/// Largest accepted harmonic residual [%], and the margin of the low-pass residual over the
+/// commanded SWA's own residual [percentage points] (MODEL.md §6.3b, revised: the FMVSS 126
+/// profile's rate steps put 14.9 % of the commanded SWA above 3.5 Hz, and SWT follows them in
+/// any damped steering, so a plain 3 % bound refused every stable SWD run for the input's
+/// shape; ramps and sweeps have r_SWA ≈ 0, so their bound stays 3 %).
 pub const MAX_RESIDUAL_PCT: f64 = 3.0;
 /// Lowest cut-off of the non-periodic residual's low-pass [Hz].
 pub const MIN_LOWPASS_CUTOFF_HZ: f64 = 2.0;
@@ -484,6 +489,9 @@ pub struct CheckFigure {
     pub passed: bool,
     /// The low-pass cut-off the residual was taken against (low-pass residual only).
     pub cutoff_hz: Option<f64>,
+    /// The commanded SWA's own residual over the same window and cut-off [%] (low-pass
+    /// residual only): the limit is this plus [`MAX_RESIDUAL_PCT`].
+    pub input_pct: Option<f64>,
 }
 
 impl CheckFigure {
@@ -498,6 +506,21 @@ impl CheckFigure {
             limit,
             passed: value <= limit,
             cutoff_hz,
+            input_pct: None,
+        }
+    }
+
+    /// A low-pass residual judged net of the input's own: the limit is `input_pct` +
+    /// [`MAX_RESIDUAL_PCT`].
+    fn lowpass_net(value: f64, input_pct: f64, cutoff_hz: f64) -> Self {
+        Self {
+            input_pct: Some(input_pct),
+            ..Self::new(
+                Check::LowpassResidual,
+                value,
+                input_pct + MAX_RESIDUAL_PCT,
+                Some(cutoff_hz),
+            )
         }
     }
 
@@ -507,10 +530,19 @@ impl CheckFigure {
         match self.check {
             Check::ExtremaPerCycle => format!("{v} extrema per cycle (allowed {l})"),
             Check::HarmonicResidual => format!("harmonic residual {v} % (allowed {l} %)"),
-            Check::LowpassResidual => format!(
-                "low-pass residual {v} % against {} Hz (allowed {l} %)",
-                figure(self.cutoff_hz.unwrap_or(f64::NAN))
-            ),
+            Check::LowpassResidual => match self.input_pct {
+                Some(input) => format!(
+                    "low-pass residual {v} % against {} Hz (allowed {l} %: the commanded SWA's \
+                     own {} % + {})",
+                    figure(self.cutoff_hz.unwrap_or(f64::NAN)),
+                    figure(input),
+                    figure(MAX_RESIDUAL_PCT)
+                ),
+                None => format!(
+                    "low-pass residual {v} % against {} Hz (allowed {l} %)",
+                    figure(self.cutoff_hz.unwrap_or(f64::NAN))
+                ),
+            },
         }
     }
 }
@@ -647,15 +679,22 @@ fn check_inner(spec: SmoothnessSpec, trace: &Trace) -> BlockResult<Smoothness> {
                         "the ramp never starts (|SWA| stays below {RAMP_START_SWA_DEG}°)"
                     ))
                 })?;
-            lowpass_verdict(t, swt, lowpass_cutoff_hz(0.0), start..swt.len(), None)
+            let signals = Signals { t, swt, swa };
+            lowpass_verdict(signals, lowpass_cutoff_hz(0.0), start..swt.len(), None)
         }
         SmoothnessSpec::Sweep { end_hz } => {
-            lowpass_verdict(t, swt, lowpass_cutoff_hz(end_hz), 0..swt.len(), None)
+            let signals = Signals {
+                t,
+                swt,
+                swa: channel(trace, ch::SWA_DEG)?,
+            };
+            lowpass_verdict(signals, lowpass_cutoff_hz(end_hz), 0..swt.len(), None)
         }
         SmoothnessSpec::SineWithDwell { freq_hz, direction } => {
+            let swa = channel(trace, ch::SWA_DEG)?;
             let swd = fmvss_swd(
                 t,
-                channel(trace, ch::SWA_DEG)?,
+                swa,
                 channel(trace, ch::YAW_RATE_DPS)?,
                 channel(trace, ch::AY_G)?,
                 direction,
@@ -683,8 +722,7 @@ fn check_inner(spec: SmoothnessSpec, trace: &Trace) -> BlockResult<Smoothness> {
             let note = "window from the beginning of steer (BOS) to 1 s after completion of \
                         steer (COS), FMVSS 126 S7.11";
             lowpass_verdict(
-                t,
-                swt,
+                Signals { t, swt, swa },
                 lowpass_cutoff_hz(freq_hz),
                 start..end,
                 Some(note.to_string()),
@@ -693,10 +731,19 @@ fn check_inner(spec: SmoothnessSpec, trace: &Trace) -> BlockResult<Smoothness> {
     }
 }
 
-/// The low-pass residual verdict, with the cut-off clamped below Nyquist on coarse records.
+/// The clock, SWT and commanded SWA of one non-periodic run.
+#[derive(Clone, Copy)]
+struct Signals<'a> {
+    t: &'a [f64],
+    swt: &'a [f64],
+    swa: &'a [f64],
+}
+
+/// The low-pass residual verdict, net of the commanded SWA's own residual over the same
+/// window and cut-off (MODEL.md §6.3b, revised), with the cut-off clamped below Nyquist on
+/// coarse records.
 fn lowpass_verdict(
-    t: &[f64],
-    swt: &[f64],
+    Signals { t, swt, swa }: Signals<'_>,
     cutoff_hz: f64,
     window: Range<usize>,
     note: Option<String>,
@@ -719,18 +766,30 @@ fn lowpass_verdict(
     };
     require_window(&window, swt.len())?;
     let r = lowpass_residual_in(t, swt, cutoff, window.clone())?;
+    let input_pct = input_residual_pct(t, swa, cutoff, window.clone())?;
     let note = match (note, clamp_note) {
         (Some(a), Some(b)) => Some(format!("{a}; {b}")),
         (a, b) => a.or(b),
     };
     Ok(Smoothness::judged(
-        vec![CheckFigure::new(
-            Check::LowpassResidual,
-            r.pct(),
-            MAX_RESIDUAL_PCT,
-            Some(cutoff),
-        )],
+        vec![CheckFigure::lowpass_net(r.pct(), input_pct, cutoff)],
         [t[window.start], t[window.end - 1]],
         note,
     ))
+}
+
+/// The commanded SWA's own low-pass residual over `window` [%]: what of SWT's residual the
+/// input's shape explains. An SWA that stays at zero in the window explains nothing (0 %).
+fn input_residual_pct(
+    t: &[f64],
+    swa: &[f64],
+    cutoff_hz: f64,
+    window: Range<usize>,
+) -> BlockResult<f64> {
+    if swa[window.clone()].iter().all(|&v| v == 0.0) {
+        return Ok(0.0);
+    }
+    lowpass_residual_in(t, swa, cutoff_hz, window)
+        .map(|r| r.pct())
+        .map_err(|r| r.context("the commanded SWA's residual"))
 }

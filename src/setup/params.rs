@@ -152,7 +152,7 @@ pub struct MetricOptions {
 impl Default for MetricOptions {
     fn default() -> Self {
         Self {
-            deadband_torque_nm: 0.5,
+            deadband_torque_nm: 1.5,
             buildup_end_ay_g: 0.3,
         }
     }

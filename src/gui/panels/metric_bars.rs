@@ -330,8 +330,11 @@ fn metric_row_ui(
             format_value(p95)
         )
     });
+    let note_text = m
+        .threshold_note()
+        .map_or_else(String::new, |note| format!("\n{note}"));
     response.on_hover_text(format!(
-        "{}: {target_text}, {baseline_text}{measured_text}{spread_text}",
+        "{}: {target_text}, {baseline_text}{measured_text}{spread_text}{note_text}",
         m.id
     ));
 
