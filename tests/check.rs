@@ -117,6 +117,23 @@ fn the_default_car_fails_the_gate_on_its_three_tuned_metrics_and_junit_says_so()
 }
 
 #[test]
+fn the_three_step_tuned_preset_fails_the_gate_on_friction_feel_alone() {
+    // presets/sedan_tuned.json is `optimise` on the default preset (tests/optimise.rs checks it
+    // is the study's tuned setup, bit for bit). Issue 22 asks `check` to pass on it: blocked,
+    // T9 and T10 are within and T1 stays at 1.059 N·m above 0.8–1.0 (README, "Studies").
+    let out = check(&["--preset", "presets/sedan_tuned.json"]);
+    let stdout = assert_gate_failed(&out, "tuned car");
+    assert!(stdout.contains("FAIL T1 "), "{stdout}");
+    for id in ["FAIL T9 ", "FAIL T10 "] {
+        assert!(!stdout.contains(id), "{id}: {stdout}");
+    }
+    assert!(
+        stdout.contains("1 of 32 metrics fail (3 weighted in the cost), 0 of 46 cases fail"),
+        "{stdout}"
+    );
+}
+
+#[test]
 fn a_preset_inside_its_weighted_targets_passes_and_a_regression_against_a_baseline_fails() {
     let dir = TempDir::new("check", "baseline");
     let passing = passing_preset(&dir);

@@ -7,8 +7,8 @@ use epas_tuner::evaluation::{EvalOptions, QUICK_GROUPS};
 use epas_tuner::optimise::sensitivity::{SensitivitySpec, run_sensitivity};
 use epas_tuner::optimise::space::{ParamSpec, paper_bst_space};
 use epas_tuner::optimise::study::{
-    GuardSpec, MetricWeight, OptimisationSpec, StudyEvent, StudyResult, StudySpec, ThreeStepSpec,
-    run_study,
+    CHOICE_SHARE, GuardSpec, MetricWeight, OptimisationSpec, StudyEvent, StudyResult, StudySpec,
+    ThreeStepSpec, run_study,
 };
 use epas_tuner::setup::load::default_setup;
 
@@ -22,14 +22,9 @@ fn paper_result() -> &'static StudyResult {
 }
 
 fn within(result: &StudyResult, step: &str) -> Vec<(String, bool)> {
-    let s = result
-        .steps
-        .iter()
-        .find(|s| s.step == step)
-        .unwrap_or_else(|| panic!("step {step}"));
-    s.best_metrics
-        .iter()
-        .map(|m| (m.id.clone(), m.within == Some(true)))
+    table4(result, step)
+        .into_iter()
+        .map(|(id, ok, _)| (id, ok))
         .collect()
 }
 
@@ -71,31 +66,126 @@ fn three_step_process_does_no_harm_to_what_was_within_its_range() {
     }
 }
 
+/// The seed's Table 4 reading of a step's metrics: (id, within, deviation from the band's
+/// middle as a % of the band).
+fn table4(result: &StudyResult, step: &str) -> Vec<(String, bool, f64)> {
+    let s = result
+        .steps
+        .iter()
+        .find(|s| s.step == step)
+        .unwrap_or_else(|| panic!("step {step}"));
+    s.best_metrics
+        .iter()
+        .map(|m| {
+            (
+                m.id.clone(),
+                m.within == Some(true),
+                m.deviation_band_pct.expect("two-sided target"),
+            )
+        })
+        .collect()
+}
+
 #[test]
-#[ignore = "open (issue 9): with the guards on, the default car cannot reach the brief: more near-centre assist for T9 and T1 takes T11 below 3 N m/g and T4 below 1.5 N m (single T9 ends at 1.0 deg, single T1 at 1.06 N m)"]
-fn three_step_process_reproduces_the_papers_outcome() {
+fn three_step_single_steps_each_bring_their_metric_within_its_target() {
+    // Issue 22 item 3: each single-metric optimum lies in its own target range (the paper's
+    // Table 4), guards on, over the widened BST box; the multi step gets T9 and T10 in.
     let r = paper_result();
     let names: Vec<&str> = r.steps.iter().map(|s| s.step.as_str()).collect();
     assert_eq!(
         names,
         ["single T9", "single T10", "single T1", "multi", "global"]
     );
-
-    // i) Each single-metric optimum lies in its own target range (the paper's Table 4).
     for id in ["T9", "T10", "T1"] {
-        let w = within(r, &format!("single {id}"));
-        assert_eq!(w, vec![(id.to_string(), true)], "single {id}");
+        let t = table4(r, &format!("single {id}"));
+        assert_eq!(t.len(), 1);
+        let (got, ok, dev) = &t[0];
+        assert_eq!(got, id);
+        assert!(*ok && dev.abs() <= 50.0, "single {id}: {t:?}");
     }
-    // ii) Eq. 7 weights are positive; iii) the multi-metric step gets at least the two most
-    // sensitive metrics (largest weights) into range.
-    assert_eq!(r.weights.len(), 3);
-    assert!(
-        r.weights
-            .iter()
-            .all(|w| w.weight > 0.0 && w.weight.is_finite()),
-        "{:?}",
-        r.weights
+    let multi = table4(r, "multi");
+    for id in ["T9", "T10"] {
+        assert!(
+            multi.iter().any(|(m, ok, _)| m == id && *ok),
+            "multi: {id} outside ({multi:?})"
+        );
+    }
+    // The tuned preset carries the multi step's BST and the global step's parameters.
+    let multi_x = &r.steps[3].best_x;
+    assert_eq!(r.tuned.ecu.bst.curves[5].a, multi_x[0]);
+    assert_eq!(r.tuned.ecu.bst.curves[5].b, multi_x[1]);
+}
+
+#[test]
+fn the_shipped_tuned_preset_is_the_three_step_outcome() {
+    // presets/sedan_tuned.json (the README's screenshot and the gate test in tests/check.rs)
+    // is what `optimise` writes for the default preset, bit for bit.
+    let shipped = epas_tuner::setup::load::load_setup(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/presets/sedan_tuned.json"
+    )))
+    .expect("the tuned preset loads");
+    assert_eq!(shipped, paper_result().tuned);
+}
+
+#[test]
+fn the_global_step_takes_the_ecu_gains_with_the_largest_effect_on_what_is_still_outside() {
+    // Issue 22 item 3: chosen as the seed chose active damping, from a sensitivity table at
+    // the multi optimum, among active damping, return, friction and inertia compensation.
+    let r = paper_result();
+    let choice = r.global_choice.as_ref().expect("the choice is recorded");
+    let multi = table4(r, "multi");
+    let outside: Vec<String> = multi
+        .iter()
+        .filter(|(_, ok, _)| !ok)
+        .map(|(id, _, _)| id.clone())
+        .collect();
+    assert_eq!(
+        choice.metrics, outside,
+        "scored on the metrics still outside"
     );
+    let paths: Vec<&str> = choice.rows.iter().map(|c| c.param.path.as_str()).collect();
+    assert_eq!(
+        paths,
+        [
+            "ecu.active_damping.gain",
+            "ecu.active_return.gain",
+            "ecu.friction_compensation.gain",
+            "ecu.inertia_compensation.gain"
+        ]
+    );
+    let chosen: Vec<&str> = choice
+        .rows
+        .iter()
+        .filter(|c| c.chosen)
+        .map(|c| c.param.path.as_str())
+        .collect();
+    assert!((1..=3).contains(&chosen.len()), "{chosen:?}");
+    let best = choice
+        .rows
+        .iter()
+        .max_by(|a, b| a.score.total_cmp(&b.score))
+        .unwrap();
+    assert!(best.chosen, "the largest effect is always chosen");
+    for row in &choice.rows {
+        let expected_score: f64 = row.effects.iter().filter_map(|e| e.1).sum();
+        assert_eq!(row.score, expected_score);
+        if row.chosen {
+            assert!(row.score >= CHOICE_SHARE * best.score, "{row:?}");
+        }
+    }
+    // The global step runs over exactly the chosen parameters, and ends no worse than the
+    // multi step's J with no guard lost (the guard test above).
+    let global = &r.steps[4];
+    let global_paths: Vec<&str> = global.params.iter().map(|p| p.path.as_str()).collect();
+    assert_eq!(global_paths, chosen);
+    assert!(global.best_cost.unwrap() <= r.steps[3].best_cost.unwrap());
+}
+
+#[test]
+#[ignore = "blocked (issue 22): on the default car, with the guards on, friction feel and the deadband trade along one front: measured over 250 guard-feasible setups of A, B and the four ECU gains, T1 ≈ 1.57 − 0.13·T9 (T1 1.00 at T9 4.4°, 1.07 at 3.8°), so T1 ≤ 1.0 with T9 ≤ 4.0° is not reachable; the global step ends at T1 ≈ 1.07–1.09 N·m with T9 and T10 in; run with --ignored"]
+fn three_step_process_brings_all_three_torque_metrics_within_as_in_the_paper() {
+    let r = paper_result();
     let mut by_weight = r.weights.clone();
     by_weight.sort_by(|a, b| b.weight.total_cmp(&a.weight));
     let multi = within(r, "multi");
@@ -106,18 +196,11 @@ fn three_step_process_reproduces_the_papers_outcome() {
             w.id
         );
     }
-    // iv) The global step (active damping, BST fixed) brings all three in.
     assert!(
         within(r, "global").iter().all(|(_, ok)| *ok),
         "global: {:?}",
         within(r, "global")
     );
-
-    // The tuned preset carries the multi-metric BST and the global damping gain.
-    let multi_x = &r.steps[3].best_x;
-    assert_eq!(r.tuned.ecu.bst.curves[5].a, multi_x[0]);
-    assert_eq!(r.tuned.ecu.bst.curves[5].b, multi_x[1]);
-    assert_eq!(r.tuned.ecu.active_damping.gain, r.steps[4].best_x[0]);
 }
 
 #[test]
@@ -130,8 +213,11 @@ fn the_history_records_every_iteration_with_x_cost_metrics_and_theta() {
     // the guard's (its start and the re-checks).
     assert_eq!(
         r.evaluations,
-        expected + 3 * budgets.metrics.len() + r.guard.evaluations,
-        "the eq. 7 differences are extra evaluations"
+        expected
+            + 3 * budgets.metrics.len()
+            + 2 * budgets.next_candidates.len()
+            + r.guard.evaluations,
+        "the eq. 7 differences and the global step's choice (both ends of each candidate's box) are extra evaluations"
     );
     for rec in &r.history {
         assert!(!rec.x.is_empty());
@@ -235,6 +321,35 @@ fn a_bad_study_is_an_error_not_a_panic() {
     let text = r#"{"kind": "optimisation", "params": [], "metrics": [], "budget": 10, "sede": 1}"#;
     let parsed: Result<StudySpec, _> = serde_json::from_str(text);
     assert!(parsed.is_err(), "unknown key in a study is rejected");
+
+    // The global step's choice: at most 3 parameters, and something to choose from.
+    for (spec, expected) in [
+        (
+            ThreeStepSpec {
+                next_max: 5,
+                ..ThreeStepSpec::paper()
+            },
+            "next_max = 5: the global step chooses 1–3 parameters",
+        ),
+        (
+            ThreeStepSpec {
+                next_candidates: Vec::new(),
+                ..ThreeStepSpec::paper()
+            },
+            "next and next_candidates are both empty",
+        ),
+    ] {
+        let err = run_study(
+            &setup,
+            &StudySpec::ThreeStep(spec),
+            &EvalOptions::default(),
+            &|_| {},
+        )
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default();
+        assert!(err.contains(expected), "{err}");
+    }
 }
 
 #[test]
@@ -315,6 +430,7 @@ fn three_step_single_steps_side_by_side_give_the_same_result_as_in_turn() {
     assert_eq!(bits(&in_turn), bits(&side));
     assert_eq!(in_turn.steps, side.steps);
     assert_eq!(in_turn.weights, side.weights);
+    assert_eq!(in_turn.global_choice, side.global_choice);
     assert_eq!(in_turn.tuned, side.tuned);
     assert_eq!(in_turn.evaluations, side.evaluations);
     assert_eq!(in_turn.history.len(), 3 * 6 + 6 + 3);

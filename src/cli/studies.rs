@@ -209,11 +209,38 @@ pub(super) fn optimise_cmd(
                 Some(false) => "OUTSIDE",
                 None => "",
             };
-            let dev = m
-                .deviation_pct
-                .map_or(String::new(), |d| format!("{d:+.2} % from the middle"));
+            let dev = m.deviation_band_pct.map_or(String::new(), |d| {
+                format!("{d:+.2} % of the band from its middle")
+            });
             outln!("    {:<4} {v:>10} {range:<14} {within:<8} {dev}", m.id);
         }
+        if !step.on_edge.is_empty() {
+            outln!(
+                "    best on the box edge: {} (the optimum may lie beyond it)",
+                step.on_edge.join(", ")
+            );
+        }
+    }
+    if let Some(choice) = &result.global_choice {
+        let rows: Vec<String> = choice
+            .rows
+            .iter()
+            .map(|r| {
+                format!(
+                    "{} [{}, {}] {:.3}{}",
+                    r.param.display_name(),
+                    r.param.min,
+                    r.param.max,
+                    r.score,
+                    if r.chosen { " (chosen)" } else { "" }
+                )
+            })
+            .collect();
+        outln!(
+            "global step's parameters, by their effect over the box on {} still outside (|ΔM| / target band): {}",
+            choice.metrics.join(", "),
+            rows.join(", ")
+        );
     }
     let g = &result.guard;
     if g.enabled {

@@ -21,7 +21,7 @@ use crate::evaluation::{Cancel, Channels, EvalError, EvalOptions, Evaluation, Pr
 use crate::optimise::sensitivity::run_sensitivity_with;
 use crate::optimise::space::ParamSpec;
 use crate::optimise::study::{
-    DEFAULT_BATCH, GuardSpec, MetricWeight, OptimisationSpec, StudyEvent,
+    DEFAULT_BATCH, GlobalChoice, GuardSpec, MetricWeight, OptimisationSpec, StudyEvent,
     StudySpec as CoreStudySpec, ThreeStepSpec, run_study_with, weighted_cost,
 };
 use crate::setup::Setup;
@@ -345,6 +345,9 @@ pub struct StudyOutcome {
     pub tuned: Vec<(String, f64)>,
     pub iterations: usize,
     pub reason: StopReason,
+    /// How the three-step process chose its global step's parameters (the GUI's steps
+    /// table shows it).
+    pub global_choice: Option<GlobalChoice>,
 }
 
 /// Runs a study. Implementations report every step and iteration through `on_progress` and
@@ -465,6 +468,17 @@ impl ProgressMapper<'_> {
                     steps.len() - 1
                 };
                 let (specs, budget) = (self.step_params)(&step);
+                // A step whose parameters the core chose (the three-step process's global
+                // step picks among candidates) is matched to its candidates by name.
+                let specs: Vec<ParamSpec> = if specs.len() == params.len() {
+                    specs
+                } else {
+                    params
+                        .iter()
+                        .filter_map(|name| specs.iter().find(|p| p.display_name() == name))
+                        .cloned()
+                        .collect()
+                };
                 // The core's names are the fallback when the step is not one we know.
                 let (labels, bounds) = if specs.len() == params.len() {
                     (
@@ -556,6 +570,9 @@ impl StudyRunner for EgoStudy {
                     CoreStudySpec::ThreeStep(three),
                     Box::new(move |name: &str| match name {
                         "multi" => (lookup.bst.clone(), lookup.budget_multi),
+                        "global" if lookup.next.is_empty() => {
+                            (lookup.next_candidates.clone(), lookup.budget_global)
+                        }
                         "global" => (lookup.next.clone(), lookup.budget_global),
                         _ => (lookup.bst.clone(), lookup.budget_single),
                     }),
@@ -601,6 +618,7 @@ impl StudyRunner for EgoStudy {
             } else {
                 StopReason::BudgetReached
             },
+            global_choice: result.global_choice,
         })
     }
 }

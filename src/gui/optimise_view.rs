@@ -26,6 +26,7 @@ use super::backend::{
 use super::messages::Messages;
 use super::panels::{CURRENT_COLOUR, OUTSIDE_COLOUR};
 use super::worker::panic_message;
+use crate::optimise::study::GlobalChoice;
 
 /// Label of the three-step choice (tests click it).
 pub const THREE_STEP_LABEL: &str = "Three-step process (seed)";
@@ -558,6 +559,13 @@ pub fn optimise_view_ui(
         ui.label(study_status_text(state));
     });
     steps_table_ui(ui, state);
+    if let Some(choice) = state
+        .outcome
+        .as_ref()
+        .and_then(|o| o.global_choice.as_ref())
+    {
+        global_choice_ui(ui, choice);
+    }
     ui.separator();
     iteration_plots_ui(ui, state);
 }
@@ -600,10 +608,25 @@ fn three_step_summary_ui(ui: &mut egui::Ui, setup: &Setup) {
             ui.label(format!("{}", spec.budget_multi));
             ui.end_row();
             ui.label("iv) global");
-            ui.label(format!(
-                "the tuned BST fixed, over {} on the same cost",
-                labels(&spec.next)
-            ));
+            if spec.next.is_empty() {
+                // The candidates' short names: the long ones would widen the whole view.
+                let names: Vec<&str> = spec
+                    .next_candidates
+                    .iter()
+                    .map(|p| p.display_name())
+                    .collect();
+                ui.label(format!(
+                    "the tuned BST fixed, over up to {} of: {}, those moving the metrics still \
+                     outside the most (table below)",
+                    spec.next_max,
+                    names.join(", ")
+                ));
+            } else {
+                ui.label(format!(
+                    "the tuned BST fixed, over {} on the same cost",
+                    labels(&spec.next)
+                ));
+            }
             ui.label(format!("{}", spec.budget_global));
             ui.end_row();
         });
@@ -714,6 +737,36 @@ fn steps_table_ui(ui: &mut egui::Ui, state: &OptimiseState) {
                         ui.weak("running…");
                     }
                 }
+                ui.end_row();
+            }
+        });
+}
+
+/// How the global step's parameters were chosen: each candidate's effect on the metrics
+/// still outside after the multi step (|ΔM| over the box, in target bands).
+fn global_choice_ui(ui: &mut egui::Ui, choice: &GlobalChoice) {
+    ui.strong(format!(
+        "Global step's parameters: effect over each box on {} (|ΔM| / target band)",
+        choice.metrics.join(", ")
+    ));
+    egui::Grid::new("study-global-choice")
+        .num_columns(3)
+        .min_col_width(80.0)
+        .striped(true)
+        .show(ui, |ui| {
+            ui.strong("parameter");
+            ui.strong("effect");
+            ui.strong("chosen");
+            ui.end_row();
+            for row in &choice.rows {
+                ui.label(format!(
+                    "{} [{}, {}]",
+                    row.param.display_name(),
+                    row.param.min,
+                    row.param.max
+                ));
+                ui.label(format!("{:.3}", row.score));
+                ui.label(if row.chosen { "yes" } else { "–" });
                 ui.end_row();
             }
         });

@@ -68,6 +68,22 @@ pub fn paper_bst_space(curve: usize) -> Vec<ParamSpec> {
     ]
 }
 
+/// The (A, B) box of the three-step process on our car: the seed's start (0.2864, 0.3421), A
+/// ∈ [0.02, 0.4], B ∈ [0.25, 0.7]. The seed's box (B ≤ 0.4, F ∝ T^2.5 or steeper) leaves
+/// almost no assist below the rack's breakaway (39 N at 1 N·m from the start point), and on
+/// our car its T1 and T10 single optima sit on its B = 0.4 edge. Widened only as far as the
+/// physics allows: B ≤ 0.7 keeps the assist progressive (F ∝ T^(1/B), exponent ≥ 1.43: the
+/// assist gain still rises with torque, as every production BST's does), and A ≥ 0.02 keeps
+/// the motor's 12 kN from being reached below ≈ 14 N·m at B = 0.7 (A·12000^B), so the curve
+/// stays inside the drivable torque range. Measured (README, "Studies"): every single optimum
+/// of T9, T10 and T1 lies inside this box with B between 0.39 and 0.61.
+pub fn tuning_bst_space(curve: usize) -> Vec<ParamSpec> {
+    let mut space = paper_bst_space(curve);
+    space[0].min = 0.02;
+    space[1].max = 0.7;
+    space
+}
+
 /// The overall active-damping gain, the seed's "next parameter" of the global step.
 pub fn active_damping_space() -> Vec<ParamSpec> {
     vec![ParamSpec::new(
@@ -77,6 +93,21 @@ pub fn active_damping_space() -> Vec<ParamSpec> {
         8.0,
         None,
     )]
+}
+
+/// The ECU functions the three-step process may tune in its global step, as the seed chose
+/// them (active damping, active return, friction and inertia compensation), each over the
+/// Figure-12 range ×0…2 of its overall gain (1 in the default preset).
+pub fn global_candidate_space() -> Vec<ParamSpec> {
+    [
+        ("ecu.active_damping.gain", "damping gain"),
+        ("ecu.active_return.gain", "return gain"),
+        ("ecu.friction_compensation.gain", "friction comp. gain"),
+        ("ecu.inertia_compensation.gain", "inertia comp. gain"),
+    ]
+    .into_iter()
+    .map(|(path, label)| ParamSpec::new(path, label, 0.0, 2.0, None))
+    .collect()
 }
 
 /// The overall active-return gain.

@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 
 use super::ego::{Ego, EgoConfig, EgoError, InitialDesign};
 use super::space::{
-    PAPER_BST_CURVE, ParamSpec, active_damping_space, apply, paper_bst_space, start_point,
+    PAPER_BST_CURVE, ParamSpec, apply, global_candidate_space, start_point, tuning_bst_space,
 };
 use crate::evaluation::{
     Cancel, EvalError, EvalOptions, Evaluation, Progress, evaluate, groups_for_metric,
@@ -96,6 +96,42 @@ fn default_batch() -> usize {
     DEFAULT_BATCH
 }
 
+/// The most parameters the global step chooses (the seed tuned one; three keep its EGO a
+/// low-dimensional search within the budget).
+pub const NEXT_MAX_RANGE: std::ops::RangeInclusive<usize> = 1..=3;
+
+fn default_next_max() -> usize {
+    *NEXT_MAX_RANGE.end()
+}
+
+/// A candidate is chosen when its effect is at least this share of the largest candidate's
+/// (and it is among the `next_max` largest): a parameter that moves the metrics still
+/// outside by a small fraction of what the best one does only widens the search.
+pub const CHOICE_SHARE: f64 = 0.25;
+
+/// How the global step's parameters were chosen: each candidate evaluated at both ends of its
+/// box at the multi step's optimum, its effect on each study metric still outside its target
+/// as |M(max) − M(min)| over the target band's width.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GlobalChoice {
+    /// The study metrics outside their target at the multi step's optimum (all of them when
+    /// none is): the effects are summed over these.
+    pub metrics: Vec<String>,
+    pub rows: Vec<ChoiceRow>,
+}
+
+/// One candidate of [`GlobalChoice`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ChoiceRow {
+    pub param: ParamSpec,
+    /// Per metric of [`GlobalChoice::metrics`]: |ΔM| / band width, `None` when the metric
+    /// was refused at an end of the box.
+    pub effects: Vec<(String, Option<f64>)>,
+    /// The sum of the effects (a refused one counts 0).
+    pub score: f64,
+    pub chosen: bool,
+}
+
 /// `batch` of a study file, checked against [`BATCH_RANGE`].
 fn check_batch(batch: usize) -> Result<usize, StudyError> {
     if BATCH_RANGE.contains(&batch) {
@@ -146,8 +182,17 @@ pub struct ThreeStepSpec {
     pub weight_param: usize,
     /// Relative finite-difference step of eq. 7, as a fraction of that parameter's range.
     pub weight_step: f64,
-    /// The "next" parameter(s) of the global step (seed: active damping).
+    /// The "next" parameter(s) of the global step, when the study fixes them (the seed's
+    /// own run: active damping). Empty = chosen from `next_candidates` by their effect.
+    #[serde(default)]
     pub next: Vec<ParamSpec>,
+    /// When `next` is empty: the parameters the global step chooses from, by a one-at-a-time
+    /// sensitivity table at the multi step's optimum (see [`GlobalChoice`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub next_candidates: Vec<ParamSpec>,
+    /// At most this many of `next_candidates` are chosen (1–3, default 3).
+    #[serde(default = "default_next_max")]
+    pub next_max: usize,
     pub budget_single: usize,
     pub budget_multi: usize,
     pub budget_global: usize,
@@ -166,17 +211,22 @@ pub struct ThreeStepSpec {
 }
 
 impl ThreeStepSpec {
-    /// The paper's process on T9, T10, T1 over (A, B) of V5, then active damping.
+    /// The paper's process on T9, T10, T1 over (A, B) of V5 in [`tuning_bst_space`], then the
+    /// global step over the ECU gains of [`global_candidate_space`] that move the metrics
+    /// still outside the most. 60 evaluations a single step: the wider box's feasible valley
+    /// (A falls as B rises) is narrow, and 24 left the T1 and T10 single steps outside.
     pub fn paper() -> Self {
         Self {
             metrics: vec!["T9".into(), "T10".into(), "T1".into()],
-            bst: paper_bst_space(PAPER_BST_CURVE),
+            bst: tuning_bst_space(PAPER_BST_CURVE),
             weight_param: 0,
             weight_step: 0.02,
-            next: active_damping_space(),
-            budget_single: 24,
-            budget_multi: 30,
-            budget_global: 12,
+            next: Vec::new(),
+            next_candidates: global_candidate_space(),
+            next_max: default_next_max(),
+            budget_single: 80,
+            budget_multi: 45,
+            budget_global: 30,
             seed: 1,
             guard: GuardSpec::default(),
             robust: None,
@@ -285,6 +335,9 @@ pub struct StepResult {
     pub best_metrics: Vec<MetricOutcome>,
     /// Candidates of this step that lost a guard.
     pub guard_rejected: usize,
+    /// The parameters whose best value lies on an edge of the box, e.g. "B = 0.8 (upper
+    /// edge)": the optimum may lie beyond it (empty when none does).
+    pub on_edge: Vec<String>,
 }
 
 /// A metric at a step's optimum, against its target.
@@ -297,6 +350,9 @@ pub struct MetricOutcome {
     pub within: Option<bool>,
     /// (value − middle) / middle · 100; `None` for a one-sided target (it has no middle).
     pub deviation_pct: Option<f64>,
+    /// (value − middle) / (max − min) · 100: the seed's Table 4 reading, the deviation as a
+    /// share of the band (within the band means at most ±50 %); `None` for a one-sided target.
+    pub deviation_band_pct: Option<f64>,
 }
 
 /// A guarded metric: within its target at the start of the study.
@@ -332,9 +388,14 @@ pub struct StudyResult {
     pub history: Vec<IterationRecord>,
     /// True when the study was stopped before its budget was spent.
     pub stopped: bool,
-    /// All evaluations: the budgets, the eq. 7 differences and the guard evaluations.
+    /// All evaluations: the budgets, the eq. 7 differences, the global step's choice and the
+    /// guard evaluations.
     pub evaluations: usize,
     pub guard: GuardReport,
+    /// How the three-step process chose its global step's parameters (`None` when the study
+    /// named them, or is not a three-step process).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub global_choice: Option<GlobalChoice>,
 }
 
 /// One evaluated point of a round: x, the setup at x (or why it could not be built) and
@@ -361,6 +422,8 @@ struct Runner<'a> {
     robust: Option<RobustObjective>,
     /// The step's StepStarted went out already (steps announced together, run side by side).
     announced: bool,
+    /// The three-step process's choice of its global step's parameters, once made.
+    global_choice: Option<GlobalChoice>,
 }
 
 /// Why a candidate has no cost.
@@ -465,6 +528,10 @@ fn outcome(eval: Option<&Evaluation>, setup: &Setup, id: &str) -> MetricOutcome 
         target_max: t.and_then(Target::upper),
         within: value.zip(t).map(|(v, t)| t.contains(v)),
         deviation_pct: value.zip(mid).map(|(v, m)| (v - m) / m * 100.0),
+        deviation_band_pct: value.zip(t).and_then(|(v, t)| {
+            let (lo, hi) = (t.lower()?, t.upper()?);
+            Some((v - 0.5 * (lo + hi)) / (hi - lo) * 100.0)
+        }),
     }
 }
 
@@ -526,6 +593,7 @@ impl Runner<'_> {
             },
             robust: self.robust.clone(),
             announced: true,
+            global_choice: None,
         }
     }
 
@@ -839,12 +907,40 @@ impl Runner<'_> {
                 .iter()
                 .map(|id| outcome(best_eval.as_ref(), setup, id))
                 .collect(),
+            on_edge: if best_cost.is_some() {
+                on_box_edge(params, &best_x)
+            } else {
+                Vec::new()
+            },
             best_x,
             best_cost,
             guard_rejected,
         };
         Ok((result, tuned))
     }
+}
+
+/// Share of a parameter's range within which a best value counts as on the box's edge.
+pub const EDGE_FRACTION: f64 = 1e-3;
+
+/// The parameters of `x` that lie on an edge of their box (within [`EDGE_FRACTION`] of the
+/// range), as "label = value (lower edge)".
+fn on_box_edge(params: &[ParamSpec], x: &[f64]) -> Vec<String> {
+    params
+        .iter()
+        .zip(x)
+        .filter_map(|(p, &v)| {
+            let tol = EDGE_FRACTION * (p.max - p.min);
+            let edge = if v <= p.min + tol {
+                "lower"
+            } else if v >= p.max - tol {
+                "upper"
+            } else {
+                return None;
+            };
+            Some(format!("{} = {v:.4} ({edge} edge)", p.label))
+        })
+        .collect()
 }
 
 /// The surrogate mean on a 24×24 grid for 2-D spaces (the GUI heat map).
@@ -910,12 +1006,18 @@ pub fn run_study_with(
         },
         robust: None,
         announced: false,
+        global_choice: None,
     };
     // A parameter the model ignores (A/B on a table BST) would be "tuned" to a flat, perfect-
     // looking cost: refused up front, naming the path and why.
     let params: Vec<&ParamSpec> = match spec {
         StudySpec::Optimisation(o) => o.params.iter().collect(),
-        StudySpec::ThreeStep(t) => t.bst.iter().chain(&t.next).collect(),
+        StudySpec::ThreeStep(t) => t
+            .bst
+            .iter()
+            .chain(&t.next)
+            .chain(&t.next_candidates)
+            .collect(),
     };
     for p in params {
         require_used_by_model(setup, &p.path)?;
@@ -962,6 +1064,7 @@ pub fn run_study_with(
                 stopped: runner.stopped,
                 evaluations: runner.evaluations,
                 guard: runner.guard,
+                global_choice: None,
             })
         }
         StudySpec::ThreeStep(t) => three_step(&mut runner, setup, t),

@@ -5,9 +5,11 @@
 //! fixed. Each step's initial design is one round, evaluated side by side (see `optimise`).
 
 use super::{
-    MetricWeight, Runner, StepResult, StudyError, StudyResult, ThreeStepSpec, apply, step_started,
+    CHOICE_SHARE, ChoiceRow, GlobalChoice, MetricOutcome, MetricWeight, NEXT_MAX_RANGE, Runner,
+    StepResult, StudyError, StudyResult, ThreeStepSpec, apply, step_started,
 };
 use crate::evaluation::EvalError;
+use crate::optimise::space::ParamSpec;
 use crate::setup::Setup;
 
 pub(super) fn three_step(
@@ -19,6 +21,21 @@ pub(super) fn three_step(
         return Err(StudyError::Invalid(format!(
             "weight_param {} is not an index of bst",
             t.weight_param
+        )));
+    }
+    if t.next.is_empty() && t.next_candidates.is_empty() {
+        return Err(StudyError::Invalid(
+            "next and next_candidates are both empty: the global step needs its parameters, \
+             or candidates to choose them from"
+                .into(),
+        ));
+    }
+    if !NEXT_MAX_RANGE.contains(&t.next_max) {
+        return Err(StudyError::Invalid(format!(
+            "next_max = {}: the global step chooses {}–{} parameters",
+            t.next_max,
+            NEXT_MAX_RANGE.start(),
+            NEXT_MAX_RANGE.end()
         )));
     }
     let mut steps = Vec::new();
@@ -148,15 +165,33 @@ pub(super) fn three_step(
         t.seed + 100,
         t.batch,
     )?;
+    let multi_outcome = step.best_metrics.clone();
     steps.push(step);
     if runner.stopped {
         return finish(runner, tuned_bst, steps, weights);
     }
-    // iv) Global: the optimised BST fixed, the next parameter optimised on the same cost.
+    // iv) Global: the optimised BST fixed, the next parameters optimised on the same cost:
+    // the study's own, or those of the candidates with the largest effect on the metrics
+    // still outside (the seed chose active damping from its Figure-12 sensitivity table).
+    let (next, choice) = if t.next.is_empty() {
+        let Some(choice) = choose_global(runner, &tuned_bst, t, &multi_outcome)? else {
+            return finish(runner, tuned_bst, steps, weights);
+        };
+        let next: Vec<ParamSpec> = choice
+            .rows
+            .iter()
+            .filter(|r| r.chosen)
+            .map(|r| r.param.clone())
+            .collect();
+        (next, Some(choice))
+    } else {
+        (t.next.clone(), None)
+    };
+    runner.global_choice = choice;
     let (step, tuned) = runner.optimise(
         "global",
         &tuned_bst,
-        &t.next,
+        &next,
         &weights,
         t.budget_global,
         t.seed + 200,
@@ -180,5 +215,89 @@ fn finish(
         stopped: runner.stopped,
         evaluations: runner.evaluations,
         guard: runner.guard.clone(),
+        global_choice: runner.global_choice.take(),
     })
+}
+
+/// The global step's parameters: every candidate evaluated at both ends of its box at the
+/// multi step's optimum `tuned` (side by side), scored by its effect on the study metrics
+/// still outside their target, and the largest chosen ([`GlobalChoice`], [`CHOICE_SHARE`]).
+/// `None` when the study was cancelled meanwhile.
+fn choose_global(
+    runner: &mut Runner<'_>,
+    tuned: &Setup,
+    t: &ThreeStepSpec,
+    multi: &[MetricOutcome],
+) -> Result<Option<GlobalChoice>, StudyError> {
+    let outside: Vec<String> = multi
+        .iter()
+        .filter(|m| m.within != Some(true))
+        .map(|m| m.id.clone())
+        .collect();
+    let metrics = if outside.is_empty() {
+        t.metrics.clone()
+    } else {
+        outside
+    };
+    let mut jobs = Vec::new();
+    for p in &t.next_candidates {
+        for v in [p.min, p.max] {
+            let job = apply(tuned, std::slice::from_ref(p), &[v])
+                .map(|s| (s, metrics.clone()))
+                .map_err(|e| EvalError::Plan(format!("global choice {} = {v}: {e}", p.path)));
+            jobs.push(job);
+        }
+    }
+    let results = runner.evaluate_all(jobs);
+    let mut rows = Vec::new();
+    for (p, ends) in t.next_candidates.iter().zip(results.chunks(2)) {
+        let mut values = Vec::with_capacity(2);
+        for (end, v) in ends.iter().zip([p.min, p.max]) {
+            match end {
+                Ok(e) => values.push(e),
+                Err(EvalError::Cancelled) => {
+                    runner.stopped = true;
+                    return Ok(None);
+                }
+                Err(e) => {
+                    return Err(StudyError::Invalid(format!(
+                        "global choice: the evaluation at {} = {v} failed: {e}",
+                        p.path
+                    )));
+                }
+            }
+        }
+        let effects: Vec<(String, Option<f64>)> = metrics
+            .iter()
+            .map(|id| {
+                let at = |e: &crate::evaluation::Evaluation| {
+                    e.metrics.iter().find(|m| &m.id == id).and_then(|m| m.value)
+                };
+                let band = tuned
+                    .targets
+                    .get(id)
+                    .and_then(|t| Some(t.upper()? - t.lower()?));
+                let effect = at(values[0])
+                    .zip(at(values[1]))
+                    .zip(band)
+                    .map(|((lo, hi), w)| (hi - lo).abs() / w);
+                (id.clone(), effect)
+            })
+            .collect();
+        let score = effects.iter().filter_map(|e| e.1).sum();
+        rows.push(ChoiceRow {
+            param: p.clone(),
+            effects,
+            score,
+            chosen: false,
+        });
+    }
+    let mut order: Vec<usize> = (0..rows.len()).collect();
+    // Largest first; equal scores keep the candidates' order, so the choice is deterministic.
+    order.sort_by(|&a, &b| rows[b].score.total_cmp(&rows[a].score));
+    let top = rows[order[0]].score;
+    for (rank, &i) in order.iter().enumerate() {
+        rows[i].chosen = rank == 0 || (rank < t.next_max && rows[i].score >= CHOICE_SHARE * top);
+    }
+    Ok(Some(GlobalChoice { metrics, rows }))
 }
