@@ -741,7 +741,26 @@ fn three_step_synthetic_shows_each_step_live_and_finishes() {
         h.get_by_label(name);
     }
     h.get_by_label_contains("the map shows step multi");
-    // Apply best writes the tuned A, B and damping gain.
+    // The global step's parameters were chosen by their effect on what was still outside
+    // (issue 22): the table under the steps lists every candidate with its box.
+    let choice = h
+        .state()
+        .optimise()
+        .outcome
+        .as_ref()
+        .and_then(|o| o.global_choice.clone())
+        .expect("the three-step process records its global choice");
+    h.get_by_label_contains("Global step's parameters: effect over each box on");
+    for row in &choice.rows {
+        h.get_by_label(&format!(
+            "{} [{}, {}]",
+            row.param.display_name(),
+            row.param.min,
+            row.param.max
+        ));
+    }
+    assert_eq!(choice.rows.iter().filter(|r| r.chosen).count(), 1);
+    // Apply best writes the tuned A, B and the chosen global parameter.
     h.get_by_label("Apply best").click();
     h.run_steps(2);
     for (path, value) in outcome.map(|o| o.tuned).unwrap_or_default() {
