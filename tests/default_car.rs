@@ -87,6 +87,24 @@ fn default_car_is_realistic_and_its_ramps_sweeps_and_weaves_are_smooth() {
     assert!(!figure.passed && figure.value > 7.0, "{figure:?}");
 }
 
+#[test]
+#[ignore = "blocked (issue 22): the revised SWD rule as written refuses every stable SWD run (r_SWA 1.26-1.32 %, limit ≈ 4.3 %, the runs 7.7-15.1 %; the 14.9 % the spec quotes is the SWA rate's residual), so E4 stays refused and realism is 27/30; run with --ignored"]
+fn default_car_meets_issue_22_realism_and_every_case_is_smooth() {
+    // The requirement itself: at least 28 of the 30 counted metrics, and all 46 cases smooth.
+    let e = full_evaluation(&sedan());
+    let report = realism_report(&e.metrics);
+    assert!(
+        report.inside >= 28,
+        "{}/{} inside",
+        report.inside,
+        report.counted
+    );
+    for c in &e.cases {
+        let s = c.smoothness.as_ref().expect("checked");
+        assert_ne!(s.status, Status::Failed, "{}: {:?}", c.id, s.reason);
+    }
+}
+
 /// A weave of `amplitude_deg` at `freq_hz` and `speed_kph` after 3 s at rest: a one-cycle
 /// fade-in as in the plan, then enough cycles for the A1 window at any frequency (it drops
 /// at least 2 s above 0.5 Hz, `weave_discard_cycles`).

@@ -161,12 +161,13 @@ fn the_global_step_takes_the_ecu_gains_with_the_largest_effect_on_what_is_still_
         .map(|c| c.param.path.as_str())
         .collect();
     assert!((1..=3).contains(&chosen.len()), "{chosen:?}");
-    let best = choice
-        .rows
-        .iter()
-        .max_by(|a, b| a.score.total_cmp(&b.score))
-        .unwrap();
-    assert!(best.chosen, "the largest effect is always chosen");
+    // The first of the largest scores (ties keep the candidates' order).
+    let top = choice.rows.iter().map(|c| c.score).fold(f64::MIN, f64::max);
+    let best = choice.rows.iter().find(|c| c.score == top).unwrap();
+    assert!(
+        best.chosen && best.failure.is_none(),
+        "the largest effect is always chosen"
+    );
     for row in &choice.rows {
         let expected_score: f64 = row.effects.iter().filter_map(|e| e.1).sum();
         assert_eq!(row.score, expected_score);
@@ -337,6 +338,39 @@ fn a_bad_study_is_an_error_not_a_panic() {
                 ..ThreeStepSpec::paper()
             },
             "next and next_candidates are both empty",
+        ),
+        (
+            ThreeStepSpec {
+                next: vec![ParamSpec::new(
+                    "ecu.active_damping.gain",
+                    "d",
+                    0.0,
+                    2.0,
+                    None,
+                )],
+                ..ThreeStepSpec::paper()
+            },
+            "next and next_candidates are both given",
+        ),
+        (
+            ThreeStepSpec {
+                next_candidates: vec![ParamSpec::new(
+                    "ecu.active_damping.gain",
+                    "d",
+                    2.0,
+                    2.0,
+                    None,
+                )],
+                ..ThreeStepSpec::paper()
+            },
+            "ecu.active_damping.gain: bounds [2, 2] are not an interval",
+        ),
+        (
+            ThreeStepSpec {
+                next_candidates: vec![ParamSpec::new("ecu.bst.curves[5].b", "B", 0.3, 0.6, None)],
+                ..ThreeStepSpec::paper()
+            },
+            "ecu.bst.curves[5].b: named twice among bst, next and next_candidates",
         ),
     ] {
         let err = run_study(

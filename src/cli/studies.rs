@@ -222,25 +222,7 @@ pub(super) fn optimise_cmd(
         }
     }
     if let Some(choice) = &result.global_choice {
-        let rows: Vec<String> = choice
-            .rows
-            .iter()
-            .map(|r| {
-                format!(
-                    "{} [{}, {}] {:.3}{}",
-                    r.param.display_name(),
-                    r.param.min,
-                    r.param.max,
-                    r.score,
-                    if r.chosen { " (chosen)" } else { "" }
-                )
-            })
-            .collect();
-        outln!(
-            "global step's parameters, by their effect over the box on {} still outside (|ΔM| / target band): {}",
-            choice.metrics.join(", "),
-            rows.join(", ")
-        );
+        print_global_choice(choice)?;
     }
     let g = &result.guard;
     if g.enabled {
@@ -279,6 +261,34 @@ pub(super) fn optimise_cmd(
         },
         out.display(),
         history_path.display()
+    );
+    Ok(())
+}
+
+/// The global step's choice as one line: each candidate with its box, score and verdict.
+fn print_global_choice(choice: &epas_tuner::optimise::study::GlobalChoice) -> CliResult {
+    let rows: Vec<String> = choice
+        .rows
+        .iter()
+        .map(|r| {
+            let mark = match (&r.failure, r.chosen) {
+                (Some(why), _) => format!(" (failed: {why})"),
+                (None, true) => " (chosen)".to_string(),
+                (None, false) => String::new(),
+            };
+            format!(
+                "{} [{}, {}] {:.3}{mark}",
+                r.param.display_name(),
+                r.param.min,
+                r.param.max,
+                r.score,
+            )
+        })
+        .collect();
+    outln!(
+        "global step's parameters, by their effect over the box on {} (|ΔM| / target band): {}",
+        choice.metrics.join(", "),
+        rows.join(", ")
     );
     Ok(())
 }

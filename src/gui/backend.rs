@@ -245,7 +245,7 @@ pub enum StudyKind {
     Single,
     /// The seed's three-step process ([`ThreeStepSpec::paper`]): single metric T9, T10, T1 over
     /// A and B of V5, the eq. 7 weights, the weighted multi-metric step, then the global step
-    /// on the active-damping gain.
+    /// over the ECU gains it chooses by their effect on the metrics still outside.
     ThreeStep,
 }
 

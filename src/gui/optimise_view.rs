@@ -766,7 +766,14 @@ fn global_choice_ui(ui: &mut egui::Ui, choice: &GlobalChoice) {
                     row.param.max
                 ));
                 ui.label(format!("{:.3}", row.score));
-                ui.label(if row.chosen { "yes" } else { "–" });
+                match &row.failure {
+                    Some(why) => {
+                        ui.weak("failed").on_hover_text(why);
+                    }
+                    None => {
+                        ui.label(if row.chosen { "yes" } else { "–" });
+                    }
+                }
                 ui.end_row();
             }
         });

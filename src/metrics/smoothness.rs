@@ -44,10 +44,12 @@ pub const MAX_EXTREMA_PER_CYCLE: f64 = 2.5;
 /// are spread over ≈ 1° of SWA, so they live in these; what is left is ripple.
 pub const HARMONICS: usize = 9;
 /// Largest accepted harmonic residual [%], and the margin of the low-pass residual over the
-/// commanded SWA's own residual [percentage points] (MODEL.md §6.3b, revised: the FMVSS 126
-/// profile's rate steps put 14.9 % of the commanded SWA above 3.5 Hz, and SWT follows them in
-/// any damped steering, so a plain 3 % bound refused every stable SWD run for the input's
-/// shape; ramps and sweeps have r_SWA ≈ 0, so their bound stays 3 %).
+/// commanded SWA's own residual [percentage points] (MODEL.md §6.3b, revised). The spec's
+/// reason is the FMVSS 126 profile's rate steps, which SWT follows in any damped steering; it
+/// quotes 14.9 % above 3.5 Hz, but that is the residual of the SWA *rate*: the SWA's own is
+/// 1.26–1.32 % (tests/smoothness.rs against SciPy), so the rule as written still refuses the
+/// default car's stable SWD runs (README, "Loop smoothness and realism"). Ramps and sweeps
+/// have r_SWA ≈ 0–0.2 %.
 pub const MAX_RESIDUAL_PCT: f64 = 3.0;
 /// Lowest cut-off of the non-periodic residual's low-pass [Hz].
 pub const MIN_LOWPASS_CUTOFF_HZ: f64 = 2.0;
@@ -786,6 +788,8 @@ fn input_residual_pct(
     cutoff_hz: f64,
     window: Range<usize>,
 ) -> BlockResult<f64> {
+    require_same_len("t_s", t, "swa_deg", swa)?;
+    require_window(&window, swa.len())?;
     if swa[window.clone()].iter().all(|&v| v == 0.0) {
         return Ok(0.0);
     }

@@ -76,7 +76,8 @@ pub fn paper_bst_space(curve: usize) -> Vec<ParamSpec> {
 /// assist gain still rises with torque, as every production BST's does), and A ≥ 0.02 keeps
 /// the motor's 12 kN from being reached below ≈ 14 N·m at B = 0.7 (A·12000^B), so the curve
 /// stays inside the drivable torque range. Measured (README, "Studies"): every single optimum
-/// of T9, T10 and T1 lies inside this box with B between 0.39 and 0.61.
+/// of T9, T10 and T1 lies inside this box, none on its edge (B from 0.31 to 0.57), and the
+/// multi optimum at B 0.59.
 pub fn tuning_bst_space(curve: usize) -> Vec<ParamSpec> {
     let mut space = paper_bst_space(curve);
     space[0].min = 0.02;

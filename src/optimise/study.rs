@@ -111,7 +111,7 @@ pub const CHOICE_SHARE: f64 = 0.25;
 
 /// How the global step's parameters were chosen: each candidate evaluated at both ends of its
 /// box at the multi step's optimum, its effect on each study metric still outside its target
-/// as |M(max) − M(min)| over the target band's width.
+/// as the span of M over the two ends and the optimum itself, over the target band's width.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct GlobalChoice {
     /// The study metrics outside their target at the multi step's optimum (all of them when
@@ -124,12 +124,15 @@ pub struct GlobalChoice {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ChoiceRow {
     pub param: ParamSpec,
-    /// Per metric of [`GlobalChoice::metrics`]: |ΔM| / band width, `None` when the metric
-    /// was refused at an end of the box.
+    /// Per metric of [`GlobalChoice::metrics`]: the span of M over the box's ends and the
+    /// multi optimum, over the band width; `None` when fewer than two of the three have it.
     pub effects: Vec<(String, Option<f64>)>,
-    /// The sum of the effects (a refused one counts 0).
+    /// The sum of the effects (a refused one counts 0; 0 for a failed candidate).
     pub score: f64,
     pub chosen: bool,
+    /// Why an evaluation at an end of the box failed: such a candidate is never chosen.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failure: Option<String>,
 }
 
 /// `batch` of a study file, checked against [`BATCH_RANGE`].
@@ -213,8 +216,9 @@ pub struct ThreeStepSpec {
 impl ThreeStepSpec {
     /// The paper's process on T9, T10, T1 over (A, B) of V5 in [`tuning_bst_space`], then the
     /// global step over the ECU gains of [`global_candidate_space`] that move the metrics
-    /// still outside the most. 60 evaluations a single step: the wider box's feasible valley
-    /// (A falls as B rises) is narrow, and 24 left the T1 and T10 single steps outside.
+    /// still outside the most. 80 evaluations a single step: the wider box's feasible valley
+    /// (A falls as B rises) is narrow; 24 left the T1 and T10 single steps outside, 60 the T1
+    /// step 0.0007 N·m outside.
     pub fn paper() -> Self {
         Self {
             metrics: vec!["T9".into(), "T10".into(), "T1".into()],
@@ -938,7 +942,7 @@ fn on_box_edge(params: &[ParamSpec], x: &[f64]) -> Vec<String> {
             } else {
                 return None;
             };
-            Some(format!("{} = {v:.4} ({edge} edge)", p.label))
+            Some(format!("{} = {v:.4} ({edge} edge)", p.display_name()))
         })
         .collect()
 }
@@ -1029,11 +1033,14 @@ pub fn run_study_with(
     if let Some(r) = robust {
         runner.robust = Some(RobustObjective::new(r, setup).map_err(StudyError::Invalid)?);
     }
-    // A bad batch is the study file's error, found before any evaluation.
+    // A bad batch or three-step layout is the study file's error, found before any evaluation.
     check_batch(match spec {
         StudySpec::Optimisation(o) => o.batch,
         StudySpec::ThreeStep(t) => t.batch,
     })?;
+    if let StudySpec::ThreeStep(t) = spec {
+        three_step::check_three_step(t)?;
+    }
     let (guard, study_metrics): (&GuardSpec, Vec<String>) = match spec {
         StudySpec::Optimisation(o) => (&o.guard, o.metrics.iter().map(|m| m.id.clone()).collect()),
         StudySpec::ThreeStep(t) => (&t.guard, t.metrics.clone()),

@@ -12,32 +12,66 @@ use crate::evaluation::EvalError;
 use crate::optimise::space::ParamSpec;
 use crate::setup::Setup;
 
+/// The study file's own errors, found before any evaluation: the eq. 7 parameter, and the
+/// global step's parameters or candidates (each box an interval, no path twice or shared
+/// with the BST, not both given).
+pub(super) fn check_three_step(t: &ThreeStepSpec) -> Result<(), StudyError> {
+    let invalid = |why: String| Err(StudyError::Invalid(why));
+    if t.weight_param >= t.bst.len() {
+        return invalid(format!(
+            "weight_param {} is not an index of bst",
+            t.weight_param
+        ));
+    }
+    match (t.next.is_empty(), t.next_candidates.is_empty()) {
+        (true, true) => {
+            return invalid(
+                "next and next_candidates are both empty: the global step needs its \
+                 parameters, or candidates to choose them from"
+                    .into(),
+            );
+        }
+        (false, false) => {
+            return invalid(
+                "next and next_candidates are both given: the global step takes either the \
+                 study's own parameters (next) or chooses among candidates (next_candidates)"
+                    .into(),
+            );
+        }
+        _ => {}
+    }
+    if !NEXT_MAX_RANGE.contains(&t.next_max) {
+        return invalid(format!(
+            "next_max = {}: the global step chooses {}–{} parameters",
+            t.next_max,
+            NEXT_MAX_RANGE.start(),
+            NEXT_MAX_RANGE.end()
+        ));
+    }
+    let mut seen: Vec<&str> = t.bst.iter().map(|p| p.path.as_str()).collect();
+    for p in t.next.iter().chain(&t.next_candidates) {
+        if !(p.min.is_finite() && p.max.is_finite() && p.min < p.max) {
+            return invalid(format!(
+                "{}: bounds [{}, {}] are not an interval (finite min < max)",
+                p.path, p.min, p.max
+            ));
+        }
+        if seen.contains(&p.path.as_str()) {
+            return invalid(format!(
+                "{}: named twice among bst, next and next_candidates",
+                p.path
+            ));
+        }
+        seen.push(&p.path);
+    }
+    Ok(())
+}
+
 pub(super) fn three_step(
     runner: &mut Runner<'_>,
     setup: &Setup,
     t: &ThreeStepSpec,
 ) -> Result<StudyResult, StudyError> {
-    if t.weight_param >= t.bst.len() {
-        return Err(StudyError::Invalid(format!(
-            "weight_param {} is not an index of bst",
-            t.weight_param
-        )));
-    }
-    if t.next.is_empty() && t.next_candidates.is_empty() {
-        return Err(StudyError::Invalid(
-            "next and next_candidates are both empty: the global step needs its parameters, \
-             or candidates to choose them from"
-                .into(),
-        ));
-    }
-    if !NEXT_MAX_RANGE.contains(&t.next_max) {
-        return Err(StudyError::Invalid(format!(
-            "next_max = {}: the global step chooses {}–{} parameters",
-            t.next_max,
-            NEXT_MAX_RANGE.start(),
-            NEXT_MAX_RANGE.end()
-        )));
-    }
     let mut steps = Vec::new();
     // i) Single metric, one optimisation per metric from the same start. They are
     // independent, so with two or more workers in the pool they run side by side (each on a
@@ -222,7 +256,11 @@ fn finish(
 /// The global step's parameters: every candidate evaluated at both ends of its box at the
 /// multi step's optimum `tuned` (side by side), scored by its effect on the study metrics
 /// still outside their target, and the largest chosen ([`GlobalChoice`], [`CHOICE_SHARE`]).
-/// `None` when the study was cancelled meanwhile.
+/// The multi optimum itself (`multi`, the candidate at its current value) is the third point
+/// of each span, so a metric refused at one end still shows the effect of the other. A
+/// candidate whose evaluation fails at an end is kept in the table with why, and never
+/// chosen; only when every candidate fails is the study's error. `None` when the study was
+/// cancelled meanwhile.
 fn choose_global(
     runner: &mut Runner<'_>,
     tuned: &Setup,
@@ -244,55 +282,73 @@ fn choose_global(
         for v in [p.min, p.max] {
             let job = apply(tuned, std::slice::from_ref(p), &[v])
                 .map(|s| (s, metrics.clone()))
-                .map_err(|e| EvalError::Plan(format!("global choice {} = {v}: {e}", p.path)));
+                .map_err(|e| EvalError::Plan(format!("{} = {v}: {e}", p.path)));
             jobs.push(job);
         }
     }
     let results = runner.evaluate_all(jobs);
+    if results
+        .iter()
+        .any(|r| matches!(r, Err(EvalError::Cancelled)))
+    {
+        runner.stopped = true;
+        return Ok(None);
+    }
+    let at_multi = |id: &str| multi.iter().find(|m| m.id == id).and_then(|m| m.value);
     let mut rows = Vec::new();
     for (p, ends) in t.next_candidates.iter().zip(results.chunks(2)) {
-        let mut values = Vec::with_capacity(2);
-        for (end, v) in ends.iter().zip([p.min, p.max]) {
-            match end {
-                Ok(e) => values.push(e),
-                Err(EvalError::Cancelled) => {
-                    runner.stopped = true;
-                    return Ok(None);
-                }
-                Err(e) => {
-                    return Err(StudyError::Invalid(format!(
-                        "global choice: the evaluation at {} = {v} failed: {e}",
-                        p.path
-                    )));
-                }
-            }
-        }
+        let failure = ends.iter().zip([p.min, p.max]).find_map(|(end, v)| {
+            end.as_ref()
+                .err()
+                .map(|e| format!("the evaluation at {} = {v} failed: {e}", p.path))
+        });
         let effects: Vec<(String, Option<f64>)> = metrics
             .iter()
             .map(|id| {
-                let at = |e: &crate::evaluation::Evaluation| {
-                    e.metrics.iter().find(|m| &m.id == id).and_then(|m| m.value)
-                };
                 let band = tuned
                     .targets
                     .get(id)
                     .and_then(|t| Some(t.upper()? - t.lower()?));
-                let effect = at(values[0])
-                    .zip(at(values[1]))
-                    .zip(band)
-                    .map(|((lo, hi), w)| (hi - lo).abs() / w);
-                (id.clone(), effect)
+                let values: Vec<f64> = ends
+                    .iter()
+                    .filter_map(|e| e.as_ref().ok())
+                    .filter_map(|e| e.metrics.iter().find(|m| &m.id == id)?.value)
+                    .chain(at_multi(id))
+                    .collect();
+                let span = (values.len() >= 2).then(|| {
+                    let (lo, hi) = values
+                        .iter()
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+                            (l.min(v), h.max(v))
+                        });
+                    hi - lo
+                });
+                (id.clone(), span.zip(band).map(|(d, w)| d / w))
             })
             .collect();
-        let score = effects.iter().filter_map(|e| e.1).sum();
+        let score = if failure.is_some() {
+            0.0
+        } else {
+            effects.iter().filter_map(|e| e.1).sum()
+        };
         rows.push(ChoiceRow {
             param: p.clone(),
             effects,
             score,
             chosen: false,
+            failure,
         });
     }
-    let mut order: Vec<usize> = (0..rows.len()).collect();
+    let mut order: Vec<usize> = (0..rows.len())
+        .filter(|&i| rows[i].failure.is_none())
+        .collect();
+    if order.is_empty() {
+        let why: Vec<&str> = rows.iter().filter_map(|r| r.failure.as_deref()).collect();
+        return Err(StudyError::Invalid(format!(
+            "global choice: every candidate failed: {}",
+            why.join("; ")
+        )));
+    }
     // Largest first; equal scores keep the candidates' order, so the choice is deterministic.
     order.sort_by(|&a, &b| rows[b].score.total_cmp(&rows[a].score));
     let top = rows[order[0]].score;
