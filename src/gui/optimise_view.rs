@@ -26,7 +26,7 @@ use super::backend::{
 use super::messages::Messages;
 use super::panels::{CURRENT_COLOUR, OUTSIDE_COLOUR};
 use super::worker::panic_message;
-use crate::optimise::study::GlobalChoice;
+use crate::optimise::study::{GlobalChoice, box_edge};
 
 /// Label of the three-step choice (tests click it).
 pub const THREE_STEP_LABEL: &str = "Three-step process (seed)";
@@ -723,12 +723,22 @@ fn steps_table_ui(ui: &mut egui::Ui, state: &OptimiseState) {
                 ui.label(format!("{}/{}", step.iterations, step.info.budget));
                 match &step.finished {
                     Some((x, _)) => {
+                        // A best value on the box's edge says so: the optimum may lie beyond.
                         let point = step
                             .info
                             .params
                             .iter()
                             .zip(x)
-                            .map(|(p, v)| format!("{} = {v:.4}", short_label(p)))
+                            .enumerate()
+                            .map(|(i, (p, v))| {
+                                let edge = step
+                                    .info
+                                    .bounds
+                                    .get(i)
+                                    .and_then(|&(lo, hi)| box_edge(lo, hi, *v))
+                                    .map_or_else(String::new, |e| format!(" ({e} edge)"));
+                                format!("{} = {v:.4}{edge}", short_label(p))
+                            })
                             .collect::<Vec<_>>()
                             .join(", ");
                         ui.label(point);

@@ -927,21 +927,26 @@ impl Runner<'_> {
 /// Share of a parameter's range within which a best value counts as on the box's edge.
 pub const EDGE_FRACTION: f64 = 1e-3;
 
-/// The parameters of `x` that lie on an edge of their box (within [`EDGE_FRACTION`] of the
-/// range), as "label = value (lower edge)".
+/// Which edge of the box [min, max] `v` lies on (within [`EDGE_FRACTION`] of the range):
+/// "lower", "upper", or `None` inside.
+pub fn box_edge(min: f64, max: f64, v: f64) -> Option<&'static str> {
+    let tol = EDGE_FRACTION * (max - min);
+    if v <= min + tol {
+        Some("lower")
+    } else if v >= max - tol {
+        Some("upper")
+    } else {
+        None
+    }
+}
+
+/// The parameters of `x` that lie on an edge of their box, as "label = value (lower edge)".
 fn on_box_edge(params: &[ParamSpec], x: &[f64]) -> Vec<String> {
     params
         .iter()
         .zip(x)
         .filter_map(|(p, &v)| {
-            let tol = EDGE_FRACTION * (p.max - p.min);
-            let edge = if v <= p.min + tol {
-                "lower"
-            } else if v >= p.max - tol {
-                "upper"
-            } else {
-                return None;
-            };
+            let edge = box_edge(p.min, p.max, v)?;
             Some(format!("{} = {v:.4} ({edge} edge)", p.display_name()))
         })
         .collect()

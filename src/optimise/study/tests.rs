@@ -647,3 +647,86 @@ fn a_batch_one_study_is_the_plain_ask_and_tell_loop() {
     let plain: Vec<_> = plain.iter().map(|(x, c)| bits(x, *c)).collect();
     assert_eq!(study, plain);
 }
+
+#[test]
+fn the_global_step_chooses_by_effect_and_never_takes_a_candidate_that_failed() {
+    // The toy with friction compensation moving T1 (through the damping it adds to) and an
+    // inertia-compensation gain of 2 that the evaluation refuses.
+    let calls = Mutex::new(Vec::new());
+    let evaluator = |s: &Setup, o: &EvalOptions, _: &(dyn Fn(Progress) + Sync)| {
+        if s.ecu.inertia_compensation.gain >= 2.0 {
+            return Err(EvalError::Plan(
+                "toy: inertia compensation ×2 diverges".into(),
+            ));
+        }
+        let mut shifted = s.clone();
+        shifted.ecu.active_damping.gain += 0.5 * (s.ecu.friction_compensation.gain - 1.0);
+        toy_evaluate(&calls, &shifted, o)
+    };
+    let candidates = vec![
+        ParamSpec::new("ecu.friction_compensation.gain", "fc", 0.0, 2.0, None),
+        ParamSpec::new("ecu.inertia_compensation.gain", "ic", 0.0, 2.0, None),
+        ParamSpec::new("ecu.active_return.fade_torque_nm", "fade", 0.5, 4.0, None),
+    ];
+    let spec = StudySpec::ThreeStep(ThreeStepSpec {
+        metrics: vec!["T1".into(), "T2".into()],
+        bst: toy_params(),
+        weight_param: 0,
+        weight_step: 0.02,
+        next: Vec::new(),
+        next_candidates: candidates,
+        next_max: 3,
+        budget_single: 8,
+        budget_multi: 8,
+        budget_global: 4,
+        seed: 5,
+        guard: GuardSpec { enabled: false },
+        robust: None,
+        batch: DEFAULT_BATCH,
+    });
+    let result = run_study_with(
+        &evaluator,
+        &toy_setup(),
+        &spec,
+        &EvalOptions::default(),
+        &|_| {},
+    )
+    .expect("one failed candidate does not fail the study");
+    let choice = result.global_choice.expect("the choice is recorded");
+    let row = |label: &str| {
+        choice
+            .rows
+            .iter()
+            .find(|r| r.param.label == label)
+            .expect("every candidate has a row")
+    };
+    let ic = row("ic");
+    assert!(!ic.chosen && ic.score == 0.0, "{ic:?}");
+    assert!(
+        ic.failure.as_deref().is_some_and(
+            |f| f.contains("ecu.inertia_compensation.gain = 2") && f.contains("diverges")
+        ),
+        "{ic:?}"
+    );
+    // The fade torque moves nothing: effect 0, not chosen; friction compensation moves T1 by
+    // ±0.5 over its box, one band width when T1 is scored.
+    let fade = row("fade");
+    assert!(
+        !fade.chosen && fade.score == 0.0 && fade.failure.is_none(),
+        "{fade:?}"
+    );
+    let fc = row("fc");
+    assert!(fc.chosen && fc.failure.is_none(), "{fc:?}");
+    if choice.metrics.iter().any(|m| m == "T1") {
+        // (the multi optimum's damping plus ±0.5: equal to 1 within rounding)
+        assert!((fc.score - 1.0).abs() < 1e-12, "{fc:?}");
+    }
+    let global = result.steps.last().expect("a global step");
+    assert_eq!(global.step, "global");
+    let paths: Vec<&str> = global.params.iter().map(|p| p.path.as_str()).collect();
+    assert_eq!(paths, ["ecu.friction_compensation.gain"]);
+    // The budgets (two single steps, multi, global), eq. 7's 3 points per metric and two
+    // evaluations per candidate, all counted.
+    assert_eq!(result.history.len(), 2 * 8 + 8 + 4);
+    assert_eq!(result.evaluations, result.history.len() + 3 * 2 + 2 * 3);
+}
