@@ -93,6 +93,33 @@ fn toy_evaluate(
     })
 }
 
+/// The toy's three-step process: T1 and T2 over the toy parameters, the global step over a
+/// parameter the toy ignores, small budgets, guard off.
+fn toy_three_step() -> ThreeStepSpec {
+    ThreeStepSpec {
+        metrics: vec!["T1".into(), "T2".into()],
+        bst: toy_params(),
+        weight_param: 0,
+        weight_step: 0.02,
+        next: vec![ParamSpec::new(
+            "ecu.active_return.fade_torque_nm",
+            "fade",
+            0.5,
+            4.0,
+            None,
+        )],
+        next_candidates: Vec::new(),
+        next_max: 3,
+        budget_single: 8,
+        budget_multi: 8,
+        budget_global: 4,
+        seed: 5,
+        guard: GuardSpec { enabled: false },
+        robust: None,
+        batch: DEFAULT_BATCH,
+    }
+}
+
 /// The groups of every evaluator call (`None` = whole plan), in call order.
 type Calls = Vec<Option<Vec<String>>>;
 
@@ -279,29 +306,12 @@ fn the_guard_holds_in_every_step_of_the_three_step_process() {
     let calls = Mutex::new(Vec::new());
     let evaluator =
         |s: &Setup, o: &EvalOptions, _: &(dyn Fn(Progress) + Sync)| toy_evaluate(&calls, s, o);
-    let params = toy_params();
+    // The toy ignores the global step's parameter: it only re-tells the multi optimum.
     let spec = StudySpec::ThreeStep(ThreeStepSpec {
-        metrics: vec!["T1".into(), "T2".into()],
-        bst: params.clone(),
-        weight_param: 0,
-        weight_step: 0.02,
-        // The toy ignores this parameter: the global step only re-tells the multi optimum.
-        next: vec![ParamSpec::new(
-            "ecu.active_return.fade_torque_nm",
-            "fade",
-            0.5,
-            4.0,
-            None,
-        )],
-        next_candidates: Vec::new(),
-        next_max: 3,
         budget_single: 14,
         budget_multi: 14,
-        budget_global: 4,
-        seed: 5,
         guard: GuardSpec::default(),
-        robust: None,
-        batch: DEFAULT_BATCH,
+        ..toy_three_step()
     });
     let result = run_study_with(
         &evaluator,
@@ -489,28 +499,7 @@ fn a_cancellation_during_the_eq7_weights_stops_the_study_instead_of_failing_it()
             singles_done.store(true, std::sync::atomic::Ordering::SeqCst);
         }
     };
-    let spec = StudySpec::ThreeStep(ThreeStepSpec {
-        metrics: vec!["T1".into(), "T2".into()],
-        bst: toy_params(),
-        weight_param: 0,
-        weight_step: 0.02,
-        next: vec![ParamSpec::new(
-            "ecu.active_return.fade_torque_nm",
-            "fade",
-            0.5,
-            4.0,
-            None,
-        )],
-        next_candidates: Vec::new(),
-        next_max: 3,
-        budget_single: 8,
-        budget_multi: 8,
-        budget_global: 4,
-        seed: 5,
-        guard: GuardSpec { enabled: false },
-        robust: None,
-        batch: DEFAULT_BATCH,
-    });
+    let spec = StudySpec::ThreeStep(toy_three_step());
     let result = run_study_with(
         &evaluator,
         &toy_setup(),
@@ -669,20 +658,9 @@ fn the_global_step_chooses_by_effect_and_never_takes_a_candidate_that_failed() {
         ParamSpec::new("ecu.active_return.fade_torque_nm", "fade", 0.5, 4.0, None),
     ];
     let spec = StudySpec::ThreeStep(ThreeStepSpec {
-        metrics: vec!["T1".into(), "T2".into()],
-        bst: toy_params(),
-        weight_param: 0,
-        weight_step: 0.02,
         next: Vec::new(),
         next_candidates: candidates,
-        next_max: 3,
-        budget_single: 8,
-        budget_multi: 8,
-        budget_global: 4,
-        seed: 5,
-        guard: GuardSpec { enabled: false },
-        robust: None,
-        batch: DEFAULT_BATCH,
+        ..toy_three_step()
     });
     let result = run_study_with(
         &evaluator,
