@@ -99,7 +99,7 @@ impl MetricResult {
     }
 
     /// T9's threshold and its value at the card's other thresholds, as a table prints it
-    /// under the value: "at T* = 1.5 N·m; at 0.5 N·m 0.4032 deg, at 1.0 N·m 0.8790 deg";
+    /// under the value: "at T* = 1.5 N·m; at 0.5 N·m 0.4200 deg, at 1.0 N·m 0.9309 deg";
     /// `None` for other metrics.
     pub fn threshold_note(&self) -> Option<String> {
         let threshold = self.details.get("threshold_nm")?;
