@@ -205,11 +205,15 @@ fn axle_tyre(
     })
 }
 
+/// The ECU's sample period [s] (MODEL.md §4.5: 1 kHz, zero-order hold). The plant step must
+/// divide it into whole substeps.
+pub const ECU_PERIOD_S: f64 = 1e-3;
+
 impl Model {
     /// Prepares a validated setup. `base_dir` resolves relative `.tir` paths.
     pub fn new(setup: &Setup, base_dir: Option<&Path>) -> Result<Self, ModelError> {
         let options = setup.options.clone();
-        let ratio = 1e-3 / options.step_s;
+        let ratio = ECU_PERIOD_S / options.step_s;
         let ecu_substeps = ratio.round() as usize;
         if !(ratio.is_finite() && ecu_substeps >= 1 && (ratio - ecu_substeps as f64).abs() < 1e-6) {
             return Err(ModelError::Step(options.step_s));
@@ -253,7 +257,7 @@ impl Model {
             &self.ecu_params,
             self.steering.pinion_radius_m,
             self.steering.torsion_bar_stiffness_nm_per_rad,
-            1e-3,
+            ECU_PERIOD_S,
         )
     }
 }
@@ -569,7 +573,7 @@ impl<'a> Stepper<'a> {
                 &model.ecu_params,
                 geo.pinion_radius_m,
                 geo.torsion_bar_stiffness_nm_per_rad,
-                1e-3,
+                ECU_PERIOD_S,
             ),
             motor: Motor::new(&model.ecu_params.motor, self.h),
             speed_integral: if sc.ki_n_per_m > 0.0 {
