@@ -590,31 +590,10 @@ fn gui(_preset: Option<PathBuf>, _measured: Option<PathBuf>) -> CliResult {
     )))
 }
 
-/// Writes text to a file atomically (temp file in the same folder, then rename).
+/// Writes text to a file atomically ([`epas_tuner::setup::atomic`]).
 fn write_atomic(path: &Path, text: &str) -> anyhow::Result<()> {
-    let dir = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .ok_or_else(|| anyhow!("{}: not a file path", path.display()))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(text.as_bytes())?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        // The temp file is ours; the target was never touched, so cleanup failing changes nothing.
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.with_context(|| format!("cannot write {}", path.display()))
+    epas_tuner::setup::atomic::write_atomic(path, text.as_bytes())
+        .with_context(|| format!("cannot write {}", path.display()))
 }
 
 /// [`evaluate`] with its progress on stderr, one step per finished case (the total is known

@@ -11,8 +11,7 @@
 //! The evaluation is the real [`crate::evaluation::evaluate`] ([`Backend::core`]); tests inject
 //! a synthetic one through [`Backend::with_evaluate`].
 
-use std::io::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
@@ -832,35 +831,12 @@ pub fn save_setup_atomic(path: &Path, setup: &Setup) -> Result<(), FileError> {
     Ok(crate::setup::load::save_setup_atomic(setup, path)?)
 }
 
-/// Writes `bytes` to a temp file next to `path`, syncs it, then renames it over `path`.
+/// Writes `bytes` atomically ([`crate::setup::atomic`]): a failed write keeps the old file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
-    let fail = |message: String| FileError::Write {
+    crate::setup::atomic::write_atomic(path, bytes).map_err(|e| FileError::Write {
         path: path.display().to_string(),
-        message,
-    };
-    let parent = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let file_name = path
-        .file_name()
-        .ok_or_else(|| fail("the path has no file name".into()))?;
-    let mut temp_name = std::ffi::OsString::from(".");
-    temp_name.push(file_name);
-    temp_name.push(format!(".tmp-{}", std::process::id()));
-    let temp = parent.join(temp_name);
-    let result = (|| -> std::io::Result<()> {
-        let mut file = std::fs::File::create(&temp)?;
-        file.write_all(bytes)?;
-        file.sync_all()?;
-        std::fs::rename(&temp, path)
-    })();
-    if let Err(e) = result {
-        // The temp file is ours; the old file was never touched.
-        let _ = std::fs::remove_file(&temp);
-        return Err(fail(e.to_string()));
-    }
-    Ok(())
+        message: e.to_string(),
+    })
 }
 
 /// The embedded default setup (presets/sedan.json, validated by a unit test of the loader).

@@ -151,30 +151,13 @@ pub fn write_trace(trace: &Trace, path: &Path) -> Result<(), MeasuredError> {
         path: label.clone(),
         why,
     };
-    let dir = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .ok_or_else(|| err("not a file path".to_owned()))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = write_to(trace, &tmp)
-        .and_then(|()| {
-            std::fs::File::open(&tmp)
-                .and_then(|f| f.sync_all())
-                .map_err(|e| e.to_string())
-        })
-        .and_then(|()| std::fs::rename(&tmp, path).map_err(|e| e.to_string()));
-    if result.is_err() {
-        // The temporary file is ours and incomplete; the error below is what matters.
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.map_err(err)
+    // The MDF writer opens the temporary path itself.
+    crate::setup::atomic::write_atomic_with(
+        path,
+        |_, tmp| write_to(trace, tmp).map_err(std::io::Error::other),
+        |_| Ok(()),
+    )
+    .map_err(|e| err(e.to_string()))
 }
 
 fn write_to(trace: &Trace, tmp: &Path) -> Result<(), String> {

@@ -9,7 +9,6 @@ use std::fmt;
 use std::fs;
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use serde::Deserialize;
 use serde_json::Value;
@@ -270,11 +269,6 @@ pub fn save_setup_atomic(setup: &Setup, path: &Path) -> Result<(), SetupError> {
     save_with_hook(setup, path, |_| Ok(()))
 }
 
-/// Numbers the temporary files of [`save_setup_atomic`] within a process.
-static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
-/// Temporary names a save tries before it gives up (each taken one is a killed earlier save).
-const MAX_TEMP_ATTEMPTS: usize = 1000;
-
 /// [`save_setup_atomic`] with a hook between the synced temporary file and the rename, so a
 /// test can make that step fail.
 fn save_with_hook(
@@ -298,79 +292,12 @@ fn save_with_hook(
     let mut json = serde_json::to_string_pretty(setup)
         .map_err(|e| io_error("serialize the setup", io::Error::other(e)))?;
     json.push('\n');
-
-    let file_name = path.file_name().ok_or_else(|| {
-        io_error(
-            "write",
-            io::Error::new(io::ErrorKind::InvalidInput, "the path names no file"),
-        )
-    })?;
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    // Unique per process and call, so concurrent saves never share a temporary file.
-    let temp_name = |n: u64| {
-        dir.join(format!(
-            ".{}.tmp-{}-{n}",
-            file_name.to_string_lossy(),
-            std::process::id()
-        ))
-    };
-    let mut tmp = temp_name(TEMP_COUNTER.fetch_add(1, Ordering::Relaxed));
-    let mut created = None;
-    // A process killed while saving leaves its temporary file behind, and a later process may
-    // get the same id (a container's entry process always does): that name is taken, so the
-    // save moves on to the next free one instead of failing every time until someone deletes
-    // a hidden file.
-    for _ in 0..MAX_TEMP_ATTEMPTS {
-        match fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&tmp)
-        {
-            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => {
-                tmp = temp_name(TEMP_COUNTER.fetch_add(1, Ordering::Relaxed));
-            }
-            other => {
-                created = Some(other);
-                break;
-            }
-        }
-    }
-    let created = created.unwrap_or_else(|| {
-        Err(io::Error::new(
-            io::ErrorKind::AlreadyExists,
-            format!("{MAX_TEMP_ATTEMPTS} temporary file names are all taken"),
-        ))
-    });
-
-    let result = (|| {
-        let mut file = created.map_err(|e| io_error("create the temporary file", e))?;
-        // Keep the old file's permissions (best effort: there may be no old file).
-        if let Ok(meta) = fs::metadata(path) {
-            let _ = file.set_permissions(meta.permissions());
-        }
-        file.write_all(json.as_bytes())
-            .map_err(|e| io_error("write the temporary file", e))?;
-        file.sync_all()
-            .map_err(|e| io_error("sync the temporary file", e))?;
-        drop(file);
-        before_rename(&tmp).map_err(|e| io_error("replace the file", e))?;
-        fs::rename(&tmp, path).map_err(|e| io_error("replace the file", e))
-    })();
-    if result.is_err() {
-        // The temporary file is ours; removing it is cleanup, its failure changes nothing.
-        let _ = fs::remove_file(&tmp);
-        return result;
-    }
-    // Make the rename itself durable. Not possible on every platform, and the data are
-    // already safe, so a failure here is not reported.
-    #[cfg(unix)]
-    if let Ok(d) = fs::File::open(&dir) {
-        let _ = d.sync_all();
-    }
-    Ok(())
+    super::atomic::write_atomic_with(
+        path,
+        |file, _| file.write_all(json.as_bytes()),
+        before_rename,
+    )
+    .map_err(|e| io_error(e.action, e.source))
 }
 
 #[cfg(test)]
@@ -414,7 +341,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("epas-setup-stale-{}", std::process::id()));
         fs::create_dir_all(&dir).unwrap();
         let target = dir.join("p.json");
-        let next = TEMP_COUNTER.load(Ordering::Relaxed);
+        let next = crate::setup::atomic::TEMP_COUNTER.load(std::sync::atomic::Ordering::Relaxed);
         let stale: Vec<PathBuf> = (next..next + 8)
             .map(|n| dir.join(format!(".p.json.tmp-{}-{n}", std::process::id())))
             .collect();

@@ -1,5 +1,6 @@
 //! Preset types (serde), validation with field paths, load/save (atomic), `.tir` reader.
 
+pub mod atomic;
 pub mod limits;
 pub mod load;
 pub mod param_path;
