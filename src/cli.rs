@@ -12,6 +12,7 @@ use epas_tuner::evaluation::{EvalOptions, Evaluation, MetricResult, Progress, ev
 use epas_tuner::manoeuvre::inputs::{Hold, Ramp, Weave};
 use epas_tuner::manoeuvre::plan::{expand, run_plan};
 use epas_tuner::metrics::realism::RealismReport;
+use epas_tuner::metrics::report::format_value;
 use epas_tuner::setup::load::{default_setup, load_setup};
 use epas_tuner::setup::{Setup, limits};
 use epas_tuner::sim::engine::{Channels, Model, RunSpec, SteerInput, simulate};
@@ -651,22 +652,12 @@ fn evaluate_cmd(preset: Option<&Path>, json: bool, out: Option<&Path>) -> CliRes
     Ok(())
 }
 
-fn fmt_value(v: f64) -> String {
-    if v.abs() >= 100.0 {
-        format!("{v:.1}")
-    } else if v.abs() >= 1.0 {
-        format!("{v:.3}")
-    } else {
-        format!("{v:.4}")
-    }
-}
-
 /// A target as text: `a .. b`, or `≤ b` / `≥ a` for a one-sided one (never ±inf).
 fn fmt_target(min: f64, max: f64) -> String {
     match (min.is_finite(), max.is_finite()) {
-        (true, true) => format!("{} .. {}", fmt_value(min), fmt_value(max)),
-        (false, true) => format!("≤ {}", fmt_value(max)),
-        (true, false) => format!("≥ {}", fmt_value(min)),
+        (true, true) => format!("{} .. {}", format_value(min), format_value(max)),
+        (false, true) => format!("≤ {}", format_value(max)),
+        (true, false) => format!("≥ {}", format_value(min)),
         (false, false) => "any".to_string(),
     }
 }
@@ -682,7 +673,7 @@ fn realism_line(r: &RealismReport) -> String {
                 format!(
                     "{} {} {} [{}, {}]",
                     o.id,
-                    fmt_value(o.value),
+                    format_value(o.value),
                     o.unit,
                     o.min,
                     o.max
@@ -725,7 +716,7 @@ fn print_table(metrics: &[MetricResult]) -> CliResult {
         // "≥ 3.000" for a value censored at the analysed band's edge (R10).
         let value = m.value.map_or_else(
             || "refused".to_string(),
-            |v| format!("{}{}", m.bound_mark(), fmt_value(v)),
+            |v| format!("{}{}", m.bound_mark(), format_value(v)),
         );
         let target = m
             .target

@@ -100,7 +100,7 @@ pub(super) fn robustness_cmd(
         "within",
         "target"
     );
-    let num = |v: Option<f64>| v.map_or_else(|| "-".to_owned(), super::fmt_value);
+    let num = |v: Option<f64>| v.map_or_else(|| "-".to_owned(), super::format_value);
     for m in &report.metrics {
         let within = m
             .within_share

@@ -89,6 +89,19 @@ pub struct MetricResult {
     pub details: BTreeMap<String, f64>,
 }
 
+/// A metric value as every table, bar and report prints it: 1 decimal from 100 up, 3 from 1,
+/// 4 below (the digits a tuner reads; the JSON keeps the full value).
+pub fn format_value(value: f64) -> String {
+    let magnitude = value.abs();
+    if magnitude >= 100.0 {
+        format!("{value:.1}")
+    } else if magnitude >= 1.0 {
+        format!("{value:.3}")
+    } else {
+        format!("{value:.4}")
+    }
+}
+
 impl MetricResult {
     /// The mark a table prints before the value: "≥" for a value censored above, else "".
     pub fn bound_mark(&self) -> &'static str {
@@ -182,6 +195,15 @@ mod tests {
             within: None,
             details: details.iter().map(|(k, v)| (k.to_string(), *v)).collect(),
         }
+    }
+
+    #[test]
+    fn values_print_with_the_digits_for_their_size() {
+        assert_eq!(format_value(123.456), "123.5");
+        assert_eq!(format_value(-100.0), "-100.0");
+        assert_eq!(format_value(2.91749), "2.917");
+        assert_eq!(format_value(0.092271), "0.0923");
+        assert_eq!(format_value(-0.5), "-0.5000");
     }
 
     #[test]

@@ -59,17 +59,8 @@ const GROUP_TITLES: [&str; 3] = [
     "Roll control, steady state and ESC limits (as Fig. 10)",
 ];
 
-/// Formats a value with a sensible number of digits.
-pub fn format_value(value: f64) -> String {
-    let magnitude = value.abs();
-    if magnitude >= 100.0 {
-        format!("{value:.1}")
-    } else if magnitude >= 1.0 {
-        format!("{value:.3}")
-    } else {
-        format!("{value:.4}")
-    }
-}
+/// The core's one value formatter, as the bars print values.
+pub use crate::metrics::report::format_value;
 
 /// The bars of all metrics; before the first evaluation, the targets alone.
 pub fn metric_bars_ui(
