@@ -87,6 +87,15 @@ pub enum EvalError {
     Model(#[from] crate::sim::engine::ModelError),
 }
 
+/// The evaluation a study, sensitivity or robustness run calls: [`evaluate`] by default,
+/// another function in tests (e.g. the GUI's synthetic evaluator). It lives here, with the
+/// evaluation it stands for, so the optimisers below it share it without reaching into each
+/// other (the studies' robust tuning and the robustness run both take one).
+pub type Evaluator<'a> = &'a (
+        dyn Fn(&Setup, &EvalOptions, &(dyn Fn(Progress) + Sync)) -> Result<Evaluation, EvalError>
+            + Sync
+    );
+
 /// How to run an evaluation.
 #[derive(Debug, Clone, Default)]
 pub struct EvalOptions {

@@ -9,9 +9,8 @@ use serde::{Deserialize, Serialize};
 
 use super::acquisition::norm_cdf;
 use super::design::{SplitMix64, latin_hypercube};
-use super::study::Evaluator;
 use crate::batch::for_each_concurrent;
-use crate::evaluation::{EvalError, EvalOptions, Evaluation};
+use crate::evaluation::{EvalError, EvalOptions, Evaluation, Evaluator};
 use crate::metrics::catalogue::CATALOGUE;
 use crate::setup::limits::MAX_COUNT;
 use crate::setup::load::{get_param, require_used_by_model, set_params};

@@ -6,7 +6,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::space::{ParamSpec, apply};
-use super::study::Evaluator;
+use crate::evaluation::Evaluator;
 use crate::evaluation::{Cancel, EvalOptions, Evaluation, evaluate};
 use crate::metrics::catalogue::CATALOGUE;
 use crate::setup::Setup;

@@ -21,16 +21,11 @@ use super::space::{
     PAPER_BST_CURVE, ParamSpec, apply, global_candidate_space, start_point, tuning_bst_space,
 };
 use crate::evaluation::{
-    Cancel, EvalError, EvalOptions, Evaluation, Progress, evaluate, groups_for_metric,
-    groups_for_metrics,
+    Cancel, EvalError, EvalOptions, Evaluation, evaluate, groups_for_metric, groups_for_metrics,
 };
 
-/// The evaluation a study or sensitivity run calls: [`crate::evaluation::evaluate`] by default,
-/// another function in tests (e.g. the GUI's synthetic evaluator).
-pub type Evaluator<'a> = &'a (
-        dyn Fn(&Setup, &EvalOptions, &(dyn Fn(Progress) + Sync)) -> Result<Evaluation, EvalError>
-            + Sync
-    );
+/// The evaluation a study calls; defined with the evaluation it stands for.
+pub use crate::evaluation::Evaluator;
 use crate::setup::load::{SetupError, get_param, require_used_by_model};
 use crate::setup::{Setup, Target};
 

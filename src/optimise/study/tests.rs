@@ -19,7 +19,7 @@ use std::collections::BTreeMap;
 use std::sync::Mutex;
 
 use super::*;
-use crate::evaluation::{MetricValue, Timing, cost_j, report_metrics};
+use crate::evaluation::{MetricValue, Progress, Timing, cost_j, report_metrics};
 use crate::metrics::realism::realism_report;
 use crate::metrics::refusal::Refusal;
 use crate::setup::load::default_setup;
