@@ -345,7 +345,7 @@ fn valid_preset_loads_and_undo_returns() {
     other.name = "Other car".into();
     other.ecu.active_return.gain = 0.25;
     let path = dir.join("other.json");
-    assert!(save_setup_atomic(&path, &other).is_ok());
+    assert!(save_setup_atomic(&other, &path).is_ok());
     let mut h = harness(app_with(synthetic(1), &dir));
     h.run_steps(2);
     h.state_mut().open_preset(&path);

@@ -463,7 +463,7 @@ impl TunerApp {
 
     /// Saves the working setup to `path` atomically; a failure keeps the old file.
     pub fn save_preset_to(&mut self, path: &Path) -> bool {
-        match save_setup_atomic(path, &self.setup) {
+        match save_setup_atomic(&self.setup, path) {
             Ok(()) => {
                 self.saved_setup = self.setup.clone();
                 self.preset_path = Some(path.to_path_buf());

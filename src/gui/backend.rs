@@ -20,8 +20,8 @@ use crate::evaluation::{Cancel, Channels, EvalError, EvalOptions, Evaluation, Pr
 use crate::optimise::sensitivity::run_sensitivity_with;
 use crate::optimise::space::ParamSpec;
 use crate::optimise::study::{
-    DEFAULT_BATCH, GlobalChoice, GuardSpec, MetricWeight, OptimisationSpec, StudyEvent,
-    StudySpec as CoreStudySpec, ThreeStepSpec, run_study_with, weighted_cost,
+    DEFAULT_BATCH, GlobalChoice, GuardSpec, MetricWeight, OptimisationSpec, StudyEvent, StudySpec,
+    ThreeStepSpec, run_study_with, weighted_cost,
 };
 use crate::setup::Setup;
 use crate::setup::load::get_param;
@@ -248,9 +248,10 @@ pub enum StudyKind {
     ThreeStep,
 }
 
-/// What to optimise: parameters with boxes, the metrics in the cost, the evaluation budget.
+/// What the Optimisation view asks for: parameters with boxes, the metrics in the cost, the
+/// evaluation budget (the GUI's request; the core's study file is [`StudySpec`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct StudySpec {
+pub struct StudyRequest {
     /// Single study or the seed's three-step process (which has its own parameters, metrics and
     /// budgets; the fields below are then not used).
     #[serde(default)]
@@ -355,7 +356,7 @@ pub trait StudyRunner: Send + Sync {
     fn run(
         &self,
         setup: &Setup,
-        spec: &StudySpec,
+        spec: &StudyRequest,
         cancel: &Cancel,
         on_progress: &dyn Fn(StudyProgress),
     ) -> Result<StudyOutcome, String>;
@@ -533,11 +534,11 @@ impl StudyRunner for EgoStudy {
     fn run(
         &self,
         setup: &Setup,
-        spec: &StudySpec,
+        spec: &StudyRequest,
         cancel: &Cancel,
         on_progress: &dyn Fn(StudyProgress),
     ) -> Result<StudyOutcome, String> {
-        let (core_spec, step_params): (CoreStudySpec, StepLookup) = match spec.kind {
+        let (core_spec, step_params): (StudySpec, StepLookup) = match spec.kind {
             StudyKind::Single => {
                 let params: Vec<ParamSpec> = spec
                     .params
@@ -549,7 +550,7 @@ impl StudyRunner for EgoStudy {
                 let budget = spec.budget;
                 let step_specs = params.clone();
                 (
-                    CoreStudySpec::Optimisation(OptimisationSpec {
+                    StudySpec::Optimisation(OptimisationSpec {
                         name: SINGLE_STUDY_STEP.into(),
                         params,
                         metrics: study_metrics(&spec.metric_ids, setup),
@@ -566,7 +567,7 @@ impl StudyRunner for EgoStudy {
                 let three = three_step_spec();
                 let lookup = three.clone();
                 (
-                    CoreStudySpec::ThreeStep(three),
+                    StudySpec::ThreeStep(three),
                     Box::new(move |name: &str| match name {
                         "multi" => (lookup.bst.clone(), lookup.budget_multi),
                         "global" if lookup.next.is_empty() => {
@@ -626,18 +627,19 @@ impl StudyRunner for EgoStudy {
 // Sensitivity (seed eq. 3, Figure 12)
 // ---------------------------------------------------------------------------------------------
 
-/// Which parameters to sweep (seed eq. 3) and in how many points.
+/// Which parameters the Sensitivity view sweeps (seed eq. 3) and in how many points (the GUI's
+/// request; the core's is [`crate::optimise::sensitivity::SensitivitySpec`]).
 #[derive(Debug, Clone, PartialEq)]
-pub struct SensitivitySpec {
+pub struct SensitivityRequest {
     pub params: Vec<TunableParam>,
     /// Points per parameter over its allowed range, both ends included (≥ 2).
     pub steps: usize,
 }
 
-/// One row per metric, one column per parameter: the "% change" of the paper's Figure 12,
-/// (max/min − 1)·100 over the parameter's range.
+/// What the Sensitivity view shows: one row per metric, one column per parameter, the "% change"
+/// of the paper's Figure 12, (max/min − 1)·100 over the parameter's range.
 #[derive(Debug, Clone, PartialEq)]
-pub struct SensitivityTable {
+pub struct SensitivityView {
     pub param_labels: Vec<String>,
     /// (id, name, unit) per row.
     pub metrics: Vec<(String, String, String)>,
@@ -650,10 +652,10 @@ pub trait SensitivityRunner: Send + Sync {
     fn run(
         &self,
         setup: &Setup,
-        spec: &SensitivitySpec,
+        spec: &SensitivityRequest,
         cancel: &Cancel,
         progress: &dyn Fn(usize, usize),
-    ) -> Result<SensitivityTable, String>;
+    ) -> Result<SensitivityView, String>;
 }
 
 /// The one-at-a-time sweep of [`crate::optimise::sensitivity`] over the backend's evaluation.
@@ -665,10 +667,10 @@ impl SensitivityRunner for SweepSensitivity {
     fn run(
         &self,
         setup: &Setup,
-        spec: &SensitivitySpec,
+        spec: &SensitivityRequest,
         cancel: &Cancel,
         progress: &dyn Fn(usize, usize),
-    ) -> Result<SensitivityTable, String> {
+    ) -> Result<SensitivityView, String> {
         let sweep = crate::optimise::sensitivity::SensitivitySpec {
             params: spec
                 .params
@@ -708,7 +710,7 @@ impl SensitivityRunner for SweepSensitivity {
                     .collect()
             })
             .collect();
-        Ok(SensitivityTable {
+        Ok(SensitivityView {
             param_labels: spec.params.iter().map(|p| p.label(setup)).collect(),
             metrics,
             values,
@@ -826,8 +828,9 @@ pub fn load_setup(path: &Path) -> Result<Setup, FileError> {
     Ok(crate::setup::load::load_setup(path)?)
 }
 
-/// Writes a preset atomically (temp file + rename): a failed save keeps the old file.
-pub fn save_setup_atomic(path: &Path, setup: &Setup) -> Result<(), FileError> {
+/// Writes a preset atomically (temp file + rename): a failed save keeps the old file. The
+/// arguments in the core's order ([`crate::setup::load::save_setup_atomic`]): the setup, then where.
+pub fn save_setup_atomic(setup: &Setup, path: &Path) -> Result<(), FileError> {
     Ok(crate::setup::load::save_setup_atomic(setup, path)?)
 }
 

@@ -21,7 +21,7 @@ use crate::setup::load::set_param;
 
 use super::backend::{
     Grid2d, IterationEvent, ParamBox, StepInfo, StopReason, StudyKind, StudyOutcome, StudyProgress,
-    StudyRunner, StudySpec, TunableParam, three_step_spec,
+    StudyRequest, StudyRunner, TunableParam, three_step_spec,
 };
 use super::messages::Messages;
 use super::panels::{CURRENT_COLOUR, OUTSIDE_COLOUR};
@@ -101,7 +101,7 @@ pub struct OptimiseState {
     pub metric_ids: Vec<String>,
     pub budget: usize,
     /// The spec of the last started study.
-    pub running_spec: Option<StudySpec>,
+    pub running_spec: Option<StudyRequest>,
     /// Every iteration of the last study, in arrival order (their surrogates are kept per step).
     pub iterations: Vec<IterationEvent>,
     /// The steps of the last study, in order.
@@ -174,8 +174,8 @@ impl OptimiseState {
     }
 
     /// The study as currently chosen in the editor.
-    pub fn spec(&self) -> StudySpec {
-        StudySpec {
+    pub fn spec(&self) -> StudyRequest {
+        StudyRequest {
             kind: self.kind,
             params: self
                 .choices
@@ -189,7 +189,7 @@ impl OptimiseState {
     }
 
     /// Restores an editor state from a saved spec (parameters not in the spec are unticked).
-    pub fn load_spec(&mut self, spec: &StudySpec) {
+    pub fn load_spec(&mut self, spec: &StudyRequest) {
         self.kind = spec.kind;
         for choice in &mut self.choices {
             choice.enabled = false;

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::setup::Setup;
 
-use super::backend::{StudySpec, write_atomic};
+use super::backend::{StudyRequest, write_atomic};
 
 /// At most this many recent files are remembered.
 pub const MAX_RECENT_FILES: usize = 8;
@@ -76,7 +76,7 @@ pub struct PersistedState {
     pub show_messages_panel: bool,
     pub selected_curve: usize,
     /// The last study the user set up.
-    pub study: Option<StudySpec>,
+    pub study: Option<StudyRequest>,
 }
 
 impl Default for PersistedState {

@@ -8,13 +8,13 @@ use std::sync::mpsc::Receiver;
 use crate::evaluation::Cancel;
 use crate::setup::Setup;
 
-use crate::gui::backend::{SensitivityRunner, SensitivitySpec, SensitivityTable, TunableParam};
+use crate::gui::backend::{SensitivityRequest, SensitivityRunner, SensitivityView, TunableParam};
 use crate::gui::messages::Messages;
 use crate::gui::worker::{JobMessage, spawn_job};
 
 struct SensitivityRun {
     cancel: Cancel,
-    rx: Receiver<JobMessage<SensitivityTable>>,
+    rx: Receiver<JobMessage<SensitivityView>>,
 }
 
 /// What the sensitivity view keeps.
@@ -23,7 +23,7 @@ pub struct SensitivityState {
     pub params: Vec<(TunableParam, bool)>,
     /// Points per parameter over its range (seed eq. 3 sweep).
     pub steps: usize,
-    pub table: Option<SensitivityTable>,
+    pub table: Option<SensitivityView>,
     pub progress: (usize, usize),
     run: Option<SensitivityRun>,
 }
@@ -73,7 +73,7 @@ impl SensitivityState {
         if self.run.is_some() {
             return Err("a sensitivity study is already running".into());
         }
-        let spec = SensitivitySpec {
+        let spec = SensitivityRequest {
             params: self
                 .params
                 .iter()
