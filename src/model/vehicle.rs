@@ -28,10 +28,10 @@ pub struct VehicleModel {
     pub track_rear_m: f64,
     /// Sprung CoG height above the roll axis, h'.
     pub roll_arm_m: f64,
-    pub roll_stiffness_front: f64,
-    pub roll_stiffness_rear: f64,
-    pub roll_damping_front: f64,
-    pub roll_damping_rear: f64,
+    pub roll_stiffness_front_nm_per_rad: f64,
+    pub roll_stiffness_rear_nm_per_rad: f64,
+    pub roll_damping_front_nms_per_rad: f64,
+    pub roll_damping_rear_nms_per_rad: f64,
     pub roll_centre_front_m: f64,
     pub roll_centre_rear_m: f64,
     pub unsprung_front_kg: f64,
@@ -43,10 +43,10 @@ pub struct VehicleModel {
     pub compliance_front_rad_per_n: f64,
     pub compliance_rear_rad_per_n: f64,
     /// Roll steer [rad/rad], understeer-positive.
-    pub roll_steer_front: f64,
-    pub roll_steer_rear: f64,
-    /// ½ρ·C_dA.
-    pub drag_coefficient: f64,
+    pub roll_steer_front_rad_per_rad: f64,
+    pub roll_steer_rear_rad_per_rad: f64,
+    /// ½ρ·C_dA [kg/m]: the drag force is this × v².
+    pub drag_kg_per_m: f64,
 }
 
 impl VehicleModel {
@@ -83,10 +83,10 @@ impl VehicleModel {
             track_front_m: p.track_front_m,
             track_rear_m: p.track_rear_m,
             roll_arm_m: hs - h_roll_axis,
-            roll_stiffness_front: p.roll_stiffness_front_nm_per_rad,
-            roll_stiffness_rear: p.roll_stiffness_rear_nm_per_rad,
-            roll_damping_front: p.roll_damping_front_nms_per_rad,
-            roll_damping_rear: p.roll_damping_rear_nms_per_rad,
+            roll_stiffness_front_nm_per_rad: p.roll_stiffness_front_nm_per_rad,
+            roll_stiffness_rear_nm_per_rad: p.roll_stiffness_rear_nm_per_rad,
+            roll_damping_front_nms_per_rad: p.roll_damping_front_nms_per_rad,
+            roll_damping_rear_nms_per_rad: p.roll_damping_rear_nms_per_rad,
             roll_centre_front_m: p.roll_centre_height_front_m,
             roll_centre_rear_m: p.roll_centre_height_rear_m,
             unsprung_front_kg: p.unsprung_mass_front_kg,
@@ -95,9 +95,9 @@ impl VehicleModel {
             static_load_n: [fz_front, fz_front, fz_rear, fz_rear],
             compliance_front_rad_per_n: p.compliance_steer_front_deg_per_kn * deg / 1000.0,
             compliance_rear_rad_per_n: p.compliance_steer_rear_deg_per_kn * deg / 1000.0,
-            roll_steer_front: p.roll_steer_front_deg_per_deg,
-            roll_steer_rear: p.roll_steer_rear_deg_per_deg,
-            drag_coefficient: 0.5 * p.air_density_kg_per_m3 * p.drag_area_m2,
+            roll_steer_front_rad_per_rad: p.roll_steer_front_deg_per_deg,
+            roll_steer_rear_rad_per_rad: p.roll_steer_rear_deg_per_deg,
+            drag_kg_per_m: 0.5 * p.air_density_kg_per_m3 * p.drag_area_m2,
         }
     }
 
@@ -106,13 +106,13 @@ impl VehicleModel {
         let l = self.wheelbase_m;
         let d_long = self.mass_kg * ax * self.cog_height_m / (2.0 * l);
         let ms = self.sprung_mass_kg;
-        let d_front = (self.roll_stiffness_front * s.roll_rad
-            + self.roll_damping_front * s.roll_rate_rad_s
+        let d_front = (self.roll_stiffness_front_nm_per_rad * s.roll_rad
+            + self.roll_damping_front_nms_per_rad * s.roll_rate_rad_s
             + ms * (self.b_m / l) * self.roll_centre_front_m * ay
             + self.unsprung_front_kg * self.unsprung_height_m * ay)
             / self.track_front_m;
-        let d_rear = (self.roll_stiffness_rear * s.roll_rad
-            + self.roll_damping_rear * s.roll_rate_rad_s
+        let d_rear = (self.roll_stiffness_rear_nm_per_rad * s.roll_rad
+            + self.roll_damping_rear_nms_per_rad * s.roll_rate_rad_s
             + ms * (self.a_m / l) * self.roll_centre_rear_m * ay
             + self.unsprung_rear_kg * self.unsprung_height_m * ay)
             / self.track_rear_m;
@@ -132,8 +132,8 @@ impl VehicleModel {
         let (ay, roll_acc) = if roll {
             let ms = self.sprung_mass_kg;
             let h = self.roll_arm_m;
-            let k = self.roll_stiffness_front + self.roll_stiffness_rear;
-            let c = self.roll_damping_front + self.roll_damping_rear;
+            let k = self.roll_stiffness_front_nm_per_rad + self.roll_stiffness_rear_nm_per_rad;
+            let c = self.roll_damping_front_nms_per_rad + self.roll_damping_rear_nms_per_rad;
             // [ m, −ms h ; −ms h, Ixs + ms h² ] [ay; φ̈] = [ΣFy; (ms g h − K) φ − C φ̇]
             let a11 = m;
             let a12 = -ms * h;
@@ -146,20 +146,20 @@ impl VehicleModel {
             (f.fy_n / m, 0.0)
         };
         Accelerations {
-            vx_dot: f.fx_n / m + s.yaw_rate_rad_s * s.vy_mps,
-            ay,
-            yaw_acc: f.mz_nm / self.yaw_inertia_kgm2,
-            roll_acc,
+            vx_dot_mps2: f.fx_n / m + s.yaw_rate_rad_s * s.vy_mps,
+            ay_mps2: ay,
+            yaw_acc_rad_s2: f.mz_nm / self.yaw_inertia_kgm2,
+            roll_acc_rad_s2: roll_acc,
         }
     }
 
     /// Semi-implicit Euler: velocities first, then positions with the new velocities.
     pub fn integrate(&self, s: &mut BodyState, acc: &Accelerations, step_s: f64) {
-        let vy_dot = acc.ay - s.vx_mps * s.yaw_rate_rad_s;
-        s.vx_mps += acc.vx_dot * step_s;
+        let vy_dot = acc.ay_mps2 - s.vx_mps * s.yaw_rate_rad_s;
+        s.vx_mps += acc.vx_dot_mps2 * step_s;
         s.vy_mps += vy_dot * step_s;
-        s.yaw_rate_rad_s += acc.yaw_acc * step_s;
-        s.roll_rate_rad_s += acc.roll_acc * step_s;
+        s.yaw_rate_rad_s += acc.yaw_acc_rad_s2 * step_s;
+        s.roll_rate_rad_s += acc.roll_acc_rad_s2 * step_s;
         s.heading_rad += s.yaw_rate_rad_s * step_s;
         let (sin, cos) = super::trig::sin_cos(s.heading_rad);
         s.x_m += (s.vx_mps * cos - s.vy_mps * sin) * step_s;
@@ -192,9 +192,9 @@ pub struct BodyForces {
 /// Accelerations of one step.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Accelerations {
-    pub vx_dot: f64,
-    /// Lateral acceleration of the CoG, a_y = v̇y + vx·r.
-    pub ay: f64,
-    pub yaw_acc: f64,
-    pub roll_acc: f64,
+    pub vx_dot_mps2: f64,
+    /// Lateral acceleration of the CoG, a_y = v̇y + vx·r [m/s²] (the trace's ay is in g).
+    pub ay_mps2: f64,
+    pub yaw_acc_rad_s2: f64,
+    pub roll_acc_rad_s2: f64,
 }

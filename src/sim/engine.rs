@@ -556,7 +556,7 @@ impl<'a> Stepper<'a> {
         let target_speed = self.target_speed;
         // Speed controller: integral pre-loaded with the steady resistance at the target speed.
         let sc = &model.speed_controller;
-        let resistance = veh.drag_coefficient * target_speed * target_speed
+        let resistance = veh.drag_kg_per_m * target_speed * target_speed
             + veh
                 .static_load_n
                 .iter()
@@ -675,7 +675,7 @@ impl<'a> Stepper<'a> {
             let mut road_wheel_mean = rack_steer;
             if on_car {
                 let loads = if model.options.load_transfer {
-                    veh.normal_loads(body, acc.vx_dot, acc.ay)
+                    veh.normal_loads(body, acc.vx_dot_mps2, acc.ay_mps2)
                 } else {
                     veh.static_load_n
                 };
@@ -683,8 +683,8 @@ impl<'a> Stepper<'a> {
                     (
                         veh.compliance_front_rad_per_n,
                         veh.compliance_rear_rad_per_n,
-                        veh.roll_steer_front,
-                        veh.roll_steer_rear,
+                        veh.roll_steer_front_rad_per_rad,
+                        veh.roll_steer_rear_rad_per_rad,
                     )
                 } else {
                     (0.0, 0.0, 0.0, 0.0)
@@ -772,7 +772,7 @@ impl<'a> Stepper<'a> {
                     [fl, fr, rl, rr].map(|f| (f.fy_n, f.mz_nm))
                 };
 
-                let mut sum_fx = -veh.drag_coefficient * body.vx_mps * body.vx_mps.abs();
+                let mut sum_fx = -veh.drag_kg_per_m * body.vx_mps * body.vx_mps.abs();
                 let mut sum_fy = 0.0;
                 let mut sum_mz = 0.0;
                 for i in 0..4 {
@@ -822,7 +822,7 @@ impl<'a> Stepper<'a> {
                     t,
                     theta_in * DEG_PER_RAD,
                     rim_nm,
-                    acc.ay / G,
+                    acc.ay_mps2 / G,
                     body.yaw_rate_rad_s * DEG_PER_RAD,
                     body.vx_mps * 3.6,
                     body.roll_rad * DEG_PER_RAD,
@@ -841,7 +841,7 @@ impl<'a> Stepper<'a> {
                 ];
                 record(&values);
             }
-            feedback.ay_g = acc.ay / G;
+            feedback.ay_g = acc.ay_mps2 / G;
 
             // 5–6. Rack and body, semi-implicit Euler.
             if !rigid {
