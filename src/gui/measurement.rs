@@ -21,20 +21,7 @@ use crate::setup::{Setup, TestPlan};
 use crate::sim::{Trace, ch};
 
 use super::panels::metric_bars::MeasuredMarkers;
-use super::plot_data::{RAMP_CASE, Series, SteadyWindow, WEAVE_CASE, weave_hysteresis, xy_series};
-
-/// The measured series the plots draw over the simulated ones: the hysteresis when the run is
-/// the [`WEAVE_CASE`], the ramp plots when it is the [`RAMP_CASE`]; nothing for other cases.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct MeasuredPlots {
-    /// SWT over SWA of the measured weave's steady cycles (the window the simulated loop uses).
-    pub hysteresis: Option<Series>,
-    pub hysteresis_window: Option<SteadyWindow>,
-    /// Why the measured weave's steady cycles could not be found.
-    pub hysteresis_refusal: Option<String>,
-    pub ramp_swt_vs_ay: Option<Series>,
-    pub ramp_swt_vs_swa: Option<Series>,
-}
+use super::plot_data::{PlotData, RAMP_CASE, WEAVE_CASE, weave_hysteresis, xy_series};
 
 /// A measured run, read and matched to the plan.
 #[derive(Debug, Clone)]
@@ -48,7 +35,10 @@ pub struct LoadedMeasurement {
     /// The plan cases it may be, best first (several only for a sine-with-dwell series, whose
     /// amplitude only the simulation knows: [`correlate`] picks among them).
     pub candidates: Vec<CaseInfo>,
-    pub plots: MeasuredPlots,
+    /// The measured series the plots draw over the simulated ones, in the simulated runs' own
+    /// [`PlotData`]: the hysteresis when the run is the [`WEAVE_CASE`], the ramp plots when it
+    /// is the [`RAMP_CASE`]; the other fields stay empty.
+    pub plots: PlotData,
 }
 
 impl LoadedMeasurement {
@@ -86,7 +76,7 @@ pub fn prepare(
         .and_then(|c| condition_run(&trace, c.kind).ok())
         .map(|(t, _)| t);
     let shown: &Trace = conditioned.as_ref().unwrap_or(&trace);
-    let mut plots = MeasuredPlots::default();
+    let mut plots = PlotData::default();
     let name = format!("measured {label}");
     match candidates.first().map(|c| c.id.as_str()) {
         Some(WEAVE_CASE) => match weave_hysteresis(shown, plan, &name) {

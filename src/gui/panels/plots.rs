@@ -2,11 +2,10 @@
 //! against ay and SWA, the sweep's frequency response and the sine-with-dwell yaw rates. Each
 //! draws the current setup over the baseline, and an open measurement's run over both where
 //! it is the plotted case. The data are prepared off the UI thread ([`PlotData`],
-//! [`MeasuredPlots`]); here they are only drawn.
+//! [`crate::gui::measurement::LoadedMeasurement::plots`]); here they are only drawn.
 
 use egui_plot::{Legend, Line, LineStyle, Plot, PlotPoints};
 
-use crate::gui::measurement::MeasuredPlots;
 use crate::gui::plot_data::{FrequencyResponse, PlotData, RAMP_CASE, SWEEP_CASE, Series};
 
 use super::{BASELINE_COLOUR, CURRENT_COLOUR, MEASURED_COLOUR};
@@ -103,7 +102,7 @@ pub fn hysteresis_plot_ui(
     ui: &mut egui::Ui,
     current: &PlotData,
     baseline: Option<&PlotData>,
-    measured: Option<&MeasuredPlots>,
+    measured: Option<&PlotData>,
     height: f32,
 ) {
     ui.strong(HYSTERESIS_TITLE);
@@ -165,7 +164,7 @@ pub fn ramp_plots_ui(
     ui: &mut egui::Ui,
     current: &PlotData,
     baseline: Option<&PlotData>,
-    measured: Option<&MeasuredPlots>,
+    measured: Option<&PlotData>,
     height: f32,
 ) {
     ui.columns(2, |columns| {
