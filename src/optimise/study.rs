@@ -91,45 +91,6 @@ fn default_batch() -> usize {
     DEFAULT_BATCH
 }
 
-/// The most parameters the global step chooses (the seed tuned one; three keep its EGO a
-/// low-dimensional search within the budget).
-pub const NEXT_MAX_RANGE: std::ops::RangeInclusive<usize> = 1..=3;
-
-fn default_next_max() -> usize {
-    *NEXT_MAX_RANGE.end()
-}
-
-/// A candidate is chosen when its effect is at least this share of the largest candidate's
-/// (and it is among the `next_max` largest): a parameter that moves the metrics still
-/// outside by a small fraction of what the best one does only widens the search.
-pub const CHOICE_SHARE: f64 = 0.25;
-
-/// How the global step's parameters were chosen: each candidate evaluated at both ends of its
-/// box at the multi step's optimum, its effect on each study metric still outside its target
-/// as the span of M over the two ends and the optimum itself, over the target band's width.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct GlobalChoice {
-    /// The study metrics outside their target at the multi step's optimum (all of them when
-    /// none is): the effects are summed over these.
-    pub metrics: Vec<String>,
-    pub rows: Vec<ChoiceRow>,
-}
-
-/// One candidate of [`GlobalChoice`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ChoiceRow {
-    pub param: ParamSpec,
-    /// Per metric of [`GlobalChoice::metrics`]: the span of M over the box's ends and the
-    /// multi optimum, over the band width; `None` when fewer than two of the three have it.
-    pub effects: Vec<(String, Option<f64>)>,
-    /// The sum of the effects (a refused one counts 0; 0 for a failed candidate).
-    pub score: f64,
-    pub chosen: bool,
-    /// Why an evaluation at an end of the box failed: such a candidate is never chosen.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub failure: Option<String>,
-}
-
 /// `batch` of a study file, checked against [`BATCH_RANGE`].
 fn check_batch(batch: usize) -> Result<usize, StudyError> {
     if BATCH_RANGE.contains(&batch) {
@@ -1085,4 +1046,5 @@ mod robust;
 mod three_step;
 use robust::RobustObjective;
 pub use robust::{MAX_ROBUST_VARIANTS, RobustSpec};
-use three_step::three_step;
+pub use three_step::{CHOICE_SHARE, ChoiceRow, GlobalChoice, NEXT_MAX_RANGE};
+use three_step::{default_next_max, three_step};

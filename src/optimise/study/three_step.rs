@@ -1,16 +1,60 @@
 //! The seed paper's three-step process: i) one optimisation per metric over the BST
 //! parameters, side by side where the pool has two threads or more; ii) the eq. 7 weights by
 //! central differences at each single optimum, their points side by side; iii) the weighted
-//! multi-metric optimisation (eq. 8); iv) the global step on the next parameter with the BST
-//! fixed. Each step's initial design is one round, evaluated side by side (see `optimise`).
+//! multi-metric optimisation (eq. 8); iv) the global step with the BST fixed, on the study's
+//! own parameters or on those it chooses from candidates by a sensitivity table at the multi
+//! optimum ([`GlobalChoice`]). Each step's initial design is one round, evaluated side by side
+//! (see `optimise`). This module owns the process, its choice of the global parameters and the
+//! checks of a three-step study file.
+
+use serde::Serialize;
 
 use super::{
-    CHOICE_SHARE, ChoiceRow, GlobalChoice, MetricOutcome, MetricWeight, NEXT_MAX_RANGE, Runner,
-    StepResult, StudyError, StudyResult, ThreeStepSpec, apply, step_started,
+    MetricOutcome, MetricWeight, Runner, StepResult, StudyError, StudyResult, ThreeStepSpec, apply,
+    step_started,
 };
 use crate::evaluation::EvalError;
 use crate::optimise::space::ParamSpec;
 use crate::setup::Setup;
+
+/// The most parameters the global step chooses (the seed tuned one; three keep its EGO a
+/// low-dimensional search within the budget).
+pub const NEXT_MAX_RANGE: std::ops::RangeInclusive<usize> = 1..=3;
+
+pub(super) fn default_next_max() -> usize {
+    *NEXT_MAX_RANGE.end()
+}
+
+/// A candidate is chosen when its effect is at least this share of the largest candidate's
+/// (and it is among the `next_max` largest): a parameter that moves the metrics still
+/// outside by a small fraction of what the best one does only widens the search.
+pub const CHOICE_SHARE: f64 = 0.25;
+
+/// How the global step's parameters were chosen: each candidate evaluated at both ends of its
+/// box at the multi step's optimum, its effect on each study metric still outside its target
+/// as the span of M over the two ends and the optimum itself, over the target band's width.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GlobalChoice {
+    /// The study metrics outside their target at the multi step's optimum (all of them when
+    /// none is): the effects are summed over these.
+    pub metrics: Vec<String>,
+    pub rows: Vec<ChoiceRow>,
+}
+
+/// One candidate of [`GlobalChoice`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ChoiceRow {
+    pub param: ParamSpec,
+    /// Per metric of [`GlobalChoice::metrics`]: the span of M over the box's ends and the
+    /// multi optimum, over the band width; `None` when fewer than two of the three have it.
+    pub effects: Vec<(String, Option<f64>)>,
+    /// The sum of the effects (a refused one counts 0; 0 for a failed candidate).
+    pub score: f64,
+    pub chosen: bool,
+    /// Why an evaluation at an end of the box failed: such a candidate is never chosen.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failure: Option<String>,
+}
 
 /// The study file's own errors, found before any evaluation: the eq. 7 parameter, and the
 /// global step's parameters or candidates (each box an interval, no path twice or shared
