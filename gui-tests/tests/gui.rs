@@ -710,7 +710,25 @@ fn three_step_synthetic_shows_each_step_live_and_finishes() {
         }
     }
     h.run_steps(2);
-    assert_eq!(shown, THREE_STEPS, "every step was shown live, in order");
+    // The single-metric steps start together, so which of them shows its first iteration first
+    // is the scheduler's choice; the order that matters is singles, then multi, then global.
+    let mut seen_sorted = shown.clone();
+    seen_sorted.sort();
+    let mut all_sorted: Vec<String> = THREE_STEPS.iter().map(|s| s.to_string()).collect();
+    all_sorted.sort();
+    assert_eq!(
+        seen_sorted, all_sorted,
+        "every step was shown live: {shown:?}"
+    );
+    let stage = |name: &String| match name.as_str() {
+        "multi" => 1,
+        "global" => 2,
+        _ => 0,
+    };
+    assert!(
+        shown.windows(2).all(|w| stage(&w[0]) <= stage(&w[1])),
+        "the steps were shown in the process's order: {shown:?}"
+    );
     // The test pool has two threads or more only where the machine has two cores.
     if rayon::current_num_threads() >= 2 {
         assert!(side_by_side, "the single-metric steps ran side by side");
