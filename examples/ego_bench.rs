@@ -1,4 +1,4 @@
-//! EGO benchmark of EGO.md: runs `optimise::Ego` from every `PROBLEM_seedNN.csv` design in a
+//! EGO benchmark of docs/optimiser.md: runs `optimise::Ego` from every `PROBLEM_seedNN.csv` design in a
 //! directory and reports success rate, median evaluations to tolerance, optimiser CPU time per
 //! iteration and a bit-for-bit determinism check (1-thread run vs 2-thread run of every seed).
 //!

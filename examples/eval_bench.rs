@@ -1,4 +1,4 @@
-//! Benchmark of one full evaluation (DESIGN.md §5: 46 cases + metrics ≤ 0.4 s wall on 2 cores)
+//! Benchmark of one full evaluation (docs/architecture.md §5: 46 cases + metrics ≤ 0.4 s wall on 2 cores)
 //! as `evaluate`, batches and studies run it (the required channels only), the same with every
 //! channel recorded (as the GUI's), and the quick pass the GUI shows first (RS-100 and
 //! OC-100-ay3), as medians.

@@ -1,4 +1,4 @@
-//! GUI responsiveness benchmark (DESIGN.md §5: a frame ≤ 16 ms while work runs; issue 5: slider
+//! GUI responsiveness benchmark (docs/architecture.md §5: a frame ≤ 16 ms while work runs; issue 5: slider
 //! move → first updated hysteresis ≤ 100 ms). Drives the real `TunerApp` headless at 60 Hz on
 //! an `egui::Context` (UI code plus tessellation, i.e. the UI thread's CPU work; no GPU
 //! submission) while the real core evaluates and optimises in the background.

@@ -1,4 +1,4 @@
-//! Benchmark of the simulation core (DESIGN.md §5): the median cost of one 1 ms step of the
+//! Benchmark of the simulation core (docs/architecture.md §5): the median cost of one 1 ms step of the
 //! full plant + ECU, and of a 30 s on-centre weave at 100 km/h, on one thread.
 //!
 //! `cargo run --release --example sim_bench [-- --runs N]`

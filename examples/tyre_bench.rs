@@ -1,4 +1,4 @@
-//! Benchmark of the Magic Formula tyre on its own (DESIGN.md §5, the tyre being the largest
+//! Benchmark of the Magic Formula tyre on its own (docs/architecture.md §5, the tyre being the largest
 //! part of a step): the median cost of one `MfTyre::forces` call at the default car's front
 //! tyre, over the loads and slips of on-centre driving, with each call independent of the
 //! last (throughput) and with each slip taken from the previous force (latency); the cost a

@@ -122,7 +122,7 @@ enum Command {
         channel_map: Option<PathBuf>,
         #[arg(long, value_enum)]
         manoeuvre: MeasureManoeuvre,
-        /// Nominal speed: the speed band check of METRICS.md A8 uses it.
+        /// Nominal speed: the speed band check of docs/metrics.md A8 uses it.
         #[arg(long, allow_negative_numbers = true)]
         speed_kph: Option<f64>,
         /// Weave frequency.

@@ -3,41 +3,27 @@
 //! Tunes the ECU parameters of an electric power-assisted steering (EPAS) system purely in
 //! simulation, after the SAE paper *EPAS System Parameterization and Optimisation Employing CAE*.
 //!
-//! The data flow of one evaluation:
+//! This package is the `epas-tuner` binary (`src/main.rs`, the CLI in `src/cli/`). Its library
+//! gathers the layer crates under one name, so the integration tests, the examples and scripts
+//! reach every layer as `epas_tuner::<module>` (docs/architecture.md §2):
 //!
 //! ```text
-//! preset (JSON) ──load+validate──▶ Setup { vehicle, tyres, steering, ecu, test_plan, targets }
-//!       │
-//!       ▼
-//! test plan ── pre-events first (ramp → SWA for a target ay, FMVSS "A") ──▶ 46 cases
-//!       │   (independent cases run in parallel with rayon; results reduced in case order)
-//!       ▼
-//! manoeuvre (SWA θ_in(t)) ──▶ sim::simulate ──▶ Trace (named channels, units in the names)
-//!       │                      vehicle + 4 MF tyres + rack/torsion bar + ECU, 1 ms step
-//!       ▼
-//! metrics::extract ──▶ 32 × (value | refusal with reason) ──▶ Evaluation { metrics, cost J }
+//! epas-tuner (this binary and facade)
+//!   ├── epas-gui       the desktop app (feature "gui", on by default)
+//!   ├── epas-optimise  EGO, studies, three-step, sensitivity, robustness, fit, correlation, batch
+//!   ├── epas-io        DCM, measured runs (CSV, MDF4), the CI gate, the HTML report
+//!   └── epas-core      setup → model → sim → metrics → manoeuvre → evaluation, plot_data
 //! ```
 //!
-//! Dependency direction: `gui`, `main` → `optimise` → `correlation`, `batch` (many evaluations
-//! in flight) → `evaluation` →
-//! `manoeuvre` → `metrics` → `sim` → `model` → `setup`; `measured` (files into traces) →
-//! `sim`; `main` → `check` (the CI gate) → `evaluation`; `gui`, `main` → `report` (HTML) →
-//! `plot_data` → `evaluation`; and `main` → `calibration` (DCM
-//! files for INCA/CANape) → `model` → `setup` (checked by `tests/layers.rs`). The core never prints and never blocks on I/O.
+//! Each arrow is a cargo dependency, so the compiler keeps the layers: the core cannot name the
+//! optimiser, and nothing below the GUI has egui in its tree.
 
-pub mod batch;
-pub mod calibration;
-pub mod check;
-pub mod correlation;
-pub mod evaluation;
+pub use epas_core::{evaluation, manoeuvre, metrics, model, plot_data, setup, sim};
+pub use epas_io::{calibration, check, measured, report};
+/// The optimiser crate, whole.
+pub use epas_optimise as optimise;
+pub use epas_optimise::{batch, correlation};
+
+/// The desktop app crate, whole.
 #[cfg(feature = "gui")]
-pub mod gui;
-pub mod manoeuvre;
-pub mod measured;
-pub mod metrics;
-pub mod model;
-pub mod optimise;
-pub mod plot_data;
-pub mod report;
-pub mod setup;
-pub mod sim;
+pub use epas_gui as gui;

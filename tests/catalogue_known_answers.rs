@@ -267,7 +267,7 @@ fn ramp_trace_with(sign: f64, rise: &dyn Fn(f64) -> f64, speed: &dyn Fn(f64) -> 
 
 /// A ramp whose rack breaks away: the torque rise s·(TH − TH0) is the torsion-bar twist
 /// `K_TB`·|δ| until it reaches the breakaway torque `T_BREAK`, then `T_BREAK` + `K_SLIDE`·(|δ| −
-/// δ_b) as the assist takes over (MODEL.md §11.1's picture of T9).
+/// δ_b) as the assist takes over (docs/model.md §11.1's picture of T9).
 fn breakaway_ramp(sign: f64) -> Trace {
     let delta_b = T_BREAK / K_TB;
     let rise = |d: f64| {
@@ -288,7 +288,7 @@ const K_SLIDE: f64 = 0.12;
 
 #[test]
 fn t9_reads_each_threshold_on_a_ramp_with_breakaway() {
-    // T* = 1.5 N·m (the default, METRICS.md T9 card): past breakaway at 0.6°, so 0.6 + 0.3 /
+    // T* = 1.5 N·m (the default, docs/metrics.md T9 card): past breakaway at 0.6°, so 0.6 + 0.3 /
     // 0.12 = 3.1°. At 0.5 and 1.0 N·m the rack is still stuck and T9 is the torsion-bar
     // twist alone: 0.25° and 0.5°, blind to the assist (why the default moved to 1.5).
     let (left, right) = (breakaway_ramp(1.0), breakaway_ramp(-1.0));
@@ -409,7 +409,7 @@ fn ramp_metrics_refuse_a_ramp_that_loses_speed() {
 // ---------------------------------------------------------------------------------------------
 // Frequency sweep: T12, R8–R11, S4, S5, at 200 Hz.
 //
-// δH is the METRICS.md §3.2 chirp (0.2 → 4 Hz log sweep over 90 s, 2 s Tukey ramps, 20° peak)
+// δH is the docs/metrics.md §3.2 chirp (0.2 → 4 Hz log sweep over 90 s, 2 s Tukey ramps, 20° peak)
 // after 3 s at rest, followed by 7 s at rest. The outputs are LTI responses of δH, integrated by
 // RK4 (0.5 ms steps) on the analytic input, so the record starts and ends at rest:
 //   r   = 2nd order of δH:  gain 0.3 (°/s)/°, f_n = 1.2 Hz, ζ = 0.35

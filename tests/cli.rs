@@ -1,4 +1,4 @@
-//! The real `epas-tuner` binary as a user runs it: the JSON contract of DESIGN.md §3, the CSV
+//! The real `epas-tuner` binary as a user runs it: the JSON contract of docs/architecture.md §3, the CSV
 //! of `simulate`, the `measure` round trip, and the exit code 2 with a useful message for
 //! every kind of bad input.
 
@@ -25,7 +25,7 @@ const WEAVE_METRICS: [&str; 14] = [
     "T1", "T2", "T3", "T4", "T5", "T6", "T7", "T8", "R1", "R2", "R3", "R4", "R6", "R7",
 ];
 
-/// The columns every CSV must have (DESIGN.md §3).
+/// The columns every CSV must have (docs/architecture.md §3).
 const REQUIRED_COLUMNS: [&str; 10] = [
     "t_s",
     "swa_deg",
@@ -527,7 +527,7 @@ fn measure_on_the_simulated_weave_reproduces_evaluate() {
             .and_then(|m| m["value"].as_f64())
             .unwrap_or_else(|| panic!("evaluate has no value for {id}"))
     };
-    // `measure` conditions a run as measured data (METRICS.md 2.3): this simulated run starts
+    // `measure` conditions a run as measured data (docs/metrics.md 2.3): this simulated run starts
     // at rest with no offsets, so only the 10 Hz zero-phase low-pass acts, and it rounds the
     // friction corners of the loop a little (seen: up to 6.5e-4 relative, T7). Unconditioned,
     // the two agreed within 1e-8 (the CSV's 9 decimals); 1e-3 still catches any difference in

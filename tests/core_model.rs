@@ -1,4 +1,4 @@
-//! Reference checks of the simulation core (MODEL.md §9): closed-form bicycle results in linear
+//! Reference checks of the simulation core (docs/model.md §9): closed-form bicycle results in linear
 //! mode, the steering bench, assist-loop stability, symmetry, convergence and determinism.
 
 use epas_tuner::manoeuvre::inputs::{Hold, Weave};
@@ -20,7 +20,7 @@ fn last(trace: &Trace, name: &str) -> f64 {
 }
 
 // ---------------------------------------------------------------------------------------------
-// §9.2 linear single-track references
+// docs/model.md §9.2 linear single-track references
 
 struct Bicycle {
     m: f64,
@@ -175,7 +175,7 @@ fn linear_mode_matches_the_bicycle_model_with_compliance_steer() {
 fn default_car_static_stiffness_matches_model_md() {
     let model = Model::new(&sedan(), None).expect("model");
     let k = model.static_cornering_stiffness();
-    // MODEL.md §9.2: C_f = 175 507, C_r = 141 775 N/rad per axle.
+    // docs/model.md §9.2: C_f = 175 507, C_r = 141 775 N/rad per axle.
     assert!(
         (2.0 * k[0].abs() / 175_507.0 - 1.0).abs() < 2e-3,
         "C_f = {}",
@@ -189,7 +189,7 @@ fn default_car_static_stiffness_matches_model_md() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// §9.3 steering bench
+// docs/model.md §9.3 steering bench
 
 /// A slow triangle of SWA: 0 → +amp → −amp → +amp at `rate_dps`.
 struct Triangle {
@@ -403,7 +403,7 @@ fn paper_bst(form: BstForm) -> Setup {
 
 #[test]
 fn power_law_bst_is_the_seed_figure_6_assist_force_for_the_torque() {
-    // MODEL.md §4.5 (revised): F_assist = (|T|/A)^(1/B): 39 N at 1 N m, 290 N at 2 N m,
+    // docs/model.md §4.5 (revised): F_assist = (|T|/A)^(1/B): 39 N at 1 N m, 290 N at 2 N m,
     // 950 N at 3 N m, 4.3 kN at 5 N m at the paper's start point.
     let s = paper_bst(BstForm::PowerLaw);
     for (t_nm, approx_n) in [(1.0, 39.0), (2.0, 290.0), (3.0, 950.0), (5.0, 4300.0)] {
@@ -441,7 +441,7 @@ fn power_law_total_bst_realises_seed_eq5_driver_torque() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Friction and inertia compensation (MODEL.md §4.5 item 5)
+// Friction and inertia compensation (docs/model.md §4.5 item 5)
 
 /// Ticks a fresh ECU of `s` at 100 km/h for `n` ms with the steering-wheel estimate
 /// θ_s(t) = θ_p(t) (no twist change) and a constant torsion-bar torque; returns the last output.
@@ -670,7 +670,7 @@ fn bench_energy_is_conserved_without_losses_and_decays_with_damping() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// §6.3 / §9.4 assist-loop stability
+// docs/model.md §6.3 / §9.4 assist-loop stability
 
 #[test]
 fn assist_loop_diverges_without_compensator_and_is_stable_with_it() {

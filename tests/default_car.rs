@@ -1,4 +1,4 @@
-//! The embedded default car against what real cars show (METRICS.md §5.4, MODEL.md §6.3b and
+//! The embedded default car against what real cars show (docs/metrics.md §5.4, docs/model.md §6.3b and
 //! §11.1) and against the seed's Figure-12 sensitivity pattern.
 
 use epas_tuner::evaluation::{EvalOptions, Evaluation, evaluate};
@@ -27,7 +27,7 @@ fn default_car_is_realistic_and_its_ramps_sweeps_and_weaves_are_smooth() {
     let e = full_evaluation(&sedan());
     assert!(e.cases.iter().all(|c| c.ok), "every case runs");
 
-    // Realism (METRICS.md §5.4, revised: T6 0.10–0.40, T9 1–6° at T* = 1.5 N·m): 27 of the
+    // Realism (docs/metrics.md §5.4, revised: T6 0.10–0.40, T9 1–6° at T* = 1.5 N·m): 27 of the
     // 30 counted metrics, T1–T4 always among them. Issue 22 asks for 28: blocked, because E4
     // is refused while the stable SWD runs fail the revised SWD rule (see below), and T6
     // (0.48, near-centre assist of the seed's BST) and R5 (1.06, torsion-bar twist under that
@@ -59,12 +59,12 @@ fn default_car_is_realistic_and_its_ramps_sweeps_and_weaves_are_smooth() {
         "{at_0_5} {at_1_0} {at_1_5}"
     );
     assert_eq!(t9.details["threshold_nm"], 1.5);
-    // The published anchors (MODEL.md §11.1): friction feel between Norman's 0.9 and
+    // The published anchors (docs/model.md §11.1): friction feel between Norman's 0.9 and
     // Higuchi & Sakai's 1.6 N m, far from the 1.9 N m of unassisted rack friction.
     let t1 = value(&e, "T1").expect("friction feel");
     assert!((0.9..=1.6).contains(&t1), "T1 = {t1} N m");
 
-    // Loop smoothness (MODEL.md §6.3b): every ramp, sweep and weave of the plan passes.
+    // Loop smoothness (docs/model.md §6.3b): every ramp, sweep and weave of the plan passes.
     for c in e.cases.iter().filter(|c| !c.id.starts_with("SWD")) {
         let s = c
             .smoothness
@@ -121,7 +121,7 @@ fn weave(model: &Model, speed_kph: f64, freq_hz: f64, amplitude_deg: f64) -> Tra
 
 #[test]
 fn the_default_cars_weave_loops_are_smooth_from_60_to_140_kph_0_1_to_1_hz_2_to_30_deg() {
-    // MODEL.md §6.3b: "the default car must pass … in weaves anywhere from 60 to 140 km/h, 0.1
+    // docs/model.md §6.3b: "the default car must pass … in weaves anywhere from 60 to 140 km/h, 0.1
     // to 1 Hz and 2 to 30° amplitude". The 8 corners of that box and 4 points inside it.
     let model = Model::new(&sedan(), None).expect("the default car builds");
     let mut grid = Vec::new();

@@ -475,7 +475,7 @@ fn branin_unit_dist(a: &[f64], b: &[f64]) -> f64 {
 
 #[test]
 fn a_batch_of_one_is_the_single_ask() {
-    // The existing single-point traces (and so the EGO.md benchmark figures) are unchanged.
+    // The existing single-point traces (and so the docs/optimiser.md benchmark figures) are unchanged.
     assert_eq!(batch_trace(branin_config(42), 1, 14), trace(42, 14));
     assert_eq!(batch_trace(branin_config(7), 1, 20), trace(7, 20));
 }

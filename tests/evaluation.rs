@@ -15,7 +15,7 @@ use epas_tuner::setup::{Setup, default_setup, get_param, set_param};
 use epas_tuner::sim::engine::CHANNELS;
 use epas_tuner::sim::{Trace, ch};
 
-/// The 32 metric ids in report order (METRICS.md §5.1), written out so a reordered or
+/// The 32 metric ids in report order (docs/metrics.md §5.1), written out so a reordered or
 /// renamed catalogue fails here.
 const METRIC_IDS: [&str; 32] = [
     "T1", "T2", "T3", "T4", "T5", "T6", "T7", "T8", "T9", "T10", "T11", "T12", "R1", "R2", "R3",

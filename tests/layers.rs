@@ -1,144 +1,21 @@
-//! The dependency arrows of DESIGN.md §2 point down: `evaluation` → `manoeuvre` → `metrics` →
-//! `sim` → `model` → `setup`, `batch` → `evaluation`, and `calibration` → `model` → `setup`.
-//! A lower layer that names an upper one in a `crate::` path (or a `use`) breaks the
-//! layering; this test reads the sources and fails on any such reference.
+//! Between crates the compiler keeps the layers (docs/architecture.md §2): `epas-core` has no
+//! dependency on `epas-optimise`, `epas-io` or `epas-gui`, so it cannot name them. Inside
+//! `epas-core` the modules are layers too, lowest first: `setup` ← `model` ← `sim` ← `metrics`
+//! ← `manoeuvre` ← `evaluation` ← `plot_data`. They share one crate so the per-step calls
+//! between model and engine inline; this test keeps their direction by reading the sources and
+//! failing on any `crate::` path (or `use`) from a module to one above it.
 
 use std::path::{Path, PathBuf};
 
-/// Each lower layer and the modules it must never reach into.
-const FORBIDDEN: &[(&str, &[&str])] = &[
-    (
-        "setup",
-        &[
-            "plot_data",
-            "report",
-            "check",
-            "model",
-            "sim",
-            "metrics",
-            "manoeuvre",
-            "evaluation",
-            "optimise",
-            "gui",
-            "batch",
-        ],
-    ),
-    (
-        "model",
-        &[
-            "plot_data",
-            "report",
-            "check",
-            "sim",
-            "metrics",
-            "manoeuvre",
-            "evaluation",
-            "optimise",
-            "gui",
-            "batch",
-        ],
-    ),
-    (
-        "sim",
-        &[
-            "plot_data",
-            "report",
-            "check",
-            "metrics",
-            "manoeuvre",
-            "evaluation",
-            "optimise",
-            "gui",
-            "batch",
-            "measured",
-            "correlation",
-        ],
-    ),
-    (
-        "metrics",
-        &[
-            "plot_data",
-            "report",
-            "check",
-            "manoeuvre",
-            "evaluation",
-            "optimise",
-            "gui",
-            "batch",
-        ],
-    ),
-    (
-        "manoeuvre",
-        &[
-            "plot_data",
-            "report",
-            "check",
-            "evaluation",
-            "optimise",
-            "gui",
-            "batch",
-            "correlation",
-        ],
-    ),
-    (
-        "measured",
-        &[
-            "plot_data",
-            "report",
-            "check",
-            "metrics",
-            "manoeuvre",
-            "evaluation",
-            "optimise",
-            "gui",
-            "batch",
-            "correlation",
-        ],
-    ),
-    (
-        "evaluation",
-        &[
-            "plot_data",
-            "report",
-            "check",
-            "optimise",
-            "gui",
-            "batch",
-            "correlation",
-        ],
-    ),
-    (
-        "correlation",
-        &["plot_data", "report", "check", "optimise", "gui", "batch"],
-    ),
-    (
-        "calibration",
-        &[
-            "plot_data",
-            "report",
-            "check",
-            "sim",
-            "metrics",
-            "manoeuvre",
-            "evaluation",
-            "optimise",
-            "gui",
-            "batch",
-            "measured",
-            "correlation",
-        ],
-    ),
-    (
-        "batch",
-        &[
-            "plot_data",
-            "report",
-            "check",
-            "optimise",
-            "gui",
-            "correlation",
-        ],
-    ),
+/// The core's modules, lowest first; each may name only those before it.
+const CORE_LAYERS: &[&str] = &[
+    "setup",
+    "model",
+    "sim",
+    "metrics",
+    "manoeuvre",
+    "evaluation",
+    "plot_data",
 ];
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
@@ -155,10 +32,11 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
 
 #[test]
 fn no_lower_layer_imports_an_upper_one() {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("crates/epas-core/src");
     let mut violations = Vec::new();
     let mut checked = 0;
-    for (layer, upper) in FORBIDDEN {
+    for (rank, layer) in CORE_LAYERS.iter().enumerate() {
+        let upper = &CORE_LAYERS[rank + 1..];
         let mut files = Vec::new();
         // A layer is a folder or, for a one-file module, `src/{layer}.rs`.
         let file = src.join(format!("{layer}.rs"));
@@ -176,7 +54,7 @@ fn no_lower_layer_imports_an_upper_one() {
                 if line.trim_start().starts_with("//") {
                     continue;
                 }
-                for up in *upper {
+                for up in upper {
                     if line.contains(&format!("crate::{up}::"))
                         || line.contains(&format!("crate::{up};"))
                     {
@@ -191,5 +69,59 @@ fn no_lower_layer_imports_an_upper_one() {
         violations.is_empty(),
         "upward imports:\n{}",
         violations.join("\n")
+    );
+}
+
+/// The headless crates build without the GUI stack: `cargo tree` of each names no egui,
+/// eframe, wgpu or winit (docs/architecture.md §2). CI builds the core with nothing else.
+#[test]
+fn headless_crates_have_no_gui_in_their_tree() {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_owned());
+    for krate in ["epas-core", "epas-optimise", "epas-io"] {
+        let out = std::process::Command::new(&cargo)
+            .args([
+                "tree",
+                "--offline",
+                "-p",
+                krate,
+                "-e",
+                "normal,build",
+                "--prefix",
+                "none",
+            ])
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .expect("cargo tree runs");
+        assert!(
+            out.status.success(),
+            "cargo tree -p {krate}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let tree = String::from_utf8_lossy(&out.stdout);
+        assert!(tree.contains(krate), "{krate}: empty tree");
+        for gui in ["egui", "eframe", "wgpu", "winit"] {
+            let hits: Vec<&str> = tree.lines().filter(|l| l.starts_with(gui)).collect();
+            assert!(hits.is_empty(), "{krate} depends on {gui}: {hits:?}");
+        }
+    }
+    // The check can fail: the GUI crate's tree does hold egui.
+    let out = std::process::Command::new(&cargo)
+        .args([
+            "tree",
+            "--offline",
+            "-p",
+            "epas-gui",
+            "-e",
+            "normal",
+            "--prefix",
+            "none",
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("cargo tree runs");
+    assert!(
+        String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .any(|l| l.starts_with("egui "))
     );
 }

@@ -1,4 +1,4 @@
-//! Known-answer tests of the metric extraction blocks (METRICS.md §7), through the public API.
+//! Known-answer tests of the metric extraction blocks (docs/metrics.md §7), through the public API.
 
 use epas_tuner::metrics::freq::{F_MAX_HZ, F_REF_HZ};
 use epas_tuner::metrics::*;
@@ -279,7 +279,7 @@ impl SecondOrder {
     }
 }
 
-/// METRICS.md §3.2 sweep: 3 s rest, 90 s log chirp 0.2→4 Hz with 2 s Tukey ramps, 7 s rest.
+/// docs/metrics.md §3.2 sweep: 3 s rest, 90 s log chirp 0.2→4 Hz with 2 s Tukey ramps, 7 s rest.
 fn chirp() -> (Vec<f64>, Vec<f64>) {
     let (f0, f1, big_t, rest): (f64, f64, f64, f64) = (0.2, 4.0, 90.0, 3.0);
     let t = time(100_000);

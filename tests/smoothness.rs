@@ -1,4 +1,4 @@
-//! Known-answer tests of the loop-smoothness checks (MODEL.md §6.3b) on synthetic signals, and
+//! Known-answer tests of the loop-smoothness checks (docs/model.md §6.3b) on synthetic signals, and
 //! of their wiring into the evaluation: a rippling weave refuses the on-centre metrics.
 
 use std::f64::consts::{PI, SQRT_2};
@@ -615,7 +615,7 @@ fn swd_follows_input(ripple_nm: f64) -> Trace {
 
 #[test]
 fn an_swd_run_is_judged_net_of_the_commanded_swas_own_residual() {
-    // MODEL.md §6.3b (revised): fail when r_SWT > r_SWA + 3 points, both against the same
+    // docs/model.md §6.3b (revised): fail when r_SWT > r_SWA + 3 points, both against the same
     // 3.5 Hz low-pass over BOS … COS + 1 s. SWT proportional to the SWA has exactly the SWA's
     // residual, whatever the profile's corners put above 3.5 Hz.
     let s = check_case(SWD_SPEC, &swd_follows_input(0.0));
@@ -626,7 +626,7 @@ fn an_swd_run_is_judged_net_of_the_commanded_swas_own_residual() {
     assert!(rel(c.limit, input + MAX_RESIDUAL_PCT) < 1e-12, "{c:?}");
     // Known answer: SciPy's butter(4, 3.5/500) + filtfilt of the same 100° profile over the
     // same window leaves 1.3121 % (the profile's corners where the wheel starts, dwells and
-    // stops); the 14.9 % MODEL.md quotes is the residual of the SWA *rate*, not of the SWA.
+    // stops); the 14.9 % docs/model.md quotes is the residual of the SWA *rate*, not of the SWA.
     assert!((input - 1.3121).abs() < 0.01, "r_SWA = {input} %");
     assert!(
         s.note.as_deref().is_some_and(|n| n.contains("BOS")),

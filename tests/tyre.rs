@@ -1,4 +1,4 @@
-//! Known-answer tests for the tyre model and the `.tir` reader (MODEL.md §3.5, §9.1).
+//! Known-answer tests for the tyre model and the `.tir` reader (docs/model.md §3.5, §9.1).
 //!
 //! The public tyre files ship with the project in `presets/tyres/` (BSD-3, see its SOURCES.md),
 //! so the tests read nothing outside the repository; a missing file is a failure, not a skip.
@@ -28,14 +28,14 @@ fn read(path: &PathBuf) -> String {
         .unwrap_or_else(|e| panic!("the shipped tyre file {} must exist: {e}", path.display()))
 }
 
-/// PacejkaBook_Defaults as MODEL.md §9.1 uses it: offsets zeroed (they already are).
+/// PacejkaBook_Defaults as docs/model.md §9.1 uses it: offsets zeroed (they already are).
 fn book() -> MfTyre {
     let mut c = load_tir(&book_path()).unwrap();
     c.zero_offsets();
     MfTyre::new(&c).unwrap()
 }
 
-/// MODEL.md §3.5 table A (MSC PAC2002 235/60R16), LFZO = 1, offsets zeroed.
+/// docs/model.md §3.5 table A (MSC PAC2002 235/60R16), LFZO = 1, offsets zeroed.
 fn table_a() -> MfCoefficients {
     let mut c = MfCoefficients {
         source: "MODEL.md §3.5 A".into(),
@@ -102,7 +102,7 @@ fn table_a() -> MfCoefficients {
     c
 }
 
-/// Table A as MODEL.md §3.5's *derived* values were computed: MODEL.md §1's offsets zeroed,
+/// Table A as docs/model.md §3.5's *derived* values were computed: docs/model.md §1's offsets zeroed,
 /// PEY3 = 0 (the Fy spots and peak angles are reproduced only so) but QEZ4 kept (the table's
 /// Mz peak is the larger, α < 0 side). `zero_offsets` zeroes PEY3 and QEZ4 as well, because
 /// both are odd left/right terms, so the table's QEZ4 is restored here.
@@ -153,7 +153,7 @@ fn argmax(f: impl Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64) {
     (x, f(x))
 }
 
-// ---------------------------------------------------------------- MODEL.md §9.1 identities
+// ---------------------------------------------------------------- docs/model.md §9.1 identities
 
 #[test]
 fn book_cornering_stiffness_friction_and_shape() {
@@ -259,7 +259,7 @@ fn wheel_lift_gives_zero_not_nan() {
     assert!(f.fy_n.is_finite() && f.mz_nm.is_finite());
 }
 
-// ---------------------------------------------------------------- MODEL.md §3.5 table A
+// ---------------------------------------------------------------- docs/model.md §3.5 table A
 
 #[test]
 fn pac2002_table_a_derived_rows() {

@@ -8,7 +8,7 @@ the Rust writer nor the Rust parser takes part in the check:
 * the four speed curves and five gains equal the preset's numbers exactly;
 * the BST map's Y axis is the curve speeds and its rows are the curves: a table BST at its
   own breakpoints exactly (between them, the linear interpolation the ECU uses); a power-law or
-  boost BST through this file's own copy of the curve law (MODEL.md 4.5), to 1e-12 relative;
+  boost BST through this file's own copy of the curve law (docs/model.md 4.5), to 1e-12 relative;
 * units, FUNKTION names and the FUNKTIONEN list are the ones the tool writes;
 * dcmReader logged no warning or error (it logs, rather than raises, on a size mismatch).
 
@@ -67,7 +67,7 @@ class Collect(logging.Handler):
 
 
 def curve_assist_nm(curve, form, t, pinion_radius_m):
-    """Assist of one BST curve at torsion-bar torque t (MODEL.md 4.5), independent of the Rust."""
+    """Assist of one BST curve at torsion-bar torque t (docs/model.md 4.5), independent of the Rust."""
     t = abs(t)
     if form == "power_law":
         return 0.0 if t <= 0 else pinion_radius_m * (t / curve["a"]) ** (1.0 / curve["b"])

@@ -277,7 +277,7 @@ pub(super) fn measure_cmd(
         sign: swd_sign(),
     };
     let (map, conditioning) = conditioned_metrics(&trace, &params, &metric_options);
-    // The smoothness of the run as the metrics saw it (sensor noise filtered, METRICS.md 2.3).
+    // The smoothness of the run as the metrics saw it (sensor noise filtered, docs/metrics.md 2.3).
     let smoothness = match condition_run(&trace, params.kind) {
         Ok((conditioned, _)) => check_case(smoothness_spec, &conditioned),
         Err(_) => check_case(smoothness_spec, &trace),
@@ -310,7 +310,7 @@ pub(super) fn measure_cmd(
     Ok(())
 }
 
-/// One line on what conditioning (METRICS.md 2.3) did to a measured run.
+/// One line on what conditioning (docs/metrics.md 2.3) did to a measured run.
 pub(super) fn describe_conditioning(
     c: &Result<
         Option<epas_tuner::metrics::conditioning::Conditioning>,

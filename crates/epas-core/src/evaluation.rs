@@ -37,7 +37,7 @@ pub struct CaseOutcome {
     pub speed_kph: f64,
     pub ok: bool,
     pub error: Option<String>,
-    /// The loop-smoothness verdict on the run (MODEL.md §6.3b); `None` when there is no trace.
+    /// The loop-smoothness verdict on the run (docs/model.md §6.3b); `None` when there is no trace.
     /// `ok` stays about the simulation: a run that ripples is still a run, but the metrics read
     /// from it are refused with the verdict's reason.
     pub smoothness: Option<Smoothness>,
@@ -54,7 +54,7 @@ pub struct Evaluation {
     pub cost: Option<f64>,
     pub metrics: Vec<MetricResult>,
     pub cases: Vec<CaseOutcome>,
-    /// The metrics against the fixed realism ranges of METRICS.md §5.4 (not the targets).
+    /// The metrics against the fixed realism ranges of docs/metrics.md §5.4 (not the targets).
     pub realism: RealismReport,
     pub timing: Timing,
 }
@@ -186,7 +186,7 @@ pub fn evaluate(
     })
 }
 
-/// How the loop-smoothness check reads a case of `plan` (MODEL.md §6.3b); `None` when its
+/// How the loop-smoothness check reads a case of `plan` (docs/model.md §6.3b); `None` when its
 /// group is not in the plan.
 pub fn smoothness_spec(plan: &TestPlan, info: &CaseInfo) -> Option<SmoothnessSpec> {
     let group = plan.groups.iter().find(|g| g.id() == info.group)?;
@@ -235,7 +235,7 @@ fn needed_by(setup: &Setup, only: Option<&[String]>, group: &str) -> bool {
         })
 }
 
-/// Nominal cases of the catalogue (METRICS.md §4–5).
+/// Nominal cases of the catalogue (docs/metrics.md §4–5).
 const NOMINAL_WEAVE: &str = "OC-100-ay3";
 const NOMINAL_RAMP: &str = "RS-100";
 const NOMINAL_SWEEP: &str = "FS-100-ay3";

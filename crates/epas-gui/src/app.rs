@@ -7,9 +7,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use crate::evaluation::Evaluation;
-use crate::setup::load::Problem;
-use crate::setup::{Setup, TestPlan, validation_problems};
+use epas_core::evaluation::Evaluation;
+use epas_core::setup::load::Problem;
+use epas_core::setup::{Setup, TestPlan, validation_problems};
 
 use super::backend::{Backend, load_setup, save_setup_atomic};
 use super::files::{DialogPurpose, FileDialogs, export_evaluation_json, export_traces_csv};

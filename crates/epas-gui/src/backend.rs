@@ -1,14 +1,14 @@
 //! The GUI's only seam to the core: evaluation, studies (optimisation), sensitivity and preset
 //! files. Everything the GUI needs from other modules goes through the types here.
 //!
-//! * preset files: `crate::setup::load` → [`parse_setup`], [`load_setup`],
+//! * preset files: `epas_core::setup::load` → [`parse_setup`], [`load_setup`],
 //!   [`save_setup_atomic`], [`default_setup`];
-//! * studies: `crate::optimise::study` (a single EGO study or the seed's three-step process) →
+//! * studies: `epas_optimise::study` (a single EGO study or the seed's three-step process) →
 //!   [`EgoStudy`], reporting steps and iterations as [`StudyProgress`];
-//! * sensitivity (seed eq. 3, Figure 12): `crate::optimise::sensitivity` → [`SweepSensitivity`];
-//! * robustness over vehicle variants: `crate::optimise::robustness` → [`VariantRobustness`].
+//! * sensitivity (seed eq. 3, Figure 12): `epas_optimise::sensitivity` → [`SweepSensitivity`];
+//! * robustness over vehicle variants: `epas_optimise::robustness` → [`VariantRobustness`].
 //!
-//! The evaluation is the real [`crate::evaluation::evaluate`] ([`Backend::core`]); tests inject
+//! The evaluation is the real [`epas_core::evaluation::evaluate`] ([`Backend::core`]); tests inject
 //! a synthetic one through [`Backend::with_evaluate`].
 
 use std::path::Path;
@@ -16,21 +16,21 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use crate::evaluation::{Cancel, Channels, EvalError, EvalOptions, Evaluation, Progress};
-use crate::optimise::sensitivity::run_sensitivity_with;
-use crate::optimise::space::ParamSpec;
-use crate::optimise::study::{
+use epas_core::evaluation::{Cancel, Channels, EvalError, EvalOptions, Evaluation, Progress};
+use epas_core::setup::Setup;
+use epas_core::setup::load::get_param;
+use epas_optimise::sensitivity::run_sensitivity_with;
+use epas_optimise::space::ParamSpec;
+use epas_optimise::study::{
     DEFAULT_BATCH, GlobalChoice, GuardSpec, MetricWeight, OptimisationSpec, StudyEvent, StudySpec,
     ThreeStepSpec, run_study_with, weighted_cost,
 };
-use crate::setup::Setup;
-use crate::setup::load::get_param;
 
 // ---------------------------------------------------------------------------------------------
 // Evaluation
 // ---------------------------------------------------------------------------------------------
 
-/// The signature of [`crate::evaluation::evaluate`], as a shareable value.
+/// The signature of [`epas_core::evaluation::evaluate`], as a shareable value.
 pub type EvaluateFn = Arc<
     dyn Fn(&Setup, &EvalOptions, &(dyn Fn(Progress) + Sync)) -> Result<Evaluation, EvalError>
         + Send
@@ -50,9 +50,9 @@ pub struct Backend {
 }
 
 impl Backend {
-    /// The real core: [`crate::evaluation::evaluate`] plus the study and sensitivity runners.
+    /// The real core: [`epas_core::evaluation::evaluate`] plus the study and sensitivity runners.
     pub fn core() -> Self {
-        Self::with_evaluate(Arc::new(crate::evaluation::evaluate))
+        Self::with_evaluate(Arc::new(epas_core::evaluation::evaluate))
     }
 
     /// The given evaluation, with the study and sensitivity runners built on top of it.
@@ -170,7 +170,7 @@ impl TunableParam {
         }
     }
 
-    /// The stable setup path of the parameter (see `crate::setup::load::set_param`).
+    /// The stable setup path of the parameter (see `epas_core::setup::load::set_param`).
     pub fn path(&self) -> String {
         match self {
             TunableParam::BstA { curve } => format!("ecu.bst.curves[{curve}].a"),
@@ -525,7 +525,7 @@ impl ProgressMapper<'_> {
     }
 }
 
-/// Studies on the EGO optimiser of [`crate::optimise::study`], over the backend's evaluation.
+/// Studies on the EGO optimiser of [`epas_optimise::study`], over the backend's evaluation.
 pub struct EgoStudy {
     pub evaluate: EvaluateFn,
 }
@@ -628,7 +628,7 @@ impl StudyRunner for EgoStudy {
 // ---------------------------------------------------------------------------------------------
 
 /// Which parameters the Sensitivity view sweeps (seed eq. 3) and in how many points (the GUI's
-/// request; the core's is [`crate::optimise::sensitivity::SensitivitySpec`]).
+/// request; the core's is [`epas_optimise::sensitivity::SensitivitySpec`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SensitivityRequest {
     pub params: Vec<TunableParam>,
@@ -658,7 +658,7 @@ pub trait SensitivityRunner: Send + Sync {
     ) -> Result<SensitivityView, String>;
 }
 
-/// The one-at-a-time sweep of [`crate::optimise::sensitivity`] over the backend's evaluation.
+/// The one-at-a-time sweep of [`epas_optimise::sensitivity`] over the backend's evaluation.
 pub struct SweepSensitivity {
     pub evaluate: EvaluateFn,
 }
@@ -671,7 +671,7 @@ impl SensitivityRunner for SweepSensitivity {
         cancel: &Cancel,
         progress: &dyn Fn(usize, usize),
     ) -> Result<SensitivityView, String> {
-        let sweep = crate::optimise::sensitivity::SensitivitySpec {
+        let sweep = epas_optimise::sensitivity::SensitivitySpec {
             params: spec
                 .params
                 .iter()
@@ -697,7 +697,7 @@ impl SensitivityRunner for SweepSensitivity {
             |(done, total)| progress(done, total),
         )?
         .map_err(|e| e.to_string())?;
-        let metrics: Vec<(String, String, String)> = crate::metrics::catalogue::CATALOGUE
+        let metrics: Vec<(String, String, String)> = epas_core::metrics::catalogue::CATALOGUE
             .iter()
             .map(|d| (d.id.to_string(), d.name.to_string(), d.unit.to_string()))
             .collect();
@@ -740,7 +740,7 @@ pub trait RobustnessRunner: Send + Sync {
     ) -> Result<RobustnessSpread, String>;
 }
 
-/// [`crate::optimise::robustness`] over the production scatter (presets/variants.json) with
+/// [`epas_optimise::robustness`] over the production scatter (presets/variants.json) with
 /// the backend's evaluation, as many variants in flight as the background pool has threads.
 pub struct VariantRobustness {
     pub evaluate: EvaluateFn,
@@ -754,7 +754,7 @@ impl RobustnessRunner for VariantRobustness {
         cancel: &Cancel,
         progress: &dyn Fn(usize, usize),
     ) -> Result<RobustnessSpread, String> {
-        use crate::optimise::robustness::{RobustnessSpec, run_robustness};
+        use epas_optimise::robustness::{RobustnessSpec, run_robustness};
         let mut spec = RobustnessSpec::production().map_err(|e| e.to_string())?;
         spec.samples = samples;
         // A study keeps each evaluation's metrics and cost, no trace.
@@ -815,28 +815,28 @@ pub enum FileError {
     Write { path: String, message: String },
     /// Loading, validating or saving a preset.
     #[error("{0}")]
-    Setup(#[from] crate::setup::load::SetupError),
+    Setup(#[from] epas_core::setup::load::SetupError),
 }
 
 /// Parses and validates a preset (field paths in errors). `origin` names the file in errors.
 pub fn parse_setup(text: &str, origin: &str) -> Result<Setup, FileError> {
-    Ok(crate::setup::load::parse_setup(text, origin)?)
+    Ok(epas_core::setup::load::parse_setup(text, origin)?)
 }
 
 /// Reads, parses and validates a preset file.
 pub fn load_setup(path: &Path) -> Result<Setup, FileError> {
-    Ok(crate::setup::load::load_setup(path)?)
+    Ok(epas_core::setup::load::load_setup(path)?)
 }
 
 /// Writes a preset atomically (temp file + rename): a failed save keeps the old file. The
-/// arguments in the core's order ([`crate::setup::load::save_setup_atomic`]): the setup, then where.
+/// arguments in the core's order ([`epas_core::setup::load::save_setup_atomic`]): the setup, then where.
 pub fn save_setup_atomic(setup: &Setup, path: &Path) -> Result<(), FileError> {
-    Ok(crate::setup::load::save_setup_atomic(setup, path)?)
+    Ok(epas_core::setup::load::save_setup_atomic(setup, path)?)
 }
 
-/// Writes `bytes` atomically ([`crate::setup::atomic`]): a failed write keeps the old file.
+/// Writes `bytes` atomically ([`epas_core::setup::atomic`]): a failed write keeps the old file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
-    crate::setup::atomic::write_atomic(path, bytes).map_err(|e| FileError::Write {
+    epas_core::setup::atomic::write_atomic(path, bytes).map_err(|e| FileError::Write {
         path: path.display().to_string(),
         message: e.to_string(),
     })
@@ -844,7 +844,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
 
 /// The embedded default setup (presets/sedan.json, validated by a unit test of the loader).
 pub fn default_setup() -> Result<Setup, FileError> {
-    Ok(crate::setup::load::default_setup()?)
+    Ok(epas_core::setup::load::default_setup()?)
 }
 
 #[cfg(test)]

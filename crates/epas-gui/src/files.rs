@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{self, Receiver, Sender};
 
-use crate::evaluation::Evaluation;
+use epas_core::evaluation::Evaluation;
 
 use super::backend::{FileError, write_atomic};
 

@@ -1,5 +1,5 @@
 //! The desktop GUI (eframe/egui): the only module that uses egui. A thin shell around the core:
-//! the panels edit a [`Setup`](crate::setup::Setup), background workers run evaluations and
+//! the panels edit a [`Setup`](epas_core::setup::Setup), background workers run evaluations and
 //! studies, and the UI thread only draws the latest results.
 //!
 //! * [`app`]: [`TunerApp`], all state and the per-frame `ui` (kittest drives it directly);
@@ -20,8 +20,8 @@ pub mod messages;
 pub mod optimise_view;
 pub mod panels;
 pub mod persist;
-/// The plot data lives in the core (`crate::plot_data`), shared with the HTML report.
-pub use crate::plot_data;
+/// The plot data lives in the core (`epas_core::plot_data`), shared with the HTML report.
+pub use epas_core::plot_data;
 pub mod undo;
 pub mod worker;
 
@@ -29,10 +29,10 @@ use std::path::PathBuf;
 
 pub use app::{AppOptions, TunerApp};
 
-use crate::setup::Setup;
+use epas_core::setup::Setup;
 
 /// The window icon, embedded so the binary needs no asset files at run time.
-const ICON_PNG: &[u8] = include_bytes!("../../assets/icon.png");
+const ICON_PNG: &[u8] = include_bytes!("../../../assets/icon.png");
 
 /// The eframe shell: forwards frames to [`TunerApp::ui`] and turns window-close requests into
 /// the unsaved-changes prompt.

@@ -4,21 +4,21 @@
 //! from each new evaluation's trace of that case (the same per-run extraction on both sides as
 //! `epas-tuner correlate`). Free of egui drawing, so it can be unit-tested.
 //!
-//! The GUI's seam to `crate::measured` and `crate::correlation`.
+//! The GUI's seam to `epas_io::measured` and `epas_optimise::correlation`.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::mpsc::{self, Receiver, Sender};
 
-use crate::correlation::{
+use epas_core::evaluation::{Evaluation, groups_for_metric};
+use epas_core::manoeuvre::plan::CaseInfo;
+use epas_core::setup::{Setup, TestPlan};
+use epas_core::sim::{Trace, ch};
+use epas_io::measured::{self, mapping::ChannelMap};
+use epas_optimise::correlation::{
     RunCorrelation, case_params, choose_case, compare, condition_run, find_cases,
 };
-use crate::evaluation::{Evaluation, groups_for_metric};
-use crate::manoeuvre::plan::CaseInfo;
-use crate::measured::{self, mapping::ChannelMap};
-use crate::setup::{Setup, TestPlan};
-use crate::sim::{Trace, ch};
 
 use super::panels::metric_bars::MeasuredMarkers;
 use super::plot_data::{PlotData, RAMP_CASE, WEAVE_CASE, weave_hysteresis, xy_series};
@@ -69,7 +69,7 @@ pub fn prepare(
     let candidates =
         find_cases(plan, &trace, None, &path.display().to_string()).map_err(|e| e.to_string())?;
     // The overlay shows the run as its metrics see it: offsets removed and sensor noise
-    // filtered (METRICS.md 2.3). A run that cannot be conditioned is drawn as read; its
+    // filtered (docs/metrics.md 2.3). A run that cannot be conditioned is drawn as read; its
     // metrics are refused with the reason in the correlation table.
     let conditioned = candidates
         .first()
@@ -359,11 +359,11 @@ mod tests {
     use super::*;
 
     fn fixture() -> PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/measured/oc100.csv")
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/measured/oc100.csv")
     }
 
     fn setup() -> Setup {
-        crate::gui::backend::default_setup().expect("embedded preset")
+        crate::backend::default_setup().expect("embedded preset")
     }
 
     #[test]
@@ -388,8 +388,8 @@ mod tests {
             preset: setup.name.clone(),
             cost: None,
             metrics: Vec::new(),
-            realism: crate::metrics::realism::realism_report(&[]),
-            cases: vec![crate::evaluation::CaseOutcome {
+            realism: epas_core::metrics::realism::realism_report(&[]),
+            cases: vec![epas_core::evaluation::CaseOutcome {
                 id: WEAVE_CASE.into(),
                 manoeuvre: "weave".into(),
                 speed_kph: 100.0,
@@ -398,7 +398,7 @@ mod tests {
                 smoothness: None,
                 trace: Some(m.trace.clone()),
             }],
-            timing: crate::evaluation::Timing { wall_ms: 0.0 },
+            timing: epas_core::evaluation::Timing { wall_ms: 0.0 },
         };
         let shown = correlate(&m, &evaluation, &setup).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(shown.run.case, WEAVE_CASE);

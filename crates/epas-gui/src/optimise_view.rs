@@ -15,9 +15,9 @@ use std::sync::mpsc::{self, Receiver};
 
 use egui_plot::{Heatmap, Legend, Line, MarkerShape, Plot, PlotPoint, PlotPoints, Points};
 
-use crate::evaluation::Cancel;
-use crate::setup::Setup;
-use crate::setup::load::set_param;
+use epas_core::evaluation::Cancel;
+use epas_core::setup::Setup;
+use epas_core::setup::load::set_param;
 
 use super::backend::{
     Grid2d, IterationEvent, ParamBox, StepInfo, StopReason, StudyKind, StudyOutcome, StudyProgress,
@@ -26,7 +26,7 @@ use super::backend::{
 use super::messages::Messages;
 use super::panels::{CURRENT_COLOUR, OUTSIDE_COLOUR};
 use super::worker::panic_message;
-use crate::optimise::study::{GlobalChoice, box_edge};
+use epas_optimise::study::{GlobalChoice, box_edge};
 
 /// Label of the three-step choice (tests click it).
 pub const THREE_STEP_LABEL: &str = "Three-step process (seed)";
@@ -129,13 +129,13 @@ impl Default for OptimiseState {
             choices: vec![
                 choice(
                     TunableParam::BstA {
-                        curve: crate::optimise::space::PAPER_BST_CURVE,
+                        curve: epas_optimise::space::PAPER_BST_CURVE,
                     },
                     true,
                 ),
                 choice(
                     TunableParam::BstB {
-                        curve: crate::optimise::space::PAPER_BST_CURVE,
+                        curve: epas_optimise::space::PAPER_BST_CURVE,
                     },
                     true,
                 ),
@@ -573,7 +573,7 @@ pub fn optimise_view_ui(
 /// What the three-step process will do, from the core's spec.
 fn three_step_summary_ui(ui: &mut egui::Ui, setup: &Setup) {
     let spec = three_step_spec();
-    let labels = |params: &[crate::optimise::space::ParamSpec]| {
+    let labels = |params: &[epas_optimise::space::ParamSpec]| {
         params
             .iter()
             .map(|p| {

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::setup::Setup;
+use epas_core::setup::Setup;
 
 use super::backend::{StudyRequest, write_atomic};
 
@@ -87,7 +87,7 @@ impl Default for PersistedState {
             view: MainView::Feel,
             show_parameter_panel: true,
             show_messages_panel: false,
-            selected_curve: crate::optimise::space::PAPER_BST_CURVE,
+            selected_curve: epas_optimise::space::PAPER_BST_CURVE,
             study: None,
         }
     }

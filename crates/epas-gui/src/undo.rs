@@ -4,7 +4,7 @@
 
 use std::collections::VecDeque;
 
-use crate::setup::Setup;
+use epas_core::setup::Setup;
 
 /// Undo/redo stacks of whole-setup snapshots.
 #[derive(Debug, Clone)]
@@ -88,7 +88,7 @@ impl UndoStack {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::gui::backend::default_setup;
+    use crate::backend::default_setup;
 
     fn with_gain(g: f64) -> Setup {
         let mut s = default_setup().expect("embedded preset");

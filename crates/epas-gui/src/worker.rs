@@ -10,8 +10,8 @@ use std::panic::AssertUnwindSafe;
 use std::sync::Arc;
 use std::sync::mpsc::{self, Receiver, Sender, TryRecvError};
 
-use crate::evaluation::{Cancel, EvalError, EvalOptions, Progress};
-use crate::setup::Setup;
+use epas_core::evaluation::{Cancel, EvalError, EvalOptions, Progress};
+use epas_core::setup::Setup;
 
 use super::backend::{EvaluateFn, QUICK_GROUPS};
 use super::plot_data::PreparedEvaluation;

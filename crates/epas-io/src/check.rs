@@ -11,9 +11,9 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use crate::evaluation::Evaluation;
-use crate::metrics::report::MetricResult;
-use crate::setup::Setup;
+use epas_core::evaluation::Evaluation;
+use epas_core::metrics::report::MetricResult;
+use epas_core::setup::Setup;
 
 /// How far a metric may move against the baseline before it is a regression: the larger of
 /// `relative` × |baseline value| and `band_fraction` × the width of its target band (so a

@@ -6,7 +6,7 @@
 use std::fmt::Write as _;
 
 use crate::check::{CheckReport, MetricCheck, xml_escape as escape};
-use crate::plot_data::{PlotData, Series};
+use epas_core::plot_data::{PlotData, Series};
 
 /// Plot size in SVG user units (CSS pixels).
 const WIDTH: f64 = 560.0;

@@ -14,10 +14,10 @@ use serde::Serialize;
 use serde::ser::SerializeMap as _;
 use serde_json::Value;
 
-use crate::evaluation::{Censored, EvalError, EvalOptions, Evaluation, evaluate};
-use crate::setup::Setup;
-use crate::setup::load::parse_setup;
-use crate::setup::param_path::{require_used_by_model, set_params};
+use epas_core::evaluation::{Censored, EvalError, EvalOptions, Evaluation, evaluate};
+use epas_core::setup::Setup;
+use epas_core::setup::load::parse_setup;
+use epas_core::setup::param_path::{require_used_by_model, set_params};
 
 /// Why an input line could not be read as a job at all (no result can name it).
 #[derive(Debug, thiserror::Error, PartialEq)]

@@ -1,24 +1,24 @@
 //! Correlation of the model with the car: a measured run is recognised (ramp, weave, sweep or
 //! sine with dwell, its speed, direction and level), matched to the plan case with the same
 //! manoeuvre and speed, and the same per-run metrics are extracted from the measurement and
-//! from the simulated case with the same conditioning (METRICS.md §2.3: offsets, uniform grid,
+//! from the simulated case with the same conditioning (docs/metrics.md §2.3: offsets, uniform grid,
 //! 10 Hz zero-phase low-pass), the same extraction and the same parameters, so a difference is
 //! the model's, never the method's. Also the per-run metric extraction of `measure`.
 
 use std::collections::BTreeMap;
 
-use crate::evaluation::{MetricResult, report_metrics};
-use crate::manoeuvre::plan::{CaseInfo, ManoeuvreKind, expand, run_plan};
-use crate::metrics::Refusal;
-use crate::metrics::catalogue::{
+use epas_core::evaluation::{MetricResult, report_metrics};
+use epas_core::manoeuvre::plan::{CaseInfo, ManoeuvreKind, expand, run_plan};
+use epas_core::metrics::Refusal;
+use epas_core::metrics::catalogue::{
     SwdRun, SweepEstimator, ramp_metrics, reference_angle_metric, swd_metrics, sweep_metrics,
     weave_metrics,
 };
-use crate::metrics::conditioning::{Conditioning, condition};
-use crate::setup::plan::{CaseGroup, TestPlan};
-use crate::setup::{MetricOptions, Setup};
-use crate::sim::engine::{Channels, Model};
-use crate::sim::{Cancel, Trace, ch};
+use epas_core::metrics::conditioning::{Conditioning, condition};
+use epas_core::setup::plan::{CaseGroup, TestPlan};
+use epas_core::setup::{MetricOptions, Setup};
+use epas_core::sim::engine::{Channels, Model};
+use epas_core::sim::{Cancel, Trace, ch};
 
 /// Why a run could not be correlated.
 #[derive(Debug, thiserror::Error)]
@@ -61,7 +61,8 @@ pub struct RunParams {
 }
 
 /// The metrics of one run by id, each a value or why it was refused.
-pub type RunMetrics = BTreeMap<&'static str, Result<crate::metrics::report::MetricValue, Refusal>>;
+pub type RunMetrics =
+    BTreeMap<&'static str, Result<epas_core::metrics::report::MetricValue, Refusal>>;
 
 /// The metrics of one run: the weave, ramp, sweep or SWD block of the catalogue. Sweeps use the
 /// Welch H1 estimator, made for measured data with noise, on both sides of a correlation.
@@ -91,7 +92,7 @@ pub fn run_metrics(
     extracted.into_iter().collect()
 }
 
-/// A run made ready for extraction from measured data: conditioned (METRICS.md §2.3) unless it
+/// A run made ready for extraction from measured data: conditioned (docs/metrics.md §2.3) unless it
 /// is a sine with dwell, whose FMVSS 126 S7.11 post-processing zeroes and filters the channels
 /// by its own rule (a second filter would change what the rule measures).
 pub fn condition_run(

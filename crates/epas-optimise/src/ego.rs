@@ -1,6 +1,6 @@
 //! EGO (Efficient Global Optimisation) as an ask/tell state machine.
 //!
-//! Owns the optimisation loop of EGO.md: box bounds mapped to the unit cube, the seeded initial
+//! Owns the optimisation loop of docs/optimiser.md: box bounds mapped to the unit cube, the seeded initial
 //! design, the kriging refit policy (warm start plus Latin-hypercube starts, periodic full
 //! multistart), the infill criterion (LogEI by default, plain EI or a lower confidence bound),
 //! its search (space-filling candidates, then projected-BFGS refinement), failure handling and

@@ -31,7 +31,7 @@ pub enum Infill {
 }
 
 /// The fantasy value an outstanding point of a batch gets while the next point is proposed
-/// ([`crate::optimise::Ego::ask_batch`]).
+/// ([`crate::Ego::ask_batch`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum BatchFantasy {
     /// The surrogate mean there (Kriging believer): the landscape stays as modelled, only σ
@@ -103,7 +103,7 @@ pub struct EgoConfig {
 }
 
 impl EgoConfig {
-    /// Defaults (tuned on the EGO.md benchmark): 2d+1-point design (no start point), SE kernel,
+    /// Defaults (tuned on the docs/optimiser.md benchmark): 2d+1-point design (no start point), SE kernel,
     /// LogEI, every second infill local, ln θ prior N(1, 1), automatic log transform.
     pub fn new(bounds: Vec<(f64, f64)>, seed: u64) -> Self {
         let d = bounds.len();

@@ -16,11 +16,11 @@ use serde::{Deserialize, Serialize};
 
 use super::ego::{Ego, EgoConfig, EgoError, InitialDesign};
 use crate::correlation::{RunCorrelation, case_params, choose_case, compare, simulate_cases};
-use crate::manoeuvre::plan::CaseInfo;
-use crate::setup::Setup;
-use crate::setup::load::{SetupError, get_param, require_used_by_model, set_params};
-use crate::sim::engine::Model;
-use crate::sim::{Cancel, Trace};
+use epas_core::manoeuvre::plan::CaseInfo;
+use epas_core::setup::Setup;
+use epas_core::setup::load::{SetupError, get_param, require_used_by_model, set_params};
+use epas_core::sim::engine::Model;
+use epas_core::sim::{Cancel, Trace};
 
 /// Most evaluations a fit may ask for.
 pub const MAX_EVALUATIONS: usize = 1000;

@@ -1,7 +1,14 @@
-//! Kriging (Gaussian process), EGO ask/tell, cost J, weights, studies, sensitivity, and the
-//! fit of model parameters to measured runs.
+//! # epas-optimise
+//!
+//! Many evaluations of [`epas_core`] setups, and what is chosen from them
+//! (docs/optimiser.md): kriging (Gaussian process), EGO ask/tell, the studies and the paper's
+//! three-step process, the Figure-12 sensitivity, robustness over car variants, the fit of
+//! model parameters to measured runs, their [`correlation`], and [`batch`] runs (many
+//! evaluations in flight, results in the order they end).
 
 pub mod acquisition;
+pub mod batch;
+pub mod correlation;
 pub mod design;
 pub mod ego;
 pub mod ego_types;

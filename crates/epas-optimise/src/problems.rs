@@ -1,4 +1,4 @@
-//! Standard global-optimisation test functions of the EGO benchmark protocol (EGO.md):
+//! Standard global-optimisation test functions of the EGO benchmark protocol (docs/optimiser.md):
 //! Branin, Goldstein–Price, Hartmann-3 and Hartmann-6, with bounds, known minima, tolerances
 //! and iteration budgets.
 

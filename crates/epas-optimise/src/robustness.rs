@@ -10,11 +10,11 @@ use serde::{Deserialize, Serialize};
 use super::acquisition::norm_cdf;
 use super::design::{SplitMix64, latin_hypercube};
 use crate::batch::for_each_concurrent;
-use crate::evaluation::{EvalError, EvalOptions, Evaluation, Evaluator};
-use crate::metrics::catalogue::CATALOGUE;
-use crate::setup::limits::MAX_COUNT;
-use crate::setup::load::{get_param, require_used_by_model, set_params};
-use crate::setup::{Setup, Target};
+use epas_core::evaluation::{EvalError, EvalOptions, Evaluation, Evaluator};
+use epas_core::metrics::catalogue::CATALOGUE;
+use epas_core::setup::limits::MAX_COUNT;
+use epas_core::setup::load::{get_param, require_used_by_model, set_params};
+use epas_core::setup::{Setup, Target};
 
 /// How a parameter scatters.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -94,7 +94,7 @@ fn default_seed() -> u64 {
 }
 
 /// The production scatter the tool ships (`presets/variants.json`).
-pub const DEFAULT_VARIANTS_JSON: &str = include_str!("../../presets/variants.json");
+pub const DEFAULT_VARIANTS_JSON: &str = include_str!("../../../presets/variants.json");
 
 /// Why a robustness study cannot run.
 #[derive(Debug, thiserror::Error)]
@@ -465,7 +465,7 @@ fn report(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::setup::load::default_setup;
+    use epas_core::setup::load::default_setup;
 
     #[test]
     fn the_normal_quantile_inverts_the_cdf() {

@@ -6,11 +6,11 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::space::{ParamSpec, apply};
-use crate::evaluation::Evaluator;
-use crate::evaluation::{Cancel, EvalOptions, Evaluation, evaluate};
-use crate::metrics::catalogue::CATALOGUE;
-use crate::setup::Setup;
-use crate::setup::load::require_used_by_model;
+use epas_core::evaluation::Evaluator;
+use epas_core::evaluation::{Cancel, EvalOptions, Evaluation, evaluate};
+use epas_core::metrics::catalogue::CATALOGUE;
+use epas_core::setup::Setup;
+use epas_core::setup::load::require_used_by_model;
 
 /// What to sweep.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -259,7 +259,7 @@ pub fn run_sensitivity_with(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::setup::load::{default_setup, get_param};
+    use epas_core::setup::load::{default_setup, get_param};
 
     #[test]
     fn the_paper_spec_sweeps_nine_ecu_parameters_all_on_the_default_preset() {
@@ -295,9 +295,11 @@ mod tests {
 
     #[test]
     fn a_point_whose_evaluation_failed_is_named_not_counted_as_a_refusal() {
-        use crate::evaluation::{EvalError, Evaluation, Progress, Timing, cost_j, report_metrics};
-        use crate::metrics::realism::realism_report;
-        use crate::metrics::report::MetricValue;
+        use epas_core::evaluation::{
+            EvalError, Evaluation, Progress, Timing, cost_j, report_metrics,
+        };
+        use epas_core::metrics::realism::realism_report;
+        use epas_core::metrics::report::MetricValue;
         use std::collections::BTreeMap;
         // T1 = 1 + gain, except that the evaluation at gain 1.0 fails outright.
         let evaluator = |s: &Setup, _: &EvalOptions, _: &(dyn Fn(Progress) + Sync)| {

@@ -3,8 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::setup::Setup;
-use crate::setup::load::{SetupError, get_param, set_params};
+use epas_core::setup::Setup;
+use epas_core::setup::load::{SetupError, get_param, set_params};
 
 /// One optimisation parameter.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -20,14 +20,14 @@ use super::ego::{Ego, EgoConfig, EgoError, InitialDesign};
 use super::space::{
     PAPER_BST_CURVE, ParamSpec, apply, global_candidate_space, start_point, tuning_bst_space,
 };
-use crate::evaluation::{
+use epas_core::evaluation::{
     Cancel, EvalError, EvalOptions, Evaluation, evaluate, groups_for_metric, groups_for_metrics,
 };
 
 /// The evaluation a study calls; defined with the evaluation it stands for.
-pub use crate::evaluation::Evaluator;
-use crate::setup::load::{SetupError, get_param, require_used_by_model};
-use crate::setup::{Setup, Target};
+pub use epas_core::evaluation::Evaluator;
+use epas_core::setup::load::{SetupError, get_param, require_used_by_model};
+use epas_core::setup::{Setup, Target};
 
 /// One metric of a cost function with its weight ω.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -52,7 +52,7 @@ fn one() -> f64 {
 /// others are checked lazily: only a candidate whose cost would become the step's new best is
 /// re-evaluated on the missing groups. A candidate that loses a guard (outside its target, or
 /// refused) is told to EGO as J + Σ e over the lost guards (e the normalised excursion of
-/// METRICS.md §7, [`Target::excursion`]; 1.0 for a refused one) and never becomes the best, so
+/// docs/metrics.md §7, [`Target::excursion`]; 1.0 for a refused one) and never becomes the best, so
 /// a step's best is always guard-feasible. These checks are extra evaluations outside the
 /// budget; the eq. 7 finite differences are not guarded.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -73,7 +73,7 @@ fn enabled() -> bool {
 }
 
 /// The penalty of a guard metric that was refused: a refusal is infeasible, never zero
-/// (METRICS.md §7), and 1.0 is an excursion of a whole range width.
+/// (docs/metrics.md §7), and 1.0 is an excursion of a whole range width.
 pub const REFUSED_GUARD_PENALTY: f64 = 1.0;
 
 /// Points per EGO round after the initial design when a study file does not say. 1, not 2:

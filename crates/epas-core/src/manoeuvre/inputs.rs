@@ -61,7 +61,7 @@ impl SteerInput for Hold {
     }
 }
 
-/// Ramp steer (METRICS.md §3.1): straight for `settle_s`, then SWA grows at `rate_dps` until
+/// Ramp steer (docs/metrics.md §3.1): straight for `settle_s`, then SWA grows at `rate_dps` until
 /// |ay| reaches `stop_ay_g` or |SWA| reaches `max_swa_deg`; the angle is then held `hold_s`.
 #[derive(Debug, Clone)]
 pub struct Ramp {
@@ -137,7 +137,7 @@ impl SteerInput for Ramp {
     }
 }
 
-/// On-centre weave (METRICS.md §3.3): a sine of `freq_hz` after `settle_s`, with a linear
+/// On-centre weave (docs/metrics.md §3.3): a sine of `freq_hz` after `settle_s`, with a linear
 /// fade-in over `fade_in_cycles`, `cycles` cycles in all, then 0.5 s at rest.
 #[derive(Debug, Clone)]
 pub struct Weave {
@@ -182,7 +182,7 @@ impl SteerInput for Weave {
     }
 }
 
-/// Log frequency sweep (METRICS.md §3.2): φ(t) = 2π f0 T / ln(f1/f0)·((f1/f0)^(t/T) − 1),
+/// Log frequency sweep (docs/metrics.md §3.2): φ(t) = 2π f0 T / ln(f1/f0)·((f1/f0)^(t/T) − 1),
 /// Tukey taper with cosine ramps of `taper_s`, then `rest_s` at zero.
 #[derive(Debug, Clone)]
 pub struct Sweep {

@@ -166,7 +166,7 @@ fn single(gi: usize, id: &str, kind: ManoeuvreKind, speed_kph: f64, sign: f64) -
     }
 }
 
-/// The SWD multipliers actually run for a given "A" (METRICS.md §3.4). Refuses an "A" that is
+/// The SWD multipliers actually run for a given "A" (docs/metrics.md §3.4). Refuses an "A" that is
 /// not a positive finite angle or that would expand the series beyond [`MAX_SWD_RUNS`] runs.
 pub fn swd_multipliers(spec: &SwdSpec, a_deg: f64) -> Result<Vec<f64>, String> {
     if !(a_deg.is_finite() && a_deg > 0.0) {
@@ -456,7 +456,7 @@ pub fn run_plan(
 /// is not: it splits the slice into contiguous pieces up front, so one worker ran all eight
 /// ramps while the other waited, and one got the sweeps while the other ran the short SWDs
 /// and then idled at the end (75 ms of 650 on the default plan).
-pub(crate) fn queue_map<T: Sync, R: Send>(items: &[T], f: &(dyn Fn(&T) -> R + Sync)) -> Vec<R> {
+pub fn queue_map<T: Sync, R: Send>(items: &[T], f: &(dyn Fn(&T) -> R + Sync)) -> Vec<R> {
     let next = AtomicUsize::new(0);
     let workers = rayon::current_num_threads().clamp(1, items.len().max(1));
     let mut done: Vec<(usize, R)> = (0..workers)

@@ -1,4 +1,4 @@
-//! The 32-metric catalogue (METRICS.md §5): stable ids, names and units, and the extraction of
+//! The 32-metric catalogue (docs/metrics.md §5): stable ids, names and units, and the extraction of
 //! each metric from the traces of its manoeuvre, built on the blocks A1–A8. Extraction is per
 //! manoeuvre type, so `measure` runs the same code on a measured CSV.
 
@@ -243,7 +243,7 @@ pub const SPEED_TOLERANCE_KPH: f64 = 1.0;
 pub const SWD_START_SPEED_KPH: f64 = 80.0;
 /// Tolerance of [`SWD_START_SPEED_KPH`].
 pub const SWD_START_SPEED_TOLERANCE_KPH: f64 = 2.0;
-/// Peak |ay| a frequency sweep may reach (METRICS.md §3.2): above it the tyres leave the
+/// Peak |ay| a frequency sweep may reach (docs/metrics.md §3.2): above it the tyres leave the
 /// linear range the transfer functions assume.
 pub const SWEEP_MAX_AY_G: f64 = 0.45;
 
@@ -302,7 +302,7 @@ pub const WEAVE_MIN_CYCLES: usize = 4;
 /// The dropped cycles span at least this long [s]. A1 drops one cycle, which at the plan's
 /// 0.2 Hz is 5 s; at 1 Hz it is 0.5 s past a one-cycle fade-in, and the car is still in its
 /// lateral transient (measured at 140 km/h, ±30°: ay 4 % over its steady amplitude in that
-/// cycle, 0.9 % in the next). Steady cycles are what A1 and MODEL.md §6.3b ask for, so above
+/// cycle, 0.9 % in the next). Steady cycles are what A1 and docs/model.md §6.3b ask for, so above
 /// 0.5 Hz as many whole cycles are dropped as make 2 s; at and below it nothing changes.
 pub const WEAVE_DISCARD_MIN_S: f64 = 2.0;
 
@@ -593,7 +593,7 @@ fn deadband_and_buildup(
     Ok((deadband, fit.slope, r.sign))
 }
 
-/// The two thresholds T9 is reported at besides the preset's own (METRICS.md T9 card, §5.4:
+/// The two thresholds T9 is reported at besides the preset's own (docs/metrics.md T9 card, §5.4:
 /// T* = 1.5 N·m by default, also reported at 0.5 and 1.0 N·m), with the `details` key of each.
 pub const DEADBAND_THRESHOLDS_NM: [(f64, &str); 2] =
     [(0.5, "mean_at_0_5_nm_deg"), (1.0, "mean_at_1_0_nm_deg")];
@@ -730,7 +730,7 @@ pub fn reference_angle_metric(traces: &[&Trace]) -> Extracted {
     plain("E1", super::fmvss::fmvss_a_deg(traces))
 }
 
-/// How the sweep's frequency responses are estimated (METRICS.md A6).
+/// How the sweep's frequency responses are estimated (docs/metrics.md A6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SweepEstimator {
     /// Full-record ETFE: exact for a noise-free record that starts and ends at rest, as the

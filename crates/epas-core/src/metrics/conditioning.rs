@@ -1,4 +1,4 @@
-//! Conditioning of a run before its metrics are extracted from measured data (METRICS.md §2.3):
+//! Conditioning of a run before its metrics are extracted from measured data (docs/metrics.md §2.3):
 //! one uniform time grid, each straight-ahead channel's zero offset removed (its mean over the
 //! 1.0 s before the steering input starts), and a zero-phase low-pass (4th-order Butterworth
 //! at 10 Hz, forward and backward) against sensor noise.
@@ -16,10 +16,10 @@ use crate::sim::{Trace, ch};
 
 /// The straight-ahead stretch whose mean is each channel's offset [s].
 pub const PRE_INPUT_S: f64 = 1.0;
-/// Low-pass cut-off [Hz] and order of the zero-phase filter (METRICS.md §2.3).
+/// Low-pass cut-off [Hz] and order of the zero-phase filter (docs/metrics.md §2.3).
 pub const LOWPASS_HZ: f64 = 10.0;
 pub const LOWPASS_ORDER: usize = 4;
-/// The lowest sample rate METRICS.md §2.3 asks of a logger for RS/OC/FS [Hz]; slower runs are
+/// The lowest sample rate docs/metrics.md §2.3 asks of a logger for RS/OC/FS [Hz]; slower runs are
 /// still conditioned (the filter needs only 2.5× its cut-off) but carry a note.
 pub const RECOMMENDED_RATE_HZ: f64 = 100.0;
 /// The slowest sample rate the low-pass accepts, in multiples of its cut-off (Nyquist is 2×; at
@@ -63,7 +63,7 @@ pub struct Conditioning {
     pub notes: Vec<String>,
 }
 
-/// Conditions `trace` (METRICS.md §2.3); see the module doc. Refuses a run without `t_s` and
+/// Conditions `trace` (docs/metrics.md §2.3); see the module doc. Refuses a run without `t_s` and
 /// `swa_deg`, with a non-finite sample, or too slow for the filter.
 pub fn condition(trace: &Trace) -> BlockResult<(Trace, Conditioning)> {
     let Some(t) = trace.get(ch::T_S) else {

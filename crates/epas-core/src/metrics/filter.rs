@@ -1,10 +1,10 @@
-//! Zero-phase filtering for the metric pipeline (METRICS.md §2.3): digital Butterworth low-pass
+//! Zero-phase filtering for the metric pipeline (docs/metrics.md §2.3): digital Butterworth low-pass
 //! design (bilinear transform with pre-warping, second-order sections), forward filtering,
 //! forward–backward `filtfilt` with odd-reflection padding (the SciPy `sosfiltfilt` convention),
 //! a centred moving average and central differences.
 //!
 //! A 6th-order design run through [`Butterworth::filtfilt`] is the FMVSS 126 "12-pole phaseless"
-//! filter (commonly used interpretation, METRICS.md §8 item 5).
+//! filter (commonly used interpretation, docs/metrics.md §8 item 5).
 
 use super::refusal::{BlockResult, Refusal, require_finite};
 use nalgebra::Complex;

@@ -1,11 +1,11 @@
-//! FMVSS 126 S7.11 post-processing of one sine-with-dwell run (METRICS.md §3.4, §5.2 E2–E4):
+//! FMVSS 126 S7.11 post-processing of one sine-with-dwell run (docs/metrics.md §3.4, §5.2 E2–E4):
 //! filtering, zeroing, BOS/COS, the second yaw-rate peak, the yaw-rate ratios and the lateral
 //! displacement at BOS + 1.07 s.
 //!
 //! Everything is done on the SWA in the initial direction (`dir·δH`), never on a hard-coded sign:
 //! FMVSS writes BOS as δH = −5° for a CCW start, while this crate uses ISO 8855 (CCW positive).
 //! `ay` is expected in the road plane at the CG (the simulation provides it); a body-fixed
-//! accelerometer must be roll-corrected by the caller (§2.3).
+//! accelerometer must be roll-corrected by the caller (docs/metrics.md §2.3).
 
 use super::filter::{Butterworth, moving_average_centered, rate_at};
 use super::ramp::value_at_time;
@@ -35,7 +35,7 @@ pub const ZEROING_S: f64 = 1.0;
 pub const BOS_LEVEL_DEG: f64 = 5.0;
 /// Time after BOS at which the lateral displacement is read (S5.2.3).
 pub const DISPLACEMENT_TIME_S: f64 = 1.07;
-/// Lowest sample rate accepted (METRICS.md §2.3).
+/// Lowest sample rate accepted (docs/metrics.md §2.3).
 pub const MIN_SAMPLE_RATE_HZ: f64 = 200.0;
 
 /// The FMVSS 126 quantities of one SWD run. Times are on the record's clock.
@@ -58,7 +58,7 @@ pub struct SwdResult {
     pub yrr_1_0_pct: f64,
     /// `100·ψ̇(COS + 1.75)/ψ̇_peak`.
     pub yrr_1_75_pct: f64,
-    /// `|Y(BOS + 1.07 s)|`, the double integral of ay from BOS (§5.3).
+    /// `|Y(BOS + 1.07 s)|`, the double integral of ay from BOS (docs/metrics.md E4 card).
     pub lateral_displacement_1_07_m: f64,
     /// `dir·Y(BOS + 1.07 s)`: positive when moving towards the initial steer direction.
     pub lateral_displacement_signed_m: f64,

@@ -1,4 +1,4 @@
-//! Frequency-response blocks for the frequency sweep (METRICS.md §2.4 A6): the full-record ETFE
+//! Frequency-response blocks for the frequency sweep (docs/metrics.md §2.4 A6): the full-record ETFE
 //! (primary, for at-rest-bounded simulated records) with excitation mask, complex smoothing,
 //! phase unwrapping from `f_ref`, phase delay, −3 dB bandwidth and resonance ratio; and the H1
 //! Welch estimator with coherence (cross-check, and the method for measured data).
@@ -30,7 +30,7 @@ pub fn default_grid_hz() -> Vec<f64> {
     (0..=380).map(|i| 0.2 + 0.01 * i as f64).collect()
 }
 
-/// Options of [`etfe_with`]; [`Default`] is the METRICS.md method.
+/// Options of [`etfe_with`]; [`Default`] is the docs/metrics.md method.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EtfeOptions {
     pub f_ref_hz: f64,
@@ -420,7 +420,7 @@ fn unwrap_from(
     Ok(out)
 }
 
-/// Options of [`welch_h1`]; [`Default`] is the METRICS.md method (20 s Hann segments, 75 %
+/// Options of [`welch_h1`]; [`Default`] is the docs/metrics.md method (20 s Hann segments, 75 %
 /// overlap, bins 0.2–4 Hz).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WelchOptions {

@@ -1,4 +1,4 @@
-//! First-harmonic analysis (METRICS.md §2.4 A2): a single-bin DFT of input and output over an
+//! First-harmonic analysis (docs/metrics.md §2.4 A2): a single-bin DFT of input and output over an
 //! integer-cycle window, giving gain, phase and time lag at the excitation frequency.
 //!
 //! A DFT rather than peak picking, because peak times quantise at 0.2 Hz; over whole cycles the

@@ -1,4 +1,4 @@
-//! Cycle windows and hysteresis-loop blocks for the on-centre weave (METRICS.md §2.4 A1, A3, A4):
+//! Cycle windows and hysteresis-loop blocks for the on-centre weave (docs/metrics.md §2.4 A1, A3, A4):
 //! Schmitt-trigger cycle detection, branch crossings of a cross-plot `y(x)` at a level, and local
 //! per-branch OLS gradients.
 //!
@@ -177,7 +177,7 @@ pub struct Crossings {
     pub n_falling: usize,
 }
 
-/// Tunables of the branch rules (A3/A4); [`Default`] is the METRICS.md rule.
+/// Tunables of the branch rules (A3/A4); [`Default`] is the docs/metrics.md rule.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BranchRule {
     /// Ignore samples with `|ẋ| < min_rate_fraction · max|ẋ|`.

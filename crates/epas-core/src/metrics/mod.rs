@@ -1,7 +1,7 @@
 //! Objective steering metrics: extraction blocks (loops, harmonics, frequency response,
 //! FMVSS 126 post-processing) and the 32-metric catalogue. Works on `Trace`s only.
 //!
-//! The blocks (METRICS.md §2.4 A1–A8) take plain uniformly sampled `&[f64]` slices, so they run
+//! The blocks (docs/metrics.md §2.4 A1–A8) take plain uniformly sampled `&[f64]` slices, so they run
 //! on simulated and measured data alike, and return `Result<_, Refusal>`: a block that cannot
 //! produce a trustworthy value says why instead of returning a silent zero.
 //!
@@ -12,12 +12,12 @@
 //! | A5 first passage, A7 ramp regression, interpolation | [`ramp`] |
 //! | A6 ETFE, bandwidth, resonance, H1 Welch | [`freq`] |
 //! | Butterworth, `filtfilt`, moving average | [`filter`] |
-//! | offsets, uniform grid and low-pass of measured runs (§2.3) | [`conditioning`] |
+//! | offsets, uniform grid and low-pass of measured runs (docs/metrics.md §2.3) | [`conditioning`] |
 //! | FMVSS 126 S7.11 post-processing | [`fmvss`] |
 //! | SWD steering profile generator | [`swd_profile`] |
-//! | loop-smoothness checks (MODEL.md §6.3b) | [`smoothness`] |
+//! | loop-smoothness checks (docs/model.md §6.3b) | [`smoothness`] |
 //! | A8 refusals and input checks | [`refusal`] |
-//! | realism ranges of §5.4 and the count inside them | [`realism`] |
+//! | realism ranges of docs/metrics.md §5.4 and the count inside them | [`realism`] |
 //! | the reported row of one metric (value or refusal, target, within) | [`report`] |
 
 pub mod catalogue;

@@ -1,4 +1,4 @@
-//! Ramp-steer blocks (METRICS.md §2.4 A5, A7): first passage of a level with linear interpolation,
+//! Ramp-steer blocks (docs/metrics.md §2.4 A5, A7): first passage of a level with linear interpolation,
 //! ordinary least squares, band-limited range gradients and local gradients, plus the linear
 //! interpolation helpers the other blocks share.
 

@@ -1,4 +1,4 @@
-//! The realism ranges of METRICS.md §5.4: for each of the 32 metrics, the range real production
+//! The realism ranges of docs/metrics.md §5.4: for each of the 32 metrics, the range real production
 //! cars show, and the count of an evaluation's metrics inside them.
 //!
 //! This module owns that fixed table and nothing else. The ranges are a check of the model
@@ -41,7 +41,7 @@ const fn published(id: &'static str, min: f64, max: f64, source: &'static str) -
     }
 }
 
-/// The table of METRICS.md §5.4, in catalogue order.
+/// The table of docs/metrics.md §5.4, in catalogue order.
 pub const REALISM_RANGES: [RealismRange; 32] = [
     published(
         "T1",

@@ -1,4 +1,4 @@
-//! The refusal type every extraction block returns instead of a silent zero (METRICS.md §2.4 A8),
+//! The refusal type every extraction block returns instead of a silent zero (docs/metrics.md §2.4 A8),
 //! and the input checks the blocks share (finite samples, equal lengths, uniform sampling).
 
 /// Why a block could not produce a value. The reason is meant for a human reading a report.
@@ -68,7 +68,7 @@ pub fn require_same_len(name_a: &str, a: &[f64], name_b: &str, b: &[f64]) -> Blo
 /// The sample interval of a uniformly sampled, strictly increasing time vector.
 ///
 /// Refuses on fewer than two samples, non-finite times, or steps that deviate from the mean step
-/// by more than 1 % (the blocks assume uniform sampling; resample measured data first, §2.3).
+/// by more than 1 % (the blocks assume uniform sampling; resample measured data first, docs/metrics.md §2.3).
 pub fn sample_interval_s(t_s: &[f64]) -> BlockResult<f64> {
     require_len("t_s", t_s, 2)?;
     require_finite("t_s", t_s)?;

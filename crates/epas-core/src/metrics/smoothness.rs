@@ -1,4 +1,4 @@
-//! The loop-smoothness checks (MODEL.md §6.3b): a stick-slip or assist-loop limit cycle, or a
+//! The loop-smoothness checks (docs/model.md §6.3b): a stick-slip or assist-loop limit cycle, or a
 //! badly damped steering mode, shows as ripple on the steering-wheel torque (SWT) that no driver
 //! input explains. This module owns the figures that detect it and the verdict per run:
 //!
@@ -44,7 +44,7 @@ pub const MAX_EXTREMA_PER_CYCLE: f64 = 2.5;
 /// are spread over ≈ 1° of SWA, so they live in these; what is left is ripple.
 pub const HARMONICS: usize = 9;
 /// Largest accepted harmonic residual [%], and the margin of the low-pass residual over the
-/// commanded SWA's own residual [percentage points] (MODEL.md §6.3b, revised). The spec's
+/// commanded SWA's own residual [percentage points] (docs/model.md §6.3b, revised). The spec's
 /// reason is the FMVSS 126 profile's rate steps, which SWT follows in any damped steering; it
 /// quotes 14.9 % above 3.5 Hz, but that is the residual of the SWA *rate*: the SWA's own is
 /// 1.26–1.32 % (tests/smoothness.rs against SciPy), so the rule as written still refuses the
@@ -451,7 +451,7 @@ fn require_one_cycle(cycles: f64) -> BlockResult<()> {
 
 // ---------------------------------------------------------------- the verdict per run
 
-/// What a run was checked for, and how the run is windowed (MODEL.md §6.3b).
+/// What a run was checked for, and how the run is windowed (docs/model.md §6.3b).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum SmoothnessSpec {
     /// On-centre weave at the drive frequency: extrema per cycle and harmonic residual over
@@ -628,7 +628,7 @@ impl Smoothness {
     }
 }
 
-/// Checks one run for ripple as `spec` says (MODEL.md §6.3b). Never panics on a bad trace: a
+/// Checks one run for ripple as `spec` says (docs/model.md §6.3b). Never panics on a bad trace: a
 /// run that cannot be checked says why (`Status::NotChecked`).
 pub fn check_case(spec: SmoothnessSpec, trace: &Trace) -> Smoothness {
     match check_inner(spec, trace) {
@@ -742,7 +742,7 @@ struct Signals<'a> {
 }
 
 /// The low-pass residual verdict, net of the commanded SWA's own residual over the same
-/// window and cut-off (MODEL.md §6.3b, revised), with the cut-off clamped below Nyquist on
+/// window and cut-off (docs/model.md §6.3b, revised), with the cut-off clamped below Nyquist on
 /// coarse records.
 fn lowpass_verdict(
     Signals { t, swt, swa }: Signals<'_>,

@@ -1,4 +1,4 @@
-//! The FMVSS 126 sine-with-dwell steering profile (METRICS.md §3.4) and its timing constants.
+//! The FMVSS 126 sine-with-dwell steering profile (docs/metrics.md §3.4) and its timing constants.
 //! Used by the manoeuvre module to drive the robot and by the SWD known-answer tests.
 //!
 //! Sign: ISO 8855, positive SWA = counter-clockwise = left. The profile's first half goes in

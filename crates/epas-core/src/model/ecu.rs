@@ -1,4 +1,4 @@
-//! The EPAS ECU at 1 kHz (MODEL.md §4.5): basic steering torque (power law or table, in speed),
+//! The EPAS ECU at 1 kHz (docs/model.md §4.5): basic steering torque (power law or table, in speed),
 //! the stability compensator, active return, active damping, friction and inertia
 //! compensation, and the servo motor with its limits and lag. All torques here are
 //! pinion-equivalent N·m unless named `motor_`.

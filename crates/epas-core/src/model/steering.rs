@@ -1,4 +1,4 @@
-//! The rack-type EPAS mechanics (MODEL.md §4): one rack degree of freedom carrying the pinion,
+//! The rack-type EPAS mechanics (docs/model.md §4): one rack degree of freedom carrying the pinion,
 //! the reflected motor inertia and the wheels about their kingpins; the torsion bar between the
 //! imposed input-shaft angle and the pinion; LuGre rack friction; kingpin moments from the tyres.
 
@@ -96,7 +96,7 @@ impl SteeringGeometry {
         rack.position_m * self.inv_steering_arm
     }
 
-    /// Kingpin moment of one front wheel (s = +1 left, −1 right), MODEL.md §4.2 linearised.
+    /// Kingpin moment of one front wheel (s = +1 left, −1 right), docs/model.md §4.2 linearised.
     #[inline]
     pub fn kingpin_moment(
         &self,

@@ -1,5 +1,5 @@
 //! Tyre: Magic Formula pure-slip lateral force and aligning moment, relaxation length and the
-//! first-order slip lag (MODEL.md §3.2–§3.4), plus the linear tyre of linear mode.
+//! first-order slip lag (docs/model.md §3.2–§3.4), plus the linear tyre of linear mode.
 //!
 //! This module owns the tyre's force law only; the slip state `tan α′` belongs to the caller
 //! (vehicle model), which advances it with [`relax_tan_alpha`] and passes it to
@@ -8,7 +8,7 @@
 //! side. The formula is written once, against `lanes::Real`, so one wheel (f64) and a pair get
 //! the same operations and each lane the single wheel's result bit for bit.
 //!
-//! Conventions (MODEL.md §1): ISO-W axes. The slip input is α* = tan α · sgn(Vcx); with
+//! Conventions (docs/model.md §1): ISO-W axes. The slip input is α* = tan α · sgn(Vcx); with
 //! PKY1 < 0 the lateral force opposes the slip (Fy < 0 for α > 0) and the aligning moment
 //! Mz = −t·Fy + Mzr turns the wheel toward its velocity (Mz > 0 for α > 0).
 //!
@@ -538,8 +538,8 @@ fn signum0<T: Real>(x: T) -> T {
 }
 
 /// One step of the first-order slip lag (σα/|Vcx|)·d(tan α′)/dt + tan α′ = tan α_kin
-/// (MODEL.md §3.3), exact for a kinematic slip frozen over the step, so stable for any speed and
-/// step. Unlike MODEL.md's implicit-Euler factor its error does not grow with c = |Vcx|·h/σα,
+/// (docs/model.md §3.3), exact for a kinematic slip frozen over the step, so stable for any speed and
+/// step. Unlike the spec's implicit-Euler factor its error does not grow with c = |Vcx|·h/σα,
 /// so halving the step leaves the on-centre torque loop unchanged. σα ≤ 0 (or NaN) means no
 /// lag: the kinematic slip is returned.
 #[inline]
@@ -576,7 +576,7 @@ pub fn relax_tan_alpha_lanes<T: Real>(
 }
 
 /// Linear-mode tyre: Fy = Kyα(Fz_static)·tan α, Mz = 0. The stiffness is frozen at the static
-/// load so linear references (bicycle model, MODEL.md §9.2) hold exactly.
+/// load so linear references (bicycle model, docs/model.md §9.2) hold exactly.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinearTyre {
     /// Cornering stiffness (< 0 in ISO-W).

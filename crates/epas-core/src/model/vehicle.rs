@@ -1,4 +1,4 @@
-//! The chassis (MODEL.md §2): planar two-track with a roll degree of freedom, quasi-static
+//! The chassis (docs/model.md §2): planar two-track with a roll degree of freedom, quasi-static
 //! longitudinal load transfer, lateral load transfer through the roll DOF, compliance and roll
 //! steer, aero drag. Owns the body state and its equations of motion; the tyres are outside.
 
@@ -101,7 +101,7 @@ impl VehicleModel {
         }
     }
 
-    /// Wheel loads from the previous step's accelerations and roll state (MODEL.md §2.4).
+    /// Wheel loads from the previous step's accelerations and roll state (docs/model.md §2.4).
     pub fn normal_loads(&self, s: &BodyState, ax: f64, ay: f64) -> [f64; 4] {
         let l = self.wheelbase_m;
         let d_long = self.mass_kg * ax * self.cog_height_m / (2.0 * l);
@@ -125,7 +125,7 @@ impl VehicleModel {
         ]
     }
 
-    /// Accelerations from the summed body forces (MODEL.md §2.5): returns (v̇x, a_y, ṙ, φ̈).
+    /// Accelerations from the summed body forces (docs/model.md §2.5): returns (v̇x, a_y, ṙ, φ̈).
     /// With `roll` false the roll DOF is frozen and a_y = ΣFy/m (linear reference mode).
     pub fn accelerations(&self, s: &BodyState, f: &BodyForces, roll: bool) -> Accelerations {
         let m = self.mass_kg;

@@ -22,7 +22,7 @@ use super::tyre::TyreSource;
 pub use super::validate::{validate, validation_problems};
 
 /// The default setup "MidSedan-1800", embedded in the binary.
-pub const DEFAULT_PRESET_JSON: &str = include_str!("../../presets/sedan.json");
+pub const DEFAULT_PRESET_JSON: &str = include_str!("../../../../presets/sedan.json");
 
 /// File label used for errors of the embedded default preset.
 pub const DEFAULT_PRESET_LABEL: &str = "embedded default preset (presets/sedan.json)";

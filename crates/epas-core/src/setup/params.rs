@@ -138,7 +138,7 @@ impl Default for CalibrationNames {
     }
 }
 
-/// Constants of the metric definitions that METRICS.md leaves configurable. Keep them fixed
+/// Constants of the metric definitions that docs/metrics.md leaves configurable. Keep them fixed
 /// across a study: changing one changes what the metric measures.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -231,7 +231,7 @@ impl Target {
         value >= self.min && value <= self.max
     }
 
-    /// The normalised excursion of METRICS.md §7, e = max(0, lo − m, m − hi)/(hi − lo); 0 inside.
+    /// The normalised excursion of docs/metrics.md §7, e = max(0, lo − m, m − hi)/(hi − lo); 0 inside.
     /// A one-sided range has no width, so its excursion is taken relative to the bound's
     /// magnitude (1 when the bound is 0): E4 = 1.65 m against ≥ 1.83 m gives 0.098.
     pub fn excursion(&self, value: f64) -> f64 {
@@ -274,7 +274,7 @@ fn one() -> f64 {
     1.0
 }
 
-/// Chassis: planar two-track with a roll degree of freedom (MODEL.md §2).
+/// Chassis: planar two-track with a roll degree of freedom (docs/model.md §2).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct VehicleParams {
@@ -331,7 +331,7 @@ pub struct TyreSetup {
     pub offsets: TyreOffsets,
 }
 
-/// How the asymmetric shift/offset coefficients of a tyre file are used (MODEL.md §1).
+/// How the asymmetric shift/offset coefficients of a tyre file are used (docs/model.md §1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum TyreOffsets {
@@ -340,7 +340,7 @@ pub enum TyreOffsets {
     AsMeasured,
 }
 
-/// Rack-type EPAS hardware (MODEL.md §4.3).
+/// Rack-type EPAS hardware (docs/model.md §4.3).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SteeringParams {
@@ -371,7 +371,7 @@ pub struct SteeringParams {
     pub column: ColumnParams,
 }
 
-/// LuGre rack friction (MODEL.md §4.4).
+/// LuGre rack friction (docs/model.md §4.4).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LuGreParams {
@@ -408,7 +408,7 @@ impl Default for ColumnParams {
     }
 }
 
-/// The ECU calibration (MODEL.md §4.5). All torques are pinion-equivalent N·m.
+/// The ECU calibration (docs/model.md §4.5). All torques are pinion-equivalent N·m.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EcuParams {
@@ -417,10 +417,10 @@ pub struct EcuParams {
     pub compensator: CompensatorParams,
     pub active_return: ActiveReturnParams,
     pub active_damping: ActiveDampingParams,
-    /// Friction compensation (MODEL.md §4.5 item 5). Absent in older presets: the default (on).
+    /// Friction compensation (docs/model.md §4.5 item 5). Absent in older presets: the default (on).
     #[serde(default)]
     pub friction_compensation: FrictionCompensationParams,
-    /// Inertia compensation (MODEL.md §4.5 item 5). Absent in older presets: the default (on).
+    /// Inertia compensation (docs/model.md §4.5 item 5). Absent in older presets: the default (on).
     #[serde(default)]
     pub inertia_compensation: InertiaCompensationParams,
     pub motor: MotorParams,
@@ -430,7 +430,7 @@ pub struct EcuParams {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum BstForm {
-    /// Seed eq. 5 in its Figure-6 reading (MODEL.md §4.5): the torsion-bar torque that calls for
+    /// Seed eq. 5 in its Figure-6 reading (docs/model.md §4.5): the torsion-bar torque that calls for
     /// a rack assist force F is A·F^B, so F_assist = (|T|/A)^(1/B) (F in N, T in N·m).
     PowerLaw,
     /// The earlier reading of eq. 5: A·F^B is the driver torque for a *total* rack force F, and
@@ -439,7 +439,7 @@ pub enum BstForm {
     PowerLawTotal,
     /// Assist torque vs torsion-bar torque, a table per curve.
     Table,
-    /// MODEL.md §4.5 boost law: assist = A·max(|T| − T0, 0)^B (A in N·m^(1−B)).
+    /// docs/model.md §4.5 boost law: assist = A·max(|T| − T0, 0)^B (A in N·m^(1−B)).
     Boost,
 }
 
@@ -477,7 +477,7 @@ pub struct BstCurve {
     pub assist_nm: Vec<f64>,
 }
 
-/// Gradient-scaled derivative compensator that keeps the assist loop stable (MODEL.md §6.3).
+/// Gradient-scaled derivative compensator that keeps the assist loop stable (docs/model.md §6.3).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CompensatorParams {

@@ -1,4 +1,4 @@
-//! The test plan as data (METRICS.md §4): a list of case groups. A group expands into one or
+//! The test plan as data (docs/metrics.md §4): a list of case groups. A group expands into one or
 //! more cases (e.g. a ramp in both directions, or an SWD series of multipliers).
 
 use serde::de::{self, DeserializeOwned, MapAccess, Visitor};
@@ -57,7 +57,7 @@ impl Direction {
     }
 }
 
-/// Which sine-with-dwell amplitude series to run (METRICS.md §3.4).
+/// Which sine-with-dwell amplitude series to run (docs/metrics.md §3.4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SwdSeries {
@@ -190,7 +190,7 @@ pub(crate) fn split_inner_path(message: &str) -> Option<(&str, &str)> {
     Some((&rest[..end], &rest[end + INNER_PATH_END.len()..]))
 }
 
-/// Ramp steer (METRICS.md §3.1).
+/// Ramp steer (docs/metrics.md §3.1).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RampSpec {
@@ -219,7 +219,7 @@ pub struct AmplitudeSpec {
     pub tolerance: f64,
 }
 
-/// Frequency sweep (METRICS.md §3.2).
+/// Frequency sweep (docs/metrics.md §3.2).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SweepSpec {
@@ -243,7 +243,7 @@ fn sweep_record_interval() -> f64 {
     0.01
 }
 
-/// On-centre weave (METRICS.md §3.3).
+/// On-centre weave (docs/metrics.md §3.3).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WeaveSpec {
@@ -257,7 +257,7 @@ pub struct WeaveSpec {
     pub amplitude: AmplitudeSpec,
 }
 
-/// Sine with dwell (METRICS.md §3.4).
+/// Sine with dwell (docs/metrics.md §3.4).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SwdSpec {

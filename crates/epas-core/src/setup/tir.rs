@@ -165,12 +165,12 @@ const REQUIRED_COMMON: &[(&str, &str)] = &[
     ("QCZ1", "ALIGNING_COEFFICIENTS"),
     ("QDZ1", "ALIGNING_COEFFICIENTS"),
 ];
-/// PAC2002 relaxation comes from PTY1/PTY2 (MODEL.md §3.2).
+/// PAC2002 relaxation comes from PTY1/PTY2 (docs/model.md §3.2).
 const REQUIRED_PAC2002: &[(&str, &str)] = &[
     ("PTY1", "LATERAL_COEFFICIENTS"),
     ("PTY2", "LATERAL_COEFFICIENTS"),
 ];
-/// MF 6.x has no PTY*, relaxation comes from the carcass stiffness (MODEL.md §3.4).
+/// MF 6.x has no PTY*, relaxation comes from the carcass stiffness (docs/model.md §3.4).
 const REQUIRED_MF6: &[(&str, &str)] = &[("LATERAL_STIFFNESS", "STRUCTURAL")];
 
 impl TirFile {

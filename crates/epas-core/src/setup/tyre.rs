@@ -14,7 +14,7 @@ pub enum TyreSource {
     TirFile(String),
 }
 
-/// Which Magic Formula variant the coefficients belong to (MODEL.md §3.1, §3.4).
+/// Which Magic Formula variant the coefficients belong to (docs/model.md §3.1, §3.4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum MfVersion {
@@ -172,7 +172,7 @@ mf_coefficients! {
 }
 
 impl MfCoefficients {
-    /// Zeroes the asymmetric shift/offset terms (MODEL.md §1) that this struct holds:
+    /// Zeroes the asymmetric shift/offset terms (docs/model.md §1) that this struct holds:
     /// PHY1..3, PVY1..4, QHZ1..4, QDZ6..9. A measured tyre has conicity and ply-steer in these;
     /// zeroed, left and right tyres behave alike and on-centre metrics are not polluted.
     /// (The longitudinal and combined-slip offsets of the same list, PHX/PVX/RHX/RHY/RVY/SSZ,
@@ -194,7 +194,7 @@ impl MfCoefficients {
             &mut self.qdz7,
             &mut self.qdz8,
             &mut self.qdz9,
-            // Not in MODEL.md §1's list, but both make Fy/Mz differ between +α and −α through
+            // Not in docs/model.md §1's list, but both make Fy/Mz differ between +α and −α through
             // sgn(αy) and atan(Bt·Ct·αt): keeping them would make the "symmetric" car steer
             // differently left and right (Chrono mirrors both for the other side).
             &mut self.pey3,

@@ -1,5 +1,5 @@
-//! The fixed-step engine (MODEL.md §6): advances chassis, tyres, steering, ECU and motor under
-//! an imposed input-shaft angle, in the order of §6.1, and records a `Trace`. The prepared
+//! The fixed-step engine (docs/model.md §6): advances chassis, tyres, steering, ECU and motor under
+//! an imposed input-shaft angle, in the order of docs/model.md §6.1, and records a `Trace`. The prepared
 //! `Model` is immutable and shared by all cases; each run owns its state.
 
 use std::path::Path;
@@ -90,7 +90,7 @@ pub enum SpeedMode {
 pub enum RackLoad {
     /// The car: kingpin moments from the front tyres.
     Vehicle,
-    /// Steering bench (MODEL.md §9.3): a linear spring F = −k·x at the rack, no car.
+    /// Steering bench (docs/model.md §9.3): a linear spring F = −k·x at the rack, no car.
     Spring { stiffness_n_per_m: f64 },
 }
 
@@ -205,7 +205,7 @@ fn axle_tyre(
     })
 }
 
-/// The ECU's sample period [s] (MODEL.md §4.5: 1 kHz, zero-order hold). The plant step must
+/// The ECU's sample period [s] (docs/model.md §4.5: 1 kHz, zero-order hold). The plant step must
 /// divide it into whole substeps.
 pub const ECU_PERIOD_S: f64 = 1e-3;
 
@@ -513,7 +513,7 @@ fn start_applies(
         && (0..start.steps).all(|k| !input.finished(k as f64 * h))
 }
 
-/// The constants of one run, and the step that advances its state (MODEL.md §6.1).
+/// The constants of one run, and the step that advances its state (docs/model.md §6.1).
 struct Stepper<'a> {
     model: &'a Model,
     run: &'a RunSpec,

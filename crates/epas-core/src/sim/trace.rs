@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// Standard channel names (the CSV contract of DESIGN.md §3, plus diagnostics).
+/// Standard channel names (the CSV contract of docs/architecture.md §3, plus diagnostics).
 pub mod ch {
     pub const T_S: &str = "t_s";
     pub const SWA_DEG: &str = "swa_deg";

@@ -1,10 +1,10 @@
 //! File → Export calibration (DCM)… and Import calibration (DCM)…: the working setup's ECU
 //! tables and gains written for INCA / CANape, and a DCM file applied to the working setup as
 //! one undoable change (the CLI's `dcm export` / `dcm import`, through
-//! `crate::calibration`).
+//! `epas_io::calibration`).
 
 use super::*;
-use crate::calibration::{export_setup, import_into, parse_dcm, write_dcm};
+use epas_io::calibration::{export_setup, import_into, parse_dcm, write_dcm};
 
 impl TunerApp {
     /// Writes the working setup's calibration as DCM 2.0 to `path` (atomically).

@@ -2,7 +2,7 @@
 //! the latest evaluation of its case), the measured one, sim − meas, the relative difference
 //! and the unit, then the RMS of the relative differences, as `epas-tuner correlate` prints.
 
-use crate::gui::measurement::ShownCorrelation;
+use crate::measurement::ShownCorrelation;
 
 use super::MEASURED_COLOUR;
 use super::metric_bars::format_value;

@@ -6,8 +6,8 @@
 
 use std::collections::BTreeMap;
 
-use crate::evaluation::{Evaluation, MetricResult};
-use crate::setup::Target;
+use epas_core::evaluation::{Evaluation, MetricResult};
+use epas_core::setup::Target;
 
 use super::{BASELINE_COLOUR, MEASURED_COLOUR, OUTSIDE_COLOUR, WITHIN_COLOUR};
 
@@ -60,7 +60,7 @@ const GROUP_TITLES: [&str; 3] = [
 ];
 
 /// The core's one value formatter, as the bars print values.
-pub use crate::metrics::report::format_value;
+pub use epas_core::metrics::report::format_value;
 
 /// The bars of all metrics; before the first evaluation, the targets alone.
 pub fn metric_bars_ui(

@@ -10,14 +10,14 @@ use egui_plot::{
     AxisHints, HLine, Legend, Line, LineStyle, Plot, PlotPoint, PlotPoints, log_grid_spacer,
 };
 
-use crate::setup::{
+use epas_core::setup::{
     ActiveDampingParams, ActiveReturnParams, BstCurve, BstForm, BstParams, CompensatorParams,
     FrictionCompensationParams, InertiaCompensationParams, MotorParams, Setup, SteeringParams,
     VehicleParams,
 };
 
 use super::{BASELINE_COLOUR, CURRENT_COLOUR};
-use crate::gui::backend::TunableParam;
+use crate::backend::TunableParam;
 
 /// SWT range of the BST plot: the seed's Figure 6 runs to 8 N·m.
 pub const BST_PLOT_MAX_SWT_NM: f64 = 8.0;
@@ -64,7 +64,7 @@ pub fn power_law_assist_nm(a: f64, b: f64, swt_nm: f64, pinion_radius_m: f64) ->
 
 /// Assist torque of a curve at `swt_nm` in the given form: the ECU's own curve evaluation.
 pub fn curve_assist_nm(curve: &BstCurve, form: BstForm, swt_nm: f64, pinion_radius_m: f64) -> f64 {
-    crate::model::ecu::curve_assist_nm(curve, form, swt_nm, pinion_radius_m)
+    epas_core::model::ecu::curve_assist_nm(curve, form, swt_nm, pinion_radius_m)
 }
 
 /// Rack assist force [N] of one curve at `swt_nm`: its pinion-equivalent assist torque over
@@ -1074,7 +1074,7 @@ mod tests {
 
     #[test]
     fn motor_limit_of_the_default_car_is_about_12_kn() {
-        let setup = crate::gui::backend::default_setup().expect("embedded preset");
+        let setup = crate::backend::default_setup().expect("embedded preset");
         let limit = motor_rack_force_limit_n(&setup.steering, &setup.ecu.motor);
         // 5 N·m · 2π · 2.7 / 7 mm = 12.1 kN.
         assert!((limit - 12_117.6).abs() < 1.0, "{limit}");
@@ -1098,7 +1098,7 @@ mod tests {
 
     #[test]
     fn new_gains_have_paths_and_ranges() {
-        let mut setup = crate::gui::backend::default_setup().expect("embedded preset");
+        let mut setup = crate::backend::default_setup().expect("embedded preset");
         for (param, path) in [
             (
                 TunableParam::FrictionCompensationGain,
@@ -1114,7 +1114,10 @@ mod tests {
             assert_eq!(param.allowed_range(), (0.0, 2.0));
             assert!(param.set(&mut setup, 1.5));
             assert_eq!(param.get(&setup), Some(1.5));
-            assert_eq!(crate::setup::load::get_param(&setup, path).ok(), Some(1.5));
+            assert_eq!(
+                epas_core::setup::load::get_param(&setup, path).ok(),
+                Some(1.5)
+            );
         }
         assert_eq!(
             TunableParam::from_path("ecu.bst.curves[5].b"),

@@ -2,11 +2,11 @@
 //! against ay and SWA, the sweep's frequency response and the sine-with-dwell yaw rates. Each
 //! draws the current setup over the baseline, and an open measurement's run over both where
 //! it is the plotted case. The data are prepared off the UI thread ([`PlotData`],
-//! [`crate::gui::measurement::LoadedMeasurement::plots`]); here they are only drawn.
+//! [`crate::measurement::LoadedMeasurement::plots`]); here they are only drawn.
 
 use egui_plot::{Legend, Line, LineStyle, Plot, PlotPoints};
 
-use crate::gui::plot_data::{FrequencyResponse, PlotData, RAMP_CASE, SWEEP_CASE, Series};
+use epas_core::plot_data::{FrequencyResponse, PlotData, RAMP_CASE, SWEEP_CASE, Series};
 
 use super::{BASELINE_COLOUR, CURRENT_COLOUR, MEASURED_COLOUR};
 

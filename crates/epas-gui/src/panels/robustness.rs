@@ -5,13 +5,13 @@
 use std::sync::Arc;
 use std::sync::mpsc::Receiver;
 
-use crate::evaluation::Cancel;
-use crate::setup::Setup;
+use epas_core::evaluation::Cancel;
+use epas_core::setup::Setup;
 
-use crate::gui::backend::{RobustnessRunner, RobustnessSpread};
-use crate::gui::messages::Messages;
-use crate::gui::panels::metric_bars::Whiskers;
-use crate::gui::worker::{JobMessage, spawn_job};
+use crate::backend::{RobustnessRunner, RobustnessSpread};
+use crate::messages::Messages;
+use crate::panels::metric_bars::Whiskers;
+use crate::worker::{JobMessage, spawn_job};
 
 /// Most variants the GUI offers: each is a whole evaluation (the CLI takes more).
 pub const MAX_GUI_VARIANTS: usize = 1000;

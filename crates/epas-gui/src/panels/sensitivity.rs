@@ -5,12 +5,12 @@
 use std::sync::Arc;
 use std::sync::mpsc::Receiver;
 
-use crate::evaluation::Cancel;
-use crate::setup::Setup;
+use epas_core::evaluation::Cancel;
+use epas_core::setup::Setup;
 
-use crate::gui::backend::{SensitivityRequest, SensitivityRunner, SensitivityView, TunableParam};
-use crate::gui::messages::Messages;
-use crate::gui::worker::{JobMessage, spawn_job};
+use crate::backend::{SensitivityRequest, SensitivityRunner, SensitivityView, TunableParam};
+use crate::messages::Messages;
+use crate::worker::{JobMessage, spawn_job};
 
 struct SensitivityRun {
     cancel: Cancel,
@@ -34,13 +34,13 @@ impl Default for SensitivityState {
             params: vec![
                 (
                     TunableParam::BstA {
-                        curve: crate::optimise::space::PAPER_BST_CURVE,
+                        curve: epas_optimise::space::PAPER_BST_CURVE,
                     },
                     true,
                 ),
                 (
                     TunableParam::BstB {
-                        curve: crate::optimise::space::PAPER_BST_CURVE,
+                        curve: epas_optimise::space::PAPER_BST_CURVE,
                     },
                     true,
                 ),

@@ -18,11 +18,11 @@
 //! an ECU map cannot hold, is sampled with the ECU's own curve function on a grid fine enough
 //! that an evaluation of the imported table changes the cost J by well under 1 % (README).
 
-use crate::model::ecu::curve_assist_nm;
-use crate::model::steering::SteeringGeometry;
-use crate::setup::load::Problem;
-use crate::setup::validate::validation_problems;
-use crate::setup::{BstCurve, BstForm, CalibrationNames, EcuParams, Setup};
+use epas_core::model::ecu::curve_assist_nm;
+use epas_core::model::steering::SteeringGeometry;
+use epas_core::setup::load::Problem;
+use epas_core::setup::validate::validation_problems;
+use epas_core::setup::{BstCurve, BstForm, CalibrationNames, EcuParams, Setup};
 
 use super::CalibrationError;
 use super::dcm::{Block, BlockKind, DcmFile, Function, Note, Unit, Values};
@@ -286,7 +286,7 @@ pub fn export_setup(setup: &Setup) -> Result<DcmFile, CalibrationError> {
     let problems = validation_problems(setup);
     if !problems.is_empty() {
         return Err(CalibrationError::InvalidSetup(
-            crate::setup::load::SetupError::Invalid {
+            epas_core::setup::load::SetupError::Invalid {
                 file: "setup".to_owned(),
                 problems,
             },
@@ -781,7 +781,7 @@ pub(super) fn problems_text(problems: &[Problem]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::setup::load::default_setup;
+    use epas_core::setup::load::default_setup;
 
     #[test]
     fn unit_spellings() {

@@ -14,7 +14,7 @@
 //! panics on a file's contents, and reports every problem as a [`CalibrationError`] that names
 //! the file and, for a problem in the file, its line.
 //!
-//! [`Setup`]: crate::setup::Setup
+//! [`Setup`]: epas_core::setup::Setup
 
 pub mod dcm;
 pub mod mapping;
@@ -22,7 +22,7 @@ pub mod mapping;
 pub use dcm::{Block, BlockKind, DcmFile, Function, Note, Values, parse_dcm, write_dcm};
 pub use mapping::{Applied, Import, Unknown, export_setup, import_into};
 
-use crate::setup::load::{Problem, SetupError};
+use epas_core::setup::load::{Problem, SetupError};
 
 /// Everything that can go wrong writing or reading a calibration file.
 #[derive(Debug, thiserror::Error)]

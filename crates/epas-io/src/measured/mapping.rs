@@ -1,14 +1,14 @@
 //! Channel mapping of measured files: which logger channel feeds which of our channels, with
 //! the scale and offset that bring it into our units (`swa_deg=SteerWhlAg*57.29578` for a
 //! logger that records radians). Loggers name channels their own way; the metrics read only the
-//! names of [`crate::sim::trace::ch`].
+//! names of [`epas_core::sim::trace::ch`].
 
 use std::collections::BTreeMap;
 
 use super::MeasuredError;
 
 /// The channels a mapping may feed: those every simulated run records.
-pub const TARGETS: [&str; 17] = crate::sim::engine::CHANNELS;
+pub const TARGETS: [&str; 17] = epas_core::sim::engine::CHANNELS;
 
 /// One mapped channel: `target = source · scale + offset`.
 #[derive(Debug, Clone, PartialEq)]

@@ -10,8 +10,8 @@ use mf4_rs::blocks::text_block::TextBlock;
 use mf4_rs::writer::MdfWriter;
 
 use super::{MeasuredError, Signal};
-use crate::setup::limits::MAX_TRACE_BYTES;
-use crate::sim::trace::{Trace, ch};
+use epas_core::setup::limits::MAX_TRACE_BYTES;
+use epas_core::sim::trace::{Trace, ch};
 
 /// Offset of the unit link in a CN block (MDF 4.1 §6.10: after the header and six links).
 const CN_UNIT_LINK_OFFSET: u64 = 72;
@@ -152,7 +152,7 @@ pub fn write_trace(trace: &Trace, path: &Path) -> Result<(), MeasuredError> {
         why,
     };
     // The MDF writer opens the temporary path itself.
-    crate::setup::atomic::write_atomic_with(
+    epas_core::setup::atomic::write_atomic_with(
         path,
         |_, tmp| write_to(trace, tmp).map_err(std::io::Error::other),
         |_| Ok(()),

@@ -7,8 +7,8 @@
 pub mod mapping;
 pub mod mdf;
 
-use crate::setup::limits::MAX_TRACE_BYTES;
-use crate::sim::trace::{CsvError, Trace, ch, interpolate_linear, median_step};
+use epas_core::setup::limits::MAX_TRACE_BYTES;
+use epas_core::sim::trace::{CsvError, Trace, ch, interpolate_linear, median_step};
 use mapping::{ChannelMap, TARGETS};
 
 /// Why a measured file could not become a trace.

@@ -7,9 +7,9 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::{CandidateFailure, Evaluator, MetricWeight, weighted_cost};
-use crate::evaluation::EvalOptions;
-use crate::optimise::robustness::{RobustnessSpec, quantile};
-use crate::setup::Setup;
+use crate::robustness::{RobustnessSpec, quantile};
+use epas_core::evaluation::EvalOptions;
+use epas_core::setup::Setup;
 
 /// Most variants per candidate: each is a whole evaluation of the study's case groups.
 pub const MAX_ROBUST_VARIANTS: usize = 64;

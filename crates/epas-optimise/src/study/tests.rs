@@ -19,10 +19,10 @@ use std::collections::BTreeMap;
 use std::sync::Mutex;
 
 use super::*;
-use crate::evaluation::{MetricValue, Progress, Timing, cost_j, report_metrics};
-use crate::metrics::realism::realism_report;
-use crate::metrics::refusal::Refusal;
-use crate::setup::load::default_setup;
+use epas_core::evaluation::{MetricValue, Progress, Timing, cost_j, report_metrics};
+use epas_core::metrics::realism::realism_report;
+use epas_core::metrics::refusal::Refusal;
+use epas_core::setup::load::default_setup;
 
 const GUARDED_OPTIMUM_J: f64 = 0.176_776_695_296_636_9;
 
@@ -66,7 +66,7 @@ fn toy_evaluate(
             .as_ref()
             .is_none_or(|g| g.iter().any(|x| x == group))
     };
-    let mut values: crate::evaluation::ExtractedMap = BTreeMap::new();
+    let mut values: epas_core::evaluation::ExtractedMap = BTreeMap::new();
     if ran("OC-100-ay3") {
         values.insert("T1", Ok(MetricValue::from(1.0 + d)));
         values.insert("T2", Ok(MetricValue::from(1.0 + r)));

@@ -13,9 +13,9 @@ use super::{
     MetricOutcome, MetricWeight, Runner, StepResult, StudyError, StudyResult, ThreeStepSpec, apply,
     step_started,
 };
-use crate::evaluation::EvalError;
-use crate::optimise::space::ParamSpec;
-use crate::setup::Setup;
+use crate::space::ParamSpec;
+use epas_core::evaluation::EvalError;
+use epas_core::setup::Setup;
 
 /// The most parameters the global step chooses (the seed tuned one; three keep its EGO a
 /// low-dimensional search within the budget).
@@ -143,7 +143,7 @@ pub(super) fn three_step(
         }
         let order: Vec<usize> = (0..t.metrics.len()).collect();
         let base = &*runner;
-        let results = crate::manoeuvre::plan::queue_map(&order, &|&k: &usize| {
+        let results = epas_core::manoeuvre::plan::queue_map(&order, &|&k: &usize| {
             let mut fork = base.fork();
             let result = single(&mut fork, k, &t.metrics[k]);
             (fork, result)
