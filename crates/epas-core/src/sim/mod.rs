@@ -2,7 +2,9 @@
 //! `Trace` it records.
 
 pub mod cancel;
+pub mod channels;
 pub mod engine;
+mod step;
 pub mod trace;
 
 pub use cancel::Cancel;
