@@ -4,6 +4,7 @@ pub mod atomic;
 pub mod limits;
 pub mod load;
 pub mod param_path;
+pub mod param_table;
 pub mod params;
 pub mod plan;
 pub mod tir;
