@@ -6,97 +6,142 @@
 use std::collections::HashSet;
 use std::fs::{File, OpenOptions};
 use std::io::{BufRead as _, BufReader, Write as _};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use anyhow::{Context as _, anyhow};
+use clap::Args;
+
 use epas_tuner::batch::{BatchContext, Job, Record, for_each_concurrent, parse_line, record_ids};
 use epas_tuner::evaluation::{Channels, EvalOptions};
 
-use super::{CliResult, Failure, bad, base_dir, load, progress, runtime};
+use super::shared::{ThreadsArg, base_dir, load, size_pool};
+use super::{CliResult, Failure, bad, progress, runtime};
 
-/// Most evaluations in flight (and rayon threads) `--threads` accepts.
-const MAX_THREADS: usize = 256;
-
-/// The number of threads to use: `--threads`, else every core.
-pub(super) fn thread_count(threads: Option<usize>) -> Result<usize, Failure> {
-    match threads {
-        Some(n) if (1..=MAX_THREADS).contains(&n) => Ok(n),
-        Some(n) => Err(bad(anyhow!(
-            "--threads {n}: expected 1 ≤ value ≤ {MAX_THREADS} threads"
-        ))),
-        None => Ok(std::thread::available_parallelism().map_or(1, usize::from)),
-    }
+/// Evaluate many setups: one JSON line per setup in, one result line per setup out,
+/// appended as each finishes. Lines are `{"id": "...", "set": {"PATH": number, ...}}`
+/// (parameter paths patched on --preset) or `{"id": "...", "preset": {...}}` (a whole
+/// preset). Rerun with the same --out to resume: ids already there are skipped.
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Example:\n  epas-tuner batch --preset presets/sedan.json --in doe.jsonl --out doe.results.jsonl --threads 2"
+)]
+pub(super) struct BatchArgs {
+    /// The setups, JSON Lines.
+    #[arg(long = "in", value_name = "FILE.jsonl")]
+    input: PathBuf,
+    /// The results, JSON Lines: `{"id", "cost", "metrics": {"T1": value|null, ...},
+    /// "censored", "refused", "failed_cases", "error"}`, in the order they finish.
+    #[arg(long, value_name = "FILE.jsonl")]
+    out: PathBuf,
+    /// The base preset that `set` lines patch (default: the embedded one).
+    #[arg(long)]
+    preset: Option<PathBuf>,
+    #[command(flatten)]
+    threads: ThreadsArg,
 }
 
-/// Sizes rayon's pool (the cases of each evaluation run on it). Only the first call of a
-/// process can size it; the CLI runs one command per process, so that is this one.
-pub(super) fn size_pool(threads: usize) -> CliResult {
-    match rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build_global()
-    {
-        Ok(()) => Ok(()),
-        Err(e) => Err(runtime(anyhow!("cannot start {threads} threads: {e}"))),
-    }
-}
+impl BatchArgs {
+    pub(super) fn run(self) -> CliResult {
+        let (input, out, preset) = (
+            self.input.as_path(),
+            self.out.as_path(),
+            self.preset.as_deref(),
+        );
+        let threads = self.threads.count()?;
+        if same_file(input, out) {
+            return Err(bad(anyhow!(
+                "--out {}: the same file as --in; results go to a file of their own",
+                out.display()
+            )));
+        }
+        let base = load(preset)?;
+        let (done_ids, resumed) = resume(out)?;
+        let to_run = count_jobs(input, &done_ids)?;
+        let mut output = OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(out)
+            .with_context(|| format!("{}: cannot open for appending", out.display()))
+            .map_err(runtime)?;
+        size_pool(threads)?;
 
-pub(super) fn batch_cmd(
-    input: &Path,
-    out: &Path,
-    preset: Option<&Path>,
-    threads: Option<usize>,
-) -> CliResult {
-    let threads = thread_count(threads)?;
-    if same_file(input, out) {
-        return Err(bad(anyhow!(
-            "--out {}: the same file as --in; results go to a file of their own",
-            out.display()
-        )));
-    }
-    let base = load(preset)?;
-    let (done_ids, resumed) = resume(out)?;
-    let to_run = count_jobs(input, &done_ids)?;
-    let mut output = OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(out)
-        .with_context(|| format!("{}: cannot open for appending", out.display()))
-        .map_err(runtime)?;
-    size_pool(threads)?;
+        let context = BatchContext {
+            base,
+            // A batch writes metrics and costs, no trace.
+            options: EvalOptions {
+                base_dir: base_dir(preset),
+                channels: Channels::Required,
+                ..EvalOptions::default()
+            },
+            preset_dir: base_dir(Some(input)),
+            input_label: input.display().to_string(),
+        };
+        let bar = progress::Progress::new("batch", to_run as u64, "evaluations");
+        if resumed > 0 {
+            progress::note(&format!(
+                "batch: {resumed} ids already in {}, skipped",
+                out.display()
+            ));
+        }
 
-    let context = BatchContext {
-        base,
-        // A batch writes metrics and costs, no trace.
-        options: EvalOptions {
-            base_dir: base_dir(preset),
-            channels: Channels::Required,
-            ..EvalOptions::default()
-        },
-        preset_dir: base_dir(Some(input)),
-        input_label: input.display().to_string(),
-    };
-    let bar = progress::Progress::new("batch", to_run as u64, "evaluations");
-    if resumed > 0 {
+        let bad_lines = AtomicUsize::new(0);
+        let skipped = AtomicUsize::new(0);
+        let reader = BufReader::new(
+            File::open(input)
+                .with_context(|| format!("{}: cannot read", input.display()))
+                .map_err(bad)?,
+        );
+        let seen: Mutex<HashSet<String>> = Mutex::new(HashSet::new());
+        let jobs = read_jobs(reader, input, &done_ids, &seen, &bad_lines, &skipped);
+
+        let started = Instant::now();
+        let appended = run_jobs(&context, jobs, threads, &mut output, out, &bar, &bad_lines);
+        bar.finish();
+        let (written, with_error) = appended.map_err(runtime)?;
+        output
+            .sync_all()
+            .with_context(|| format!("{}: cannot sync", out.display()))
+            .map_err(runtime)?;
+        let wall_s = started.elapsed().as_secs_f64();
+        let bad_count = bad_lines.load(Ordering::Relaxed);
         progress::note(&format!(
-            "batch: {resumed} ids already in {}, skipped",
-            out.display()
+            "batch: {written} evaluated ({with_error} with an error), {} already done, {}; \
+             {wall_s:.1} s, {:.2} evaluations/s on {threads} threads",
+            skipped.load(Ordering::Relaxed),
+            counted(bad_count, "bad line", "bad lines"),
+            if wall_s > 0.0 {
+                written as f64 / wall_s
+            } else {
+                0.0
+            }
         ));
+        if bad_count > 0 {
+            return Err(bad(anyhow!(
+                "{}: {} not be read (listed above); every other line has its result in {}",
+                input.display(),
+                counted(bad_count, "line could", "lines could"),
+                out.display()
+            )));
+        }
+        Ok(())
     }
+}
 
-    let bad_lines = AtomicUsize::new(0);
-    let skipped = AtomicUsize::new(0);
-    let reader = BufReader::new(
-        File::open(input)
-            .with_context(|| format!("{}: cannot read", input.display()))
-            .map_err(bad)?,
-    );
-    let seen: Mutex<HashSet<String>> = Mutex::new(HashSet::new());
-    let jobs = read_jobs(reader, input, &done_ids, &seen, &bad_lines, &skipped);
-
-    let started = Instant::now();
+/// Runs the jobs, `threads` at a time, and appends each result to `output` (the file `out`)
+/// as it comes, stepping the bar: the count of lines written and of those with an error, or
+/// the first failed write, which cancels the rest.
+fn run_jobs(
+    context: &BatchContext,
+    jobs: impl Iterator<Item = Job> + Send,
+    threads: usize,
+    output: &mut File,
+    out: &Path,
+    bar: &progress::Progress,
+    bad_lines: &AtomicUsize,
+) -> anyhow::Result<(usize, usize)> {
     let (mut written, mut with_error) = (0usize, 0usize);
     let mut write_failure: Option<anyhow::Error> = None;
     let cancel = context.options.cancel.clone();
@@ -104,7 +149,7 @@ pub(super) fn batch_cmd(
     for_each_concurrent(jobs, threads, &work, &mut |result| {
         let record: Record = match result {
             Ok(r) => r,
-            // Only a failed write cancels; that failure is reported below.
+            // Only a failed write cancels; that failure is reported by the caller.
             Err(_) => return,
         };
         if write_failure.is_some() {
@@ -136,36 +181,10 @@ pub(super) fn batch_cmd(
             &detail,
         );
     });
-    bar.finish();
-    if let Some(e) = write_failure {
-        return Err(runtime(e));
+    match write_failure {
+        Some(e) => Err(e),
+        None => Ok((written, with_error)),
     }
-    output
-        .sync_all()
-        .with_context(|| format!("{}: cannot sync", out.display()))
-        .map_err(runtime)?;
-    let wall_s = started.elapsed().as_secs_f64();
-    let bad_count = bad_lines.load(Ordering::Relaxed);
-    progress::note(&format!(
-        "batch: {written} evaluated ({with_error} with an error), {} already done, {}; \
-         {wall_s:.1} s, {:.2} evaluations/s on {threads} threads",
-        skipped.load(Ordering::Relaxed),
-        counted(bad_count, "bad line", "bad lines"),
-        if wall_s > 0.0 {
-            written as f64 / wall_s
-        } else {
-            0.0
-        }
-    ));
-    if bad_count > 0 {
-        return Err(bad(anyhow!(
-            "{}: {} not be read (listed above); every other line has its result in {}",
-            input.display(),
-            counted(bad_count, "line could", "lines could"),
-            out.display()
-        )));
-    }
-    Ok(())
 }
 
 /// `n` with its noun in the singular or the plural: "1 bad line", "2 bad lines".

@@ -7,16 +7,28 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::anyhow;
-use clap::Subcommand;
+use clap::{Args, Subcommand};
 
 use epas_tuner::calibration::{export_setup, import_into, parse_dcm, write_dcm};
 use epas_tuner::setup::BstForm;
 use epas_tuner::setup::load::save_setup_atomic;
 
-use super::{CliResult, bad, load, runtime, stdout_failure, write_atomic};
+use super::shared::{load, write_atomic};
+use super::{CliResult, bad, runtime, stdout_failure};
+
+/// Calibration files for INCA / CANape: export the ECU tables and gains as DCM 2.0, or
+/// apply a DCM file to a preset.
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Examples:\n  epas-tuner dcm export --preset presets/sedan.json --out sedan.dcm\n  epas-tuner dcm import --preset presets/sedan.json --dcm tuned.dcm --out tuned.json"
+)]
+pub(super) struct DcmArgs {
+    #[command(subcommand)]
+    command: DcmCommand,
+}
 
 #[derive(Debug, Subcommand)]
-pub(super) enum DcmCommand {
+enum DcmCommand {
     /// Write the preset's BST map, its four speed curves and five gains as a DCM 2.0 file,
     /// under the names of the preset's `calibration` section.
     #[command(
@@ -46,10 +58,12 @@ pub(super) enum DcmCommand {
     },
 }
 
-pub(super) fn dcm_cmd(command: DcmCommand) -> CliResult {
-    match command {
-        DcmCommand::Export { preset, out } => export_cmd(preset.as_deref(), &out),
-        DcmCommand::Import { preset, dcm, out } => import_cmd(preset.as_deref(), &dcm, &out),
+impl DcmArgs {
+    pub(super) fn run(self) -> CliResult {
+        match self.command {
+            DcmCommand::Export { preset, out } => export_cmd(preset.as_deref(), &out),
+            DcmCommand::Import { preset, dcm, out } => import_cmd(preset.as_deref(), &dcm, &out),
+        }
     }
 }
 

@@ -2,85 +2,116 @@
 //! the correlation RMS) and writes the fitted preset, with the fit's report beside it.
 
 use std::io::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use anyhow::anyhow;
-use epas_tuner::optimise::fit::{FitError, FitIteration, FitRun, FitSpec, fit};
+use clap::Args;
+
+use epas_tuner::optimise::fit::{FitError, FitIteration, FitResult, FitRun, FitSpec, fit};
 use epas_tuner::setup::load::save_setup_atomic;
 
-use super::measured::{channel_map, read_and_match};
-use super::{CliResult, bad, base_dir, load, read_json, runtime, stdout_failure, write_atomic};
+use super::measured::{ChannelArgs, read_and_match};
+use super::shared::{PresetArg, read_json, write_atomic};
+use super::{CliResult, bad, progress, runtime, stdout_failure};
 
-#[allow(clippy::too_many_arguments)]
-pub(super) fn fit_cmd(
-    preset: Option<&Path>,
-    measured_args: &[String],
-    params: &Path,
-    out: &Path,
-    channels: &[String],
-    map_file: Option<&Path>,
+/// Fit vehicle and steering parameters to measured runs: EGO on factors of the preset's
+/// values (spec: params with label, paths, min, max; evaluations; seed), minimising the
+/// correlation's RMS of relative metric differences. Writes the fitted preset and
+/// FILE.fit.json (factors, values, costs, both correlations, history).
+///
+/// Example: epas-tuner fit --measured oc100.mf4 --measured ramp_L.csv --params fit.json
+/// --out fitted.json
+#[derive(Debug, Args)]
+pub(super) struct FitArgs {
+    #[command(flatten)]
+    preset: PresetArg,
+    /// A measured run (CSV or MDF4), `FILE=CASE` to name its case. Repeatable.
+    #[arg(long, required = true)]
+    measured: Vec<String>,
+    /// The fit spec (JSON).
+    #[arg(long)]
+    params: PathBuf,
+    /// The fitted preset; the report goes beside it as FILE.fit.json.
+    #[arg(long)]
+    out: PathBuf,
+    /// Evaluations in all (overrides the spec; design included).
+    #[arg(long)]
     evaluations: Option<usize>,
+    #[command(flatten)]
+    channels: ChannelArgs,
+    /// Print the report as JSON on stdout (progress stays on stderr).
+    #[arg(long)]
     json: bool,
-) -> CliResult {
-    let setup = load(preset)?;
-    let mut spec: FitSpec = read_json(params)?;
-    if let Some(n) = evaluations {
-        spec.evaluations = n;
-    }
-    let map = channel_map(channels, map_file)?;
-    let runs: Vec<FitRun> = read_and_match(&setup, measured_args, &map)?
-        .into_iter()
-        .map(|(label, candidates, trace)| FitRun {
-            label,
-            trace: Arc::new(trace),
-            candidates,
-        })
-        .collect();
-    let labels: Vec<String> = spec.params.iter().map(|p| p.label.clone()).collect();
-    let shown = super::progress::Progress::new("fit", spec.evaluations as u64, "evaluations");
-    let progress = |it: &FitIteration| {
-        let factors: Vec<String> = labels
-            .iter()
-            .zip(&it.factors)
-            .map(|(l, f)| format!("{l} ×{f:.4}"))
+}
+
+impl FitArgs {
+    pub(super) fn run(self) -> CliResult {
+        let (params, out) = (self.params.as_path(), self.out.as_path());
+        let setup = self.preset.load()?;
+        let mut spec: FitSpec = read_json(params)?;
+        if let Some(n) = self.evaluations {
+            spec.evaluations = n;
+        }
+        let map = self.channels.map()?;
+        let runs: Vec<FitRun> = read_and_match(&setup, &self.measured, &map)?
+            .into_iter()
+            .map(|(label, candidates, trace)| FitRun {
+                label,
+                trace: Arc::new(trace),
+                candidates,
+            })
             .collect();
-        let cost = match (it.cost, &it.failure) {
-            (Some(c), _) => format!("{:.3} %", 100.0 * c),
-            (None, Some(why)) => format!("failed ({why})"),
-            (None, None) => "failed".to_owned(),
+        let labels: Vec<String> = spec.params.iter().map(|p| p.label.clone()).collect();
+        let shown = progress::Progress::new("fit", spec.evaluations as u64, "evaluations");
+        let progress = |it: &FitIteration| {
+            let factors: Vec<String> = labels
+                .iter()
+                .zip(&it.factors)
+                .map(|(l, f)| format!("{l} ×{f:.4}"))
+                .collect();
+            let cost = match (it.cost, &it.failure) {
+                (Some(c), _) => format!("{:.3} %", 100.0 * c),
+                (None, Some(why)) => format!("failed ({why})"),
+                (None, None) => "failed".to_owned(),
+            };
+            let best = it
+                .best_cost
+                .map_or("—".to_owned(), |c| format!("{:.3} %", 100.0 * c));
+            shown.set(
+                it.iteration as u64 + 1,
+                &format!("RMS {cost:<10} best {best:<10} {}", factors.join(", ")),
+            );
         };
-        let best = it
-            .best_cost
-            .map_or("—".to_owned(), |c| format!("{:.3} %", 100.0 * c));
-        shown.set(
-            it.iteration as u64 + 1,
-            &format!("RMS {cost:<10} best {best:<10} {}", factors.join(", ")),
+        let result = fit(
+            &setup,
+            self.preset.base_dir().as_deref(),
+            &spec,
+            &runs,
+            &Default::default(),
+            &progress,
         );
-    };
-    let result = fit(
-        &setup,
-        base_dir(preset).as_deref(),
-        &spec,
-        &runs,
-        &Default::default(),
-        &progress,
-    );
-    shown.finish();
-    let result = result.map_err(|e| match e {
-        FitError::Invalid(_) | FitError::Param(_) => bad(anyhow!("{}: {e}", params.display())),
-        _ => runtime(e),
-    })?;
-    // The report first, then the preset: a kill between the two leaves a new report beside
-    // the old preset (the report names every fitted value), never a fitted preset without it.
-    let report = serde_json::to_string_pretty(&result).map_err(runtime)?;
-    let report_path = out.with_extension("fit.json");
-    write_atomic(&report_path, &report).map_err(runtime)?;
-    save_setup_atomic(&result.fitted, out).map_err(runtime)?;
-    if json {
-        outln!("{report}");
-        return Ok(());
+        shown.finish();
+        let result = result.map_err(|e| match e {
+            FitError::Invalid(_) | FitError::Param(_) => bad(anyhow!("{}: {e}", params.display())),
+            _ => runtime(e),
+        })?;
+        // The report first, then the preset: a kill between the two leaves a new report beside
+        // the old preset (the report names every fitted value), never a fitted preset without it.
+        let report = serde_json::to_string_pretty(&result).map_err(runtime)?;
+        let report_path = out.with_extension("fit.json");
+        write_atomic(&report_path, &report).map_err(runtime)?;
+        save_setup_atomic(&result.fitted, out).map_err(runtime)?;
+        if self.json {
+            outln!("{report}");
+            return Ok(());
+        }
+        print_fit(&result, out, &report_path)
     }
+}
+
+/// The fit as text: each parameter's factor and values, the RMS before and after, the files.
+fn print_fit(result: &FitResult, out: &Path, report_path: &Path) -> CliResult {
     outln!(
         "{:<28} {:>8}  {:<44} {:>12} {:>12}",
         "parameter",
