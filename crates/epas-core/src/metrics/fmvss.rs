@@ -79,6 +79,58 @@ pub fn fmvss_swd(
     ay_g: &[f64],
     dir: SteerDirection,
 ) -> BlockResult<SwdResult> {
+    let dt = checked_interval_s(t_s, swa_deg, yaw_rate_dps, ay_g)?;
+    let s = dir.sign();
+    let [mut swa, mut yaw, mut ay] = filtered(swa_deg, yaw_rate_dps, ay_g, 1.0 / dt)?;
+    let i75 = steer_start(&swa, dt)?;
+    let n_zero = (ZEROING_S / dt).round() as usize;
+    if i75 < n_zero {
+        return Err(Refusal::new(format!(
+            "only {:.3} s of data before the steer start; the zeroing range needs {ZEROING_S} s",
+            i75 as f64 * dt
+        )));
+    }
+    let zero = i75 - n_zero..i75;
+    for ch in [&mut swa, &mut yaw, &mut ay] {
+        let offset = ch[zero.clone()].iter().sum::<f64>() / n_zero as f64;
+        ch.iter_mut().for_each(|v| *v -= offset);
+    }
+    let steer = SteerEvents::find(t_s, dt, &swa, dir, i75)?;
+    let (peak_yaw_rate_dps, t_peak_yaw_s) = second_yaw_peak(t_s, dt, &yaw, s, steer.reversal)?;
+
+    let read =
+        |t_query: f64, what: &str| value_at_time(t_s, &yaw, t_query).map_err(|r| r.context(what));
+    let yaw_rate_cos_1_0_dps = read(steer.t_cos_s + 1.0, "yaw rate at COS + 1.0 s")?;
+    let yaw_rate_cos_1_75_dps = read(steer.t_cos_s + 1.75, "yaw rate at COS + 1.75 s")?;
+
+    let y_m = double_integral(t_s, &ay, steer.t_bos_s, steer.t_bos_s + DISPLACEMENT_TIME_S)
+        .map_err(|r| r.context("lateral displacement at BOS + 1.07 s"))?
+        * G_MPS2;
+
+    Ok(SwdResult {
+        t_bos_s: steer.t_bos_s,
+        t_cos_s: steer.t_cos_s,
+        t_zero_range_s: (t_s[i75 - n_zero], t_s[i75]),
+        peak_yaw_rate_dps,
+        t_peak_yaw_s,
+        yaw_rate_cos_1_0_dps,
+        yaw_rate_cos_1_75_dps,
+        yrr_1_0_pct: 100.0 * yaw_rate_cos_1_0_dps / peak_yaw_rate_dps,
+        yrr_1_75_pct: 100.0 * yaw_rate_cos_1_75_dps / peak_yaw_rate_dps,
+        lateral_displacement_1_07_m: y_m.abs(),
+        lateral_displacement_signed_m: s * y_m,
+        peak_swa_deg: steer.peak_swa_deg,
+    })
+}
+
+/// The input checks of [`fmvss_swd`]: equal lengths, enough samples, finite values, a uniform
+/// grid of at least [`MIN_SAMPLE_RATE_HZ`]. Returns the sample interval.
+fn checked_interval_s(
+    t_s: &[f64],
+    swa_deg: &[f64],
+    yaw_rate_dps: &[f64],
+    ay_g: &[f64],
+) -> BlockResult<f64> {
     require_same_len("t_s", t_s, "swa_deg", swa_deg)?;
     require_same_len("t_s", t_s, "yaw_rate_dps", yaw_rate_dps)?;
     require_same_len("t_s", t_s, "ay_g", ay_g)?;
@@ -93,93 +145,132 @@ pub fn fmvss_swd(
             "SWD needs ≥ {MIN_SAMPLE_RATE_HZ} Hz sampling, got {fs:.1} Hz"
         )));
     }
-    let s = dir.sign();
+    Ok(dt)
+}
 
+/// The S7.11.2–3 filters: the SWA at 10 Hz, yaw rate and ay at 6 Hz, each "12-pole phaseless"
+/// (a 6th-order Butterworth forwards and backwards).
+fn filtered(
+    swa_deg: &[f64],
+    yaw_rate_dps: &[f64],
+    ay_g: &[f64],
+    fs: f64,
+) -> BlockResult<[Vec<f64>; 3]> {
     let swa_filter = Butterworth::lowpass(FILTER_ORDER, SWA_CUTOFF_HZ, fs)?;
     let slow_filter = Butterworth::lowpass(FILTER_ORDER, YAW_AY_CUTOFF_HZ, fs)?;
-    let mut swa = swa_filter.filtfilt(swa_deg)?;
-    let mut yaw = slow_filter.filtfilt(yaw_rate_dps)?;
-    let mut ay = slow_filter.filtfilt(ay_g)?;
+    Ok([
+        swa_filter.filtfilt(swa_deg)?,
+        slow_filter.filtfilt(yaw_rate_dps)?,
+        slow_filter.filtfilt(ay_g)?,
+    ])
+}
 
-    // Steer start: first instant the averaged SW rate exceeds 75 deg/s and stays there ≥ 0.2 s.
-    let rate: Vec<f64> = (0..swa.len()).map(|i| rate_at(&swa, i) / dt).collect();
+/// Steer start (S7.11.5): the first sample where the averaged SW rate exceeds 75 deg/s and
+/// stays there ≥ 0.2 s.
+fn steer_start(swa: &[f64], dt: f64) -> BlockResult<usize> {
+    let rate: Vec<f64> = (0..swa.len()).map(|i| rate_at(swa, i) / dt).collect();
     let rate = moving_average_centered(&rate, dt, RATE_AVERAGE_S)?;
     let hold = (RATE_HOLD_S / dt).round() as usize;
-    let mut i75 = None;
     let mut run = 0usize;
     for (i, r) in rate.iter().enumerate() {
         if r.abs() > RATE_THRESHOLD_DPS {
             run += 1;
             if run > hold {
-                i75 = Some(i + 1 - run);
-                break;
+                return Ok(i + 1 - run);
             }
         } else {
             run = 0;
         }
     }
-    let i75 = i75.ok_or_else(|| {
-        Refusal::new(format!(
-            "the SW rate never exceeds {RATE_THRESHOLD_DPS} deg/s for {RATE_HOLD_S} s"
-        ))
-    })?;
-    let n_zero = (ZEROING_S / dt).round() as usize;
-    if i75 < n_zero {
-        return Err(Refusal::new(format!(
-            "only {:.3} s of data before the steer start; the zeroing range needs {ZEROING_S} s",
-            i75 as f64 * dt
-        )));
+    Err(Refusal::new(format!(
+        "the SW rate never exceeds {RATE_THRESHOLD_DPS} deg/s for {RATE_HOLD_S} s"
+    )))
+}
+
+/// The steer's events on the filtered, zeroed SWA.
+struct SteerEvents {
+    /// Beginning of steer [s] (interpolated).
+    t_bos_s: f64,
+    /// The first sample where the SWA has reversed after BOS.
+    reversal: usize,
+    /// Completion of steer [s] (interpolated).
+    t_cos_s: f64,
+    /// Largest |δH| between BOS and COS.
+    peak_swa_deg: f64,
+}
+
+impl SteerEvents {
+    /// BOS, the reversal and COS of the steer that starts at sample `i75`, in the direction
+    /// `dir`.
+    fn find(
+        t_s: &[f64],
+        dt: f64,
+        swa: &[f64],
+        dir: SteerDirection,
+        i75: usize,
+    ) -> BlockResult<Self> {
+        let s = dir.sign();
+        let t_at = |i: usize, frac: f64| t_s[i] + frac * dt;
+
+        // The first 5° excursion must go the stated way: a wrong `dir` would otherwise find "BOS"
+        // in the second half of the sine and report nonsense.
+        if let Some(i) = (i75..swa.len()).find(|&i| swa[i].abs() >= BOS_LEVEL_DEG)
+            && s * swa[i] < 0.0
+        {
+            return Err(Refusal::new(format!(
+                "the SWA first moves against the stated initial direction {dir:?}"
+            )));
+        }
+        // BOS: dir·δH reaches +5° (first crossing at or after the steer start).
+        let ib = (i75.max(1)..swa.len())
+            .find(|&i| s * swa[i] >= BOS_LEVEL_DEG)
+            .ok_or_else(|| {
+                Refusal::new(format!(
+                    "BOS not found: the SWA never reaches {BOS_LEVEL_DEG}° in the initial direction"
+                ))
+            })?;
+        let t_bos_s = t_at(
+            ib - 1,
+            crossing_frac(s * swa[ib - 1], s * swa[ib], BOS_LEVEL_DEG),
+        );
+
+        // Reversal: dir·δH changes sign after BOS.
+        let irev = (ib..swa.len())
+            .find(|&i| s * swa[i] <= 0.0)
+            .ok_or_else(|| {
+                Refusal::new("the SWA never reverses after BOS (no second half of the sine)")
+            })?;
+
+        // COS: after the dwell peak (max of −dir·δH), δH returns to zero.
+        let ipk = (irev..swa.len())
+            .max_by(|&a, &b| (-s * swa[a]).total_cmp(&(-s * swa[b])))
+            .unwrap_or(irev);
+        let ic = (ipk + 1..swa.len())
+            .find(|&i| -s * swa[i] <= 0.0)
+            .ok_or_else(|| {
+                Refusal::new("COS not found: the SWA does not return to zero after the dwell")
+            })?;
+        let t_cos_s = t_at(ic - 1, crossing_frac(-s * swa[ic - 1], -s * swa[ic], 0.0));
+
+        let peak_swa_deg = swa[ib..=ic].iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        Ok(Self {
+            t_bos_s,
+            reversal: irev,
+            t_cos_s,
+            peak_swa_deg,
+        })
     }
-    let zero = i75 - n_zero..i75;
-    for ch in [&mut swa, &mut yaw, &mut ay] {
-        let offset = ch[zero.clone()].iter().sum::<f64>() / n_zero as f64;
-        ch.iter_mut().for_each(|v| *v -= offset);
-    }
-    let t_at = |i: usize, frac: f64| t_s[i] + frac * dt;
+}
 
-    // The first 5° excursion must go the stated way: a wrong `dir` would otherwise find "BOS"
-    // in the second half of the sine and report nonsense.
-    if let Some(i) = (i75..swa.len()).find(|&i| swa[i].abs() >= BOS_LEVEL_DEG)
-        && s * swa[i] < 0.0
-    {
-        return Err(Refusal::new(format!(
-            "the SWA first moves against the stated initial direction {dir:?}"
-        )));
-    }
-    // BOS: dir·δH reaches +5° (first crossing at or after the steer start).
-    let ib = (i75.max(1)..swa.len())
-        .find(|&i| s * swa[i] >= BOS_LEVEL_DEG)
-        .ok_or_else(|| {
-            Refusal::new(format!(
-                "BOS not found: the SWA never reaches {BOS_LEVEL_DEG}° in the initial direction"
-            ))
-        })?;
-    let t_bos_s = t_at(
-        ib - 1,
-        crossing_frac(s * swa[ib - 1], s * swa[ib], BOS_LEVEL_DEG),
-    );
-
-    // Reversal: dir·δH changes sign after BOS.
-    let irev = (ib..swa.len())
-        .find(|&i| s * swa[i] <= 0.0)
-        .ok_or_else(|| {
-            Refusal::new("the SWA never reverses after BOS (no second half of the sine)")
-        })?;
-
-    // COS: after the dwell peak (max of −dir·δH), δH returns to zero.
-    let ipk = (irev..swa.len())
-        .max_by(|&a, &b| (-s * swa[a]).total_cmp(&(-s * swa[b])))
-        .unwrap_or(irev);
-    let ic = (ipk + 1..swa.len())
-        .find(|&i| -s * swa[i] <= 0.0)
-        .ok_or_else(|| {
-            Refusal::new("COS not found: the SWA does not return to zero after the dwell")
-        })?;
-    let t_cos_s = t_at(ic - 1, crossing_frac(-s * swa[ic - 1], -s * swa[ic], 0.0));
-
-    let peak_swa_deg = swa[ib..=ic].iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-
-    // Second yaw-rate peak: first local maximum of −dir·ψ̇ (> 0) after the reversal.
+/// Second yaw-rate peak: the first local maximum of −dir·ψ̇ (> 0) after the SWA's reversal,
+/// refined by a parabola. Returns (signed peak [deg/s], its time [s]).
+fn second_yaw_peak(
+    t_s: &[f64],
+    dt: f64,
+    yaw: &[f64],
+    s: f64,
+    irev: usize,
+) -> BlockResult<(f64, f64)> {
     let second = |i: usize| -s * yaw[i];
     let ip = (irev.max(1)..yaw.len() - 1)
         .find(|&i| second(i) > 0.0 && second(i) >= second(i - 1) && second(i) > second(i + 1))
@@ -187,32 +278,7 @@ pub fn fmvss_swd(
             Refusal::new("no second yaw-rate peak: the yaw rate never reverses after the SWA does")
         })?;
     let (peak, offset) = parabolic_peak(second(ip - 1), second(ip), second(ip + 1));
-    let peak_yaw_rate_dps = -s * peak;
-    let t_peak_yaw_s = t_s[ip] + offset * dt;
-
-    let read =
-        |t_query: f64, what: &str| value_at_time(t_s, &yaw, t_query).map_err(|r| r.context(what));
-    let yaw_rate_cos_1_0_dps = read(t_cos_s + 1.0, "yaw rate at COS + 1.0 s")?;
-    let yaw_rate_cos_1_75_dps = read(t_cos_s + 1.75, "yaw rate at COS + 1.75 s")?;
-
-    let y_m = double_integral(t_s, &ay, t_bos_s, t_bos_s + DISPLACEMENT_TIME_S)
-        .map_err(|r| r.context("lateral displacement at BOS + 1.07 s"))?
-        * G_MPS2;
-
-    Ok(SwdResult {
-        t_bos_s,
-        t_cos_s,
-        t_zero_range_s: (t_s[i75 - n_zero], t_s[i75]),
-        peak_yaw_rate_dps,
-        t_peak_yaw_s,
-        yaw_rate_cos_1_0_dps,
-        yaw_rate_cos_1_75_dps,
-        yrr_1_0_pct: 100.0 * yaw_rate_cos_1_0_dps / peak_yaw_rate_dps,
-        yrr_1_75_pct: 100.0 * yaw_rate_cos_1_75_dps / peak_yaw_rate_dps,
-        lateral_displacement_1_07_m: y_m.abs(),
-        lateral_displacement_signed_m: s * y_m,
-        peak_swa_deg,
-    })
+    Ok((-s * peak, t_s[ip] + offset * dt))
 }
 
 /// Fraction in [0, 1] where the segment `a → b` crosses `level`.
