@@ -65,7 +65,10 @@ fn a_table_bst_and_every_curve_and_gain_round_trip_bit_for_bit() {
     assert_eq!(back, original);
     for (a, b) in back.ecu.bst.curves.iter().zip(&original.ecu.bst.curves) {
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-        assert_eq!(bits(&a.swt_nm), bits(&b.swt_nm));
+        assert_eq!(
+            bits(&a.torsion_bar_torque_nm),
+            bits(&b.torsion_bar_torque_nm)
+        );
         assert_eq!(bits(&a.assist_nm), bits(&b.assist_nm));
     }
     assert_eq!(back.ecu.bst.gain.to_bits(), (0.1f64 + 0.2).to_bits());
@@ -101,7 +104,7 @@ fn a_power_law_bst_round_trips_as_a_table_within_one_percent_of_j() {
     // The curves keep their speeds and power-law numbers, so the form can be switched back.
     for (a, b) in back.ecu.bst.curves.iter().zip(&original.ecu.bst.curves) {
         assert_eq!((a.speed_kph, a.a, a.b), (b.speed_kph, b.a, b.b));
-        assert_eq!(a.swt_nm.len(), 25);
+        assert_eq!(a.torsion_bar_torque_nm.len(), 25);
     }
     let mut switched_back = back.clone();
     switched_back.ecu.bst.form = BstForm::PowerLaw;
@@ -190,7 +193,7 @@ fn the_hand_written_file_applies_its_known_characteristics() {
         [0.0, 0.05, 0.3, 2.0, 15.0, 115.0],
     ];
     for (c, row) in s.ecu.bst.curves.iter().zip(rows) {
-        assert_eq!(c.swt_nm, swt);
+        assert_eq!(c.torsion_bar_torque_nm, swt);
         assert_eq!(c.assist_nm, row);
         let old = base
             .ecu

@@ -108,8 +108,8 @@ fn default_bst_tables_match_the_power_law() {
     let mut setup = default_setup().unwrap();
     let r_p = 0.054 / (2.0 * std::f64::consts::PI);
     for curve in &setup.ecu.bst.curves {
-        assert_eq!(curve.swt_nm.len(), 12);
-        for (&t, &assist) in curve.swt_nm.iter().zip(&curve.assist_nm) {
+        assert_eq!(curve.torsion_bar_torque_nm.len(), 12);
+        for (&t, &assist) in curve.torsion_bar_torque_nm.iter().zip(&curve.assist_nm) {
             let exact = r_p * (t / curve.a).powf(1.0 / curve.b);
             assert!((assist - exact).abs() < 1e-4, "{t} {assist} {exact}");
         }

@@ -62,7 +62,7 @@ impl Curve {
                 t0: c.t0_nm,
             },
             BstForm::Table => Curve::Table {
-                swt_nm: c.swt_nm.clone(),
+                swt_nm: c.torsion_bar_torque_nm.clone(),
                 assist_nm: c.assist_nm.clone(),
             },
         }

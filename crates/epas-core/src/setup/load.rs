@@ -312,6 +312,16 @@ mod tests {
         assert_eq!(setup.test_plan.nominal_case_count(), 46);
     }
 
+    /// `BstCurve::torsion_bar_torque_nm` keeps its preset name `swt_nm`, both ways.
+    #[test]
+    fn the_bst_table_abscissa_is_swt_nm_in_the_preset() {
+        let setup = default_setup().unwrap();
+        assert!(!setup.ecu.bst.curves[0].torsion_bar_torque_nm.is_empty());
+        let text = serde_json::to_string(&setup.ecu.bst.curves[0]).unwrap();
+        assert!(text.contains("\"swt_nm\":["), "{text}");
+        assert!(!text.contains("torsion_bar"), "{text}");
+    }
+
     #[test]
     fn a_failure_after_the_temporary_write_keeps_the_old_file() {
         let dir = std::env::temp_dir().join(format!("epas-setup-hook-{}", std::process::id()));

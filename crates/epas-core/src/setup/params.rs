@@ -469,9 +469,11 @@ pub struct BstCurve {
     /// Boost law threshold T0 (only `form = boost`).
     #[serde(default)]
     pub t0_nm: f64,
-    /// Table abscissa: torsion-bar torque magnitude, strictly increasing from 0.
-    #[serde(default)]
-    pub swt_nm: Vec<f64>,
+    /// Table abscissa: torsion-bar torque magnitude [N·m], strictly increasing from 0. The
+    /// preset calls it `swt_nm` (kept, so presets load and save as before), but it is the
+    /// torsion-bar torque the ECU senses, not the rim torque of the trace channel `swt_nm`.
+    #[serde(default, rename = "swt_nm")]
+    pub torsion_bar_torque_nm: Vec<f64>,
     /// Table ordinate: assist torque (pinion-equivalent), non-decreasing, same length.
     #[serde(default)]
     pub assist_nm: Vec<f64>,

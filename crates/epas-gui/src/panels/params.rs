@@ -56,7 +56,7 @@ pub fn power_law_assist_nm(a: f64, b: f64, swt_nm: f64, pinion_radius_m: f64) ->
         a,
         b,
         t0_nm: 0.0,
-        swt_nm: Vec::new(),
+        torsion_bar_torque_nm: Vec::new(),
         assist_nm: Vec::new(),
     };
     curve_assist_nm(&curve, BstForm::PowerLaw, swt_nm, pinion_radius_m)
@@ -88,7 +88,7 @@ pub fn bst_force_points_kn(curve: &BstCurve, form: BstForm, pinion_radius_m: f64
     if form == BstForm::Table {
         swt.extend(
             curve
-                .swt_nm
+                .torsion_bar_torque_nm
                 .iter()
                 .copied()
                 .filter(|x| (0.0..=BST_PLOT_MAX_SWT_NM).contains(x)),
@@ -214,13 +214,13 @@ impl BstPlotCache {
 /// Fills empty tables from the curves' previous form (when the form is switched to tables).
 fn fill_tables_from(bst: &mut BstParams, previous: BstForm, r_p: f64) {
     for curve in &mut bst.curves {
-        if curve.swt_nm.is_empty() {
-            curve.swt_nm = (0..=12)
+        if curve.torsion_bar_torque_nm.is_empty() {
+            curve.torsion_bar_torque_nm = (0..=12)
                 .map(|i| TABLE_FILL_MAX_SWT_NM * i as f64 / 12.0)
                 .collect();
             let evaluated = curve.clone();
             curve.assist_nm = curve
-                .swt_nm
+                .torsion_bar_torque_nm
                 .iter()
                 .map(|x| curve_assist_nm(&evaluated, previous, *x, r_p))
                 .collect();
@@ -412,8 +412,8 @@ pub fn bst_editor_ui(
 
 /// Point-by-point editor of a table curve.
 fn bst_table_ui(ui: &mut egui::Ui, curve: &mut BstCurve, index: usize) {
-    let n = curve.swt_nm.len().min(curve.assist_nm.len());
-    curve.swt_nm.truncate(n);
+    let n = curve.torsion_bar_torque_nm.len().min(curve.assist_nm.len());
+    curve.torsion_bar_torque_nm.truncate(n);
     curve.assist_nm.truncate(n);
     let mut remove: Option<usize> = None;
     egui::ScrollArea::vertical()
@@ -431,7 +431,7 @@ fn bst_table_ui(ui: &mut egui::Ui, curve: &mut BstCurve, index: usize) {
                     for i in 0..n {
                         let row = ui.label(format!("{i}"));
                         ui.add(
-                            egui::DragValue::new(&mut curve.swt_nm[i])
+                            egui::DragValue::new(&mut curve.torsion_bar_torque_nm[i])
                                 .range(0.0..=20.0)
                                 .clamp_existing_to_range(false)
                                 .speed(0.01)
@@ -458,18 +458,24 @@ fn bst_table_ui(ui: &mut egui::Ui, curve: &mut BstCurve, index: usize) {
                 });
         });
     if let Some(i) = remove {
-        curve.swt_nm.remove(i);
+        curve.torsion_bar_torque_nm.remove(i);
         curve.assist_nm.remove(i);
     }
     if ui.button("Add point").clicked() {
-        let last_x = curve.swt_nm.last().copied().unwrap_or(0.0);
+        let last_x = curve.torsion_bar_torque_nm.last().copied().unwrap_or(0.0);
         let last_y = curve.assist_nm.last().copied().unwrap_or(0.0);
-        curve.swt_nm.push(last_x + 0.5);
+        curve.torsion_bar_torque_nm.push(last_x + 0.5);
         curve.assist_nm.push(last_y);
     }
-    let increasing = curve.swt_nm.windows(2).all(|w| w[1] > w[0]);
+    let increasing = curve.torsion_bar_torque_nm.windows(2).all(|w| w[1] > w[0]);
     let non_decreasing = curve.assist_nm.windows(2).all(|w| w[1] >= w[0]);
-    if !increasing || !non_decreasing || curve.swt_nm.first().is_some_and(|x| *x != 0.0) {
+    if !increasing
+        || !non_decreasing
+        || curve
+            .torsion_bar_torque_nm
+            .first()
+            .is_some_and(|x| *x != 0.0)
+    {
         ui.colored_label(
             ui.visuals().warn_fg_color,
             "The table needs SWT strictly increasing from 0 and assist non-decreasing.",
@@ -966,7 +972,7 @@ mod tests {
             a,
             b,
             t0_nm: 0.0,
-            swt_nm: Vec::new(),
+            torsion_bar_torque_nm: Vec::new(),
             assist_nm: Vec::new(),
         }
     }
@@ -1034,7 +1040,7 @@ mod tests {
             a: 0.0,
             b: 0.0,
             t0_nm: 0.0,
-            swt_nm: vec![0.0, 1.0, 2.33],
+            torsion_bar_torque_nm: vec![0.0, 1.0, 2.33],
             assist_nm: vec![0.0, 2.0, 6.0],
         };
         let r_p = 0.01;
@@ -1053,7 +1059,7 @@ mod tests {
             a: 2.0,
             b: 2.0,
             t0_nm: 1.0,
-            swt_nm: Vec::new(),
+            torsion_bar_torque_nm: Vec::new(),
             assist_nm: Vec::new(),
         };
         let r_p = 0.01;
@@ -1087,7 +1093,7 @@ mod tests {
             a: 0.0,
             b: 0.0,
             t0_nm: 0.0,
-            swt_nm: vec![0.0, 1.0, 2.0],
+            torsion_bar_torque_nm: vec![0.0, 1.0, 2.0],
             assist_nm: vec![0.0, 2.0, 6.0],
         };
         assert_eq!(curve_assist_nm(&curve, BstForm::Table, 1.5, 0.01), 4.0);

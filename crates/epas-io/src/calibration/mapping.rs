@@ -422,12 +422,16 @@ fn bst_map(setup: &Setup) -> Result<Values, CalibrationError> {
     // c-factor through `SteeringGeometry` and hands it to `Ecu::new` → `Bst::new`.
     let pinion_radius_m = SteeringGeometry::new(&setup.steering).pinion_radius_m;
     let x = match bst.form {
-        BstForm::Table => sorted_union(bst.curves.iter().flat_map(|c| c.swt_nm.iter().copied())),
+        BstForm::Table => sorted_union(
+            bst.curves
+                .iter()
+                .flat_map(|c| c.torsion_bar_torque_nm.iter().copied()),
+        ),
         _ => {
             let table = bst
                 .curves
                 .iter()
-                .flat_map(|c| c.swt_nm.iter().copied())
+                .flat_map(|c| c.torsion_bar_torque_nm.iter().copied())
                 .filter(|t| (0.0..=SAMPLE_TABLE_MAX_NM).contains(t));
             sorted_union(sample_grid_nm().into_iter().chain(table))
         }
@@ -473,7 +477,7 @@ fn sample_grid_nm() -> Vec<f64> {
 /// another curve) and for the analytic forms, the ECU's own curve evaluation answers.
 fn sample(curve: &BstCurve, form: BstForm, t_nm: f64, pinion_radius_m: f64) -> f64 {
     if form == BstForm::Table
-        && let Some(i) = curve.swt_nm.iter().position(|&s| s == t_nm)
+        && let Some(i) = curve.torsion_bar_torque_nm.iter().position(|&s| s == t_nm)
         && let Some(&own) = curve.assist_nm.get(i)
     {
         return own;
@@ -730,7 +734,7 @@ fn apply(setup: &mut Setup, slot: Slot, values: &Values) -> String {
                         a: old.map_or(0.0, |c| c.a),
                         b: old.map_or(0.0, |c| c.b),
                         t0_nm: old.map_or(0.0, |c| c.t0_nm),
-                        swt_nm: x.clone(),
+                        torsion_bar_torque_nm: x.clone(),
                         assist_nm: row.clone(),
                     }
                 })
@@ -839,7 +843,7 @@ mod tests {
         let mut setup = default_setup().unwrap();
         setup.ecu.bst.form = BstForm::Table;
         let c0 = &mut setup.ecu.bst.curves[0];
-        c0.swt_nm = vec![0.0, 0.75, 3.0, 8.5];
+        c0.torsion_bar_torque_nm = vec![0.0, 0.75, 3.0, 8.5];
         c0.assist_nm = vec![0.0, 0.5, 40.0, 900.0];
         let Values::Map { x, w, .. } = bst_map(&setup).unwrap() else {
             panic!("a map")
@@ -852,9 +856,9 @@ mod tests {
         assert!((w[0][at(0.5)] - 0.5 / 0.75 * 0.5).abs() < 1e-15);
         // Curve 1 (breakpoints to 8 N·m) is extrapolated with its last slope at 8.5.
         let c1 = &setup.ecu.bst.curves[1];
-        let n = c1.swt_nm.len();
-        let slope =
-            (c1.assist_nm[n - 1] - c1.assist_nm[n - 2]) / (c1.swt_nm[n - 1] - c1.swt_nm[n - 2]);
+        let n = c1.torsion_bar_torque_nm.len();
+        let slope = (c1.assist_nm[n - 1] - c1.assist_nm[n - 2])
+            / (c1.torsion_bar_torque_nm[n - 1] - c1.torsion_bar_torque_nm[n - 2]);
         assert!((w[1][at(8.5)] - (c1.assist_nm[n - 1] + 0.5 * slope)).abs() < 1e-9);
     }
 }

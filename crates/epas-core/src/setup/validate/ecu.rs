@@ -137,7 +137,7 @@ fn check_bst(c: &mut Checker, bst: &BstParams) {
                     "a number in (0, 1)",
                     curve.b,
                 );
-                finite_all(c, &at(&cp, "swt_nm"), &curve.swt_nm);
+                finite_all(c, &at(&cp, "swt_nm"), &curve.torsion_bar_torque_nm);
                 finite_all(c, &at(&cp, "assist_nm"), &curve.assist_nm);
             }
             BstForm::Table => {
@@ -154,7 +154,7 @@ fn check_bst(c: &mut Checker, bst: &BstParams) {
                     curve.b,
                 );
                 c.non_negative(&at(&cp, "t0_nm"), curve.t0_nm);
-                finite_all(c, &at(&cp, "swt_nm"), &curve.swt_nm);
+                finite_all(c, &at(&cp, "swt_nm"), &curve.torsion_bar_torque_nm);
                 finite_all(c, &at(&cp, "assist_nm"), &curve.assist_nm);
             }
         }
@@ -174,7 +174,7 @@ fn finite_all(c: &mut Checker, path: &str, xs: &[f64]) {
 fn check_bst_table(c: &mut Checker, cp: &str, curve: &BstCurve) {
     let swt_path = at(cp, "swt_nm");
     let assist_path = at(cp, "assist_nm");
-    let swt = &curve.swt_nm;
+    let swt = &curve.torsion_bar_torque_nm;
     if swt.len() < 2 {
         c.push(
             &swt_path,
