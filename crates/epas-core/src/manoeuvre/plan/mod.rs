@@ -13,9 +13,6 @@ mod cases;
 mod pre_events;
 mod schedule;
 
-#[cfg(test)]
-mod tests;
-
 pub use cases::{CaseError, CaseInfo, CaseRun, ManoeuvreKind, expand, swd_multipliers};
 pub use pre_events::{PreEvents, swa_at_ay};
 pub use schedule::queue_map;
@@ -336,3 +333,6 @@ fn needed_groups(plan: &TestPlan, only: Option<&[String]>) -> Vec<bool> {
     }
     wanted
 }
+
+#[cfg(test)]
+mod tests;

@@ -27,9 +27,6 @@ mod targets;
 mod tyres;
 mod vehicle;
 
-#[cfg(test)]
-mod tests;
-
 pub use calibration::is_dcm_identifier;
 
 use super::load::{Problem, SetupError};
@@ -76,3 +73,6 @@ pub fn validation_problems(setup: &Setup) -> Vec<Problem> {
     calibration::check_calibration(&mut c, &setup.calibration);
     c.problems
 }
+
+#[cfg(test)]
+mod tests;
