@@ -1,13 +1,13 @@
-//! Native file dialogs (rfd) and exports. A dialog runs on its own thread and posts the chosen
-//! path back over a channel, so it never blocks the UI thread. With dialogs disabled (tests),
-//! a request is only recorded. Exports are written atomically.
+//! Native file dialogs (rfd). A dialog runs on its own thread and posts the chosen path back
+//! over a channel, so it never blocks the UI thread. With dialogs disabled (tests), a request
+//! is only recorded. What is done with the chosen file is the session's
+//! ([`crate::session::files`], where the exports live).
 
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{self, Receiver, Sender};
 
-use epas_core::evaluation::Evaluation;
-
-use super::backend::{FileError, write_atomic};
+/// The exports are the session's; they were here.
+pub use crate::session::files::{export_evaluation_json, export_traces_csv};
 
 /// What a dialog was opened for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -176,40 +176,6 @@ impl FileDialogs {
             purpose.map_or(String::new(), |p| format!(" \"{}\"", p.title()))
         )))
     }
-}
-
-/// Writes the evaluation as the JSON object of the CLI's `evaluate --json`.
-pub fn export_evaluation_json(path: &Path, evaluation: &Evaluation) -> Result<(), FileError> {
-    let text = serde_json::to_string_pretty(evaluation).map_err(|e| FileError::Write {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })?;
-    write_atomic(path, text.as_bytes())
-}
-
-/// Writes one `<case id>.csv` per case with a trace into `dir`. Returns the number written.
-pub fn export_traces_csv(dir: &Path, evaluation: &Evaluation) -> Result<usize, FileError> {
-    let mut written = 0;
-    for case in &evaluation.cases {
-        let Some(trace) = &case.trace else { continue };
-        let safe_name: String = case
-            .id
-            .chars()
-            .map(|c| {
-                if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                    c
-                } else {
-                    '_'
-                }
-            })
-            .collect();
-        write_atomic(
-            &dir.join(format!("{safe_name}.csv")),
-            trace.to_csv().as_bytes(),
-        )?;
-        written += 1;
-    }
-    Ok(written)
 }
 
 #[cfg(test)]

@@ -2,8 +2,12 @@
 //! the panels edit a [`Setup`](epas_core::setup::Setup), background workers run evaluations and
 //! studies, and the UI thread only draws the latest results.
 //!
-//! * [`app`]: [`TunerApp`], all state and the per-frame `ui` (kittest drives it directly);
-//! * [`worker`]: the coalescing background evaluation worker;
+//! * [`session`]: [`Session`](session::Session), everything the GUI works on apart from
+//!   drawing (the setup with undo and autosave, the evaluation workers, the background jobs);
+//!   no egui, tested without a window;
+//! * [`app`]: [`TunerApp`], the window over a session and its per-frame `ui` (kittest drives
+//!   it directly);
+//! * [`worker`]: the coalescing background evaluation worker (part of the session);
 //! * [`backend`]: the seam to the core (evaluation, studies, sensitivity, preset files);
 //! * [`panels`], [`optimise_view`]: drawing functions;
 //! * [`measurement`]: File → Open measurement…, a measured run matched to its plan case and
@@ -22,8 +26,10 @@ pub mod panels;
 pub mod persist;
 /// The plot data lives in the core (`epas_core::plot_data`), shared with the HTML report.
 pub use epas_core::plot_data;
+pub mod session;
 pub mod undo;
-pub mod worker;
+/// The evaluation worker is the session's.
+pub use session::worker;
 
 use std::path::PathBuf;
 

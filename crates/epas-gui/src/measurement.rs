@@ -2,7 +2,8 @@
 //! case and its plot series prepared on a helper thread ([`MeasurementJobs`]), once per file;
 //! the correlation with the simulated case ([`correlate`]) is recomputed on a helper thread
 //! from each new evaluation's trace of that case (the same per-run extraction on both sides as
-//! `epas-tuner correlate`). Free of egui drawing, so it can be unit-tested.
+//! `epas-tuner correlate`). Free of egui, so it can be unit-tested; the session
+//! ([`crate::session`]) keeps the open run.
 //!
 //! The GUI's seam to `epas_io::measured` and `epas_optimise::correlation`.
 
@@ -20,8 +21,18 @@ use epas_optimise::correlation::{
     RunCorrelation, case_params, choose_case, compare, condition_run, find_cases,
 };
 
-use super::panels::metric_bars::MeasuredMarkers;
-use super::plot_data::{PlotData, RAMP_CASE, WEAVE_CASE, weave_hysteresis, xy_series};
+use crate::plot_data::{PlotData, RAMP_CASE, WEAVE_CASE, weave_hysteresis, xy_series};
+use crate::session::repaint::Repaint;
+use crate::session::worker::panic_message;
+
+/// The measured values of an open measurement's run, by metric id (only the metrics the bars
+/// read from that run's case).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct MeasuredMarkers {
+    /// The plan case the run was matched to.
+    pub case: String,
+    pub values: BTreeMap<String, f64>,
+}
 
 /// A measured run, read and matched to the plan.
 #[derive(Debug, Clone)]
@@ -236,23 +247,18 @@ impl Default for MeasurementJobs {
 
 impl MeasurementJobs {
     /// Reads `path` and matches it against `plan` in the background.
-    pub fn open(&mut self, path: &Path, plan: TestPlan, ctx: Option<egui::Context>) {
+    pub fn open(&mut self, path: &Path, plan: TestPlan, repaint: Repaint) {
         let path = path.to_path_buf();
-        self.spawn(Kind::Load, ctx, move || JobAnswer::Loaded {
+        self.spawn(Kind::Load, repaint, move || JobAnswer::Loaded {
             result: load(&path, &plan),
             rematch: false,
         });
     }
 
     /// Matches an open run against another `plan` (a preset with another test plan).
-    pub fn rematch(
-        &mut self,
-        open: &LoadedMeasurement,
-        plan: TestPlan,
-        ctx: Option<egui::Context>,
-    ) {
+    pub fn rematch(&mut self, open: &LoadedMeasurement, plan: TestPlan, repaint: Repaint) {
         let (path, trace) = (open.path.clone(), open.trace.clone());
-        self.spawn(Kind::Load, ctx, move || JobAnswer::Loaded {
+        self.spawn(Kind::Load, repaint, move || JobAnswer::Loaded {
             result: prepare(&path, trace, &plan),
             rematch: true,
         });
@@ -264,9 +270,9 @@ impl MeasurementJobs {
         measured: Arc<LoadedMeasurement>,
         evaluation: Arc<Evaluation>,
         setup: Arc<Setup>,
-        ctx: Option<egui::Context>,
+        repaint: Repaint,
     ) {
-        self.spawn(Kind::Compare, ctx, move || JobAnswer::Correlated {
+        self.spawn(Kind::Compare, repaint, move || JobAnswer::Correlated {
             result: correlate(&measured, &evaluation, &setup),
         });
     }
@@ -310,7 +316,7 @@ impl MeasurementJobs {
     fn spawn(
         &mut self,
         kind: Kind,
-        ctx: Option<egui::Context>,
+        repaint: Repaint,
         job: impl FnOnce() -> JobAnswer + Send + 'static,
     ) {
         let newest = match kind {
@@ -334,14 +340,12 @@ impl MeasurementJobs {
                     .unwrap_or_else(|panic| {
                         failed(format!(
                             "the measurement job panicked: {}",
-                            super::worker::panic_message(panic.as_ref())
+                            panic_message(panic.as_ref())
                         ))
                     });
                 // The receiver lives as long as the app; a send fails only while it quits.
                 let _ = tx.send((kind, generation, answer));
-                if let Some(ctx) = ctx {
-                    ctx.request_repaint();
-                }
+                repaint.request();
             });
         if let Err(e) = spawned {
             // Our own channel: the answer is picked up by the next poll.

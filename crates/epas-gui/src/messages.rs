@@ -1,5 +1,6 @@
 //! User-visible messages: errors and notices shown as toasts in the window corner and kept in a
-//! messages panel. Nothing the GUI does fails silently; everything ends up here.
+//! messages panel. Nothing the GUI does fails silently; everything ends up here. The log is
+//! egui-free (the session keeps it); `panels::messages` draws it.
 
 use std::time::{Duration, Instant};
 
@@ -78,6 +79,20 @@ impl Messages {
             .collect()
     }
 
+    /// Indices into [`Messages::all`] of the toasts shown now, oldest first.
+    pub fn active_indices(&self) -> Vec<usize> {
+        (0..self.items.len())
+            .filter(|&i| is_active(&self.items[i]))
+            .collect()
+    }
+
+    /// Dismisses the toast at `index` of [`Messages::all`] (it stays in the history).
+    pub fn dismiss(&mut self, index: usize) {
+        if let Some(m) = self.items.get_mut(index) {
+            m.dismissed = true;
+        }
+    }
+
     /// Dismisses every toast.
     pub fn dismiss_all(&mut self) {
         for m in &mut self.items {
@@ -90,74 +105,4 @@ fn is_active(m: &Message) -> bool {
     !m.dismissed && (m.level != Level::Info || m.created.elapsed() < INFO_TOAST_LIFETIME)
 }
 
-fn level_colour(level: Level, visuals: &egui::Visuals) -> egui::Color32 {
-    match level {
-        Level::Info => visuals.text_color(),
-        Level::Warning => visuals.warn_fg_color,
-        Level::Error => visuals.error_fg_color,
-    }
-}
-
-/// Draws the active toasts stacked in the bottom-right corner.
-pub fn toasts_ui(ui: &mut egui::Ui, messages: &mut Messages) {
-    let active: Vec<usize> = (0..messages.items.len())
-        .filter(|&i| is_active(&messages.items[i]))
-        .collect();
-    if active.is_empty() {
-        return;
-    }
-    let ctx = ui.ctx().clone();
-    egui::Area::new(egui::Id::unique("epas-toasts"))
-        .anchor(egui::Align2::RIGHT_BOTTOM, egui::vec2(-12.0, -12.0))
-        .order(egui::Order::Foreground)
-        .show(&ctx, |ui| {
-            ui.set_max_width(460.0);
-            for &i in active.iter().rev().take(5) {
-                let message = &mut messages.items[i];
-                egui::Frame::popup(ui.style()).show(ui, |ui| {
-                    ui.horizontal(|ui| {
-                        let colour = level_colour(message.level, ui.visuals());
-                        let prefix = match message.level {
-                            Level::Info => "Info:",
-                            Level::Warning => "Warning:",
-                            Level::Error => "Error:",
-                        };
-                        ui.colored_label(colour, prefix);
-                        ui.add(egui::Label::new(message.text.as_str()).wrap());
-                        if ui.small_button("Dismiss").clicked() {
-                            message.dismissed = true;
-                        }
-                    });
-                });
-            }
-        });
-    // Info toasts expire: wake up to remove them.
-    if active
-        .iter()
-        .any(|&i| messages.items[i].level == Level::Info)
-    {
-        ctx.request_repaint_after(Duration::from_secs(1));
-    }
-}
-
-/// The messages panel: the whole history, newest first.
-pub fn messages_panel_ui(ui: &mut egui::Ui, messages: &mut Messages) {
-    ui.horizontal(|ui| {
-        ui.strong("Messages");
-        if ui.small_button("Dismiss all toasts").clicked() {
-            messages.dismiss_all();
-        }
-    });
-    egui::ScrollArea::vertical()
-        .id_salt("messages-scroll")
-        .max_height(140.0)
-        .show(ui, |ui| {
-            if messages.items.is_empty() {
-                ui.weak("No messages.");
-            }
-            for m in messages.items.iter().rev() {
-                let colour = level_colour(m.level, ui.visuals());
-                ui.colored_label(colour, &m.text);
-            }
-        });
-}
+pub use crate::panels::messages::{messages_panel_ui, toasts_ui};

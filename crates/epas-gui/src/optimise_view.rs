@@ -4,451 +4,25 @@
 //! steps, parameter values, cost and best-so-far, the surrogate mean over a 2-D step's box with
 //! its sampled points) and copy the result into the editable setup with "Apply best".
 //!
-//! Everything drawn is kept up to date when the study thread's messages arrive ([`poll`]); a
-//! frame only draws it.
-//!
-//! [`poll`]: OptimiseState::poll
-
-use std::panic::AssertUnwindSafe;
-use std::sync::Arc;
-use std::sync::mpsc::{self, Receiver};
+//! Everything drawn is kept up to date by the session when the study thread's messages arrive
+//! ([`OptimiseState::poll`]); a frame only draws it and turns the buttons into
+//! [`Session`] calls.
 
 use egui_plot::{Heatmap, Legend, Line, MarkerShape, Plot, PlotPoint, PlotPoints, Points};
 
-use epas_core::evaluation::Cancel;
 use epas_core::setup::Setup;
-use epas_core::setup::load::set_param;
-
-use super::backend::{
-    Grid2d, IterationEvent, ParamBox, StepInfo, StopReason, StudyKind, StudyOutcome, StudyProgress,
-    StudyRequest, StudyRunner, TunableParam, three_step_spec,
-};
-use super::messages::Messages;
-use super::panels::{CURRENT_COLOUR, OUTSIDE_COLOUR};
-use super::worker::panic_message;
 use epas_optimise::study::{GlobalChoice, box_edge};
+
+use crate::backend::{StopReason, StudyKind, TunableParam, three_step_spec};
+use crate::panels::{CURRENT_COLOUR, OUTSIDE_COLOUR};
+use crate::session::Session;
+/// The optimisation's state lives in the session.
+pub use crate::session::study::{OptimiseState, ParamChoice, StepState};
 
 /// Label of the three-step choice (tests click it).
 pub const THREE_STEP_LABEL: &str = "Three-step process (seed)";
 /// Label of the single-study choice.
 pub const SINGLE_STUDY_LABEL: &str = "Single study";
-
-enum StudyMessage {
-    Progress(StudyProgress),
-    Done(Result<StudyOutcome, String>),
-}
-
-struct StudyRun {
-    cancel: Cancel,
-    rx: Receiver<StudyMessage>,
-}
-
-/// One candidate parameter of the study editor.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ParamChoice {
-    pub enabled: bool,
-    pub bounds: ParamBox,
-}
-
-/// A step of the running or last study, as far as it got.
-#[derive(Debug, Clone, PartialEq)]
-pub struct StepState {
-    pub info: StepInfo,
-    /// Iterations reported so far.
-    pub iterations: usize,
-    /// Best cost of the step so far (infinite until a feasible point).
-    pub best: f64,
-    /// Best point and cost once the step finished.
-    pub finished: Option<(Vec<f64>, Option<f64>)>,
-    /// The latest surrogate of a 2-D step.
-    pub surrogate: Option<Grid2d>,
-    /// The sampled points of a 2-D step (for the heat map).
-    sampled: Vec<PlotPoint>,
-}
-
-/// The values of one parameter over one step.
-#[derive(Debug, Clone)]
-struct ParamLine {
-    label: String,
-    /// Index into the palette (the same parameter has the same colour in every step).
-    colour: usize,
-    step: usize,
-    param: usize,
-    points: Vec<PlotPoint>,
-}
-
-/// The iteration plots' data, extended as iterations arrive (x = iteration over the study).
-#[derive(Debug, Clone, Default)]
-struct StudyPlots {
-    /// One line per step and parameter.
-    params: Vec<ParamLine>,
-    /// Distinct parameter labels (their colour is their index here).
-    param_labels: Vec<String>,
-    costs: Vec<PlotPoint>,
-    /// (step name, points) of the best-so-far line of each step.
-    best: Vec<(String, Vec<PlotPoint>)>,
-    /// (iteration the step starts at, step name), for the step markers.
-    step_starts: Vec<(f64, String)>,
-    failed: usize,
-}
-
-/// What the optimisation view keeps.
-pub struct OptimiseState {
-    /// Three-step process or single study.
-    pub kind: StudyKind,
-    pub choices: Vec<ParamChoice>,
-    /// Metric ids ticked for the cost (empty: all metrics with targets).
-    pub metric_ids: Vec<String>,
-    pub budget: usize,
-    /// The spec of the last started study.
-    pub running_spec: Option<StudyRequest>,
-    /// Every iteration of the last study, in arrival order (their surrogates are kept per step).
-    pub iterations: Vec<IterationEvent>,
-    /// The steps of the last study, in order.
-    pub steps: Vec<StepState>,
-    pub outcome: Option<StudyOutcome>,
-    /// How many steps the last study has in all.
-    planned_steps: usize,
-    plots: StudyPlots,
-    /// Set when messages arrived: one more frame lets the tables' column widths settle.
-    fresh: bool,
-    run: Option<StudyRun>,
-}
-
-impl Default for OptimiseState {
-    fn default() -> Self {
-        let choice = |param: TunableParam, enabled: bool| {
-            let (min, max) = param.default_study_box();
-            ParamChoice {
-                enabled,
-                bounds: ParamBox { param, min, max },
-            }
-        };
-        Self {
-            kind: StudyKind::Single,
-            choices: vec![
-                choice(
-                    TunableParam::BstA {
-                        curve: epas_optimise::space::PAPER_BST_CURVE,
-                    },
-                    true,
-                ),
-                choice(
-                    TunableParam::BstB {
-                        curve: epas_optimise::space::PAPER_BST_CURVE,
-                    },
-                    true,
-                ),
-                choice(TunableParam::ActiveReturnGain, false),
-                choice(TunableParam::ActiveDampingGain, false),
-                choice(TunableParam::FrictionCompensationGain, false),
-                choice(TunableParam::InertiaCompensationGain, false),
-            ],
-            metric_ids: Vec::new(),
-            budget: 30,
-            running_spec: None,
-            iterations: Vec::new(),
-            steps: Vec::new(),
-            outcome: None,
-            planned_steps: 0,
-            plots: StudyPlots::default(),
-            fresh: false,
-            run: None,
-        }
-    }
-}
-
-/// Number of steps a study of `kind` has.
-fn steps_of(kind: StudyKind) -> usize {
-    match kind {
-        StudyKind::Single => 1,
-        // i) one per metric, iii) multi, iv) global.
-        StudyKind::ThreeStep => three_step_spec().metrics.len() + 2,
-    }
-}
-
-impl OptimiseState {
-    /// True while a study runs.
-    pub fn is_running(&self) -> bool {
-        self.run.is_some()
-    }
-
-    /// The study as currently chosen in the editor.
-    pub fn spec(&self) -> StudyRequest {
-        StudyRequest {
-            kind: self.kind,
-            params: self
-                .choices
-                .iter()
-                .filter(|c| c.enabled)
-                .map(|c| c.bounds.clone())
-                .collect(),
-            metric_ids: self.metric_ids.clone(),
-            budget: self.budget,
-        }
-    }
-
-    /// Restores an editor state from a saved spec (parameters not in the spec are unticked).
-    pub fn load_spec(&mut self, spec: &StudyRequest) {
-        self.kind = spec.kind;
-        for choice in &mut self.choices {
-            choice.enabled = false;
-        }
-        for b in &spec.params {
-            let same_kind = |c: &ParamChoice| {
-                std::mem::discriminant(&c.bounds.param) == std::mem::discriminant(&b.param)
-            };
-            match self.choices.iter_mut().find(|c| same_kind(c)) {
-                Some(c) => {
-                    c.enabled = true;
-                    c.bounds = b.clone();
-                }
-                None => self.choices.push(ParamChoice {
-                    enabled: true,
-                    bounds: b.clone(),
-                }),
-            }
-        }
-        self.metric_ids = spec.metric_ids.clone();
-        self.budget = spec.budget.max(1);
-    }
-
-    /// The step running now: the first started that has not finished (steps that run side by
-    /// side may finish in any order), else the last one.
-    pub fn current_step(&self) -> Option<&StepState> {
-        self.steps
-            .iter()
-            .find(|s| s.finished.is_none())
-            .or(self.steps.last())
-    }
-
-    /// How many steps have started and not finished (more than one while the three-step
-    /// process runs its single-metric steps side by side).
-    pub fn running_steps(&self) -> usize {
-        self.steps.iter().filter(|s| s.finished.is_none()).count()
-    }
-
-    /// A one-line summary for the status bar: step, iteration, best cost.
-    pub fn progress_summary(&self) -> String {
-        match self.current_step() {
-            None => "starting…".to_string(),
-            Some(step) if self.planned_steps > 1 => format!(
-                "step {}/{} {}, iteration {}/{}",
-                step.info.index + 1,
-                self.planned_steps,
-                step.info.name,
-                step.iterations,
-                step.info.budget
-            ),
-            Some(step) => format!("iteration {}/{}", step.iterations, step.info.budget),
-        }
-    }
-
-    /// Starts the study on a background thread.
-    pub fn start(
-        &mut self,
-        setup: &Setup,
-        runner: Arc<dyn StudyRunner>,
-        ctx: &egui::Context,
-    ) -> Result<(), String> {
-        if self.run.is_some() {
-            return Err("a study is already running".into());
-        }
-        let spec = self.spec();
-        if spec.kind == StudyKind::Single && spec.params.is_empty() {
-            return Err("Optimise: tick at least one parameter".into());
-        }
-        let (tx, rx) = mpsc::channel();
-        let cancel = Cancel::default();
-        let (setup, thread_spec, thread_cancel, ctx) =
-            (setup.clone(), spec.clone(), cancel.clone(), ctx.clone());
-        std::thread::Builder::new()
-            .name("epas-gui-study".into())
-            .spawn(move || {
-                let progress_tx = tx.clone();
-                let progress_ctx = ctx.clone();
-                let outcome = std::panic::catch_unwind(AssertUnwindSafe(|| {
-                    runner.run(&setup, &thread_spec, &thread_cancel, &|progress| {
-                        // The app holds the receiver; it is gone only once the window closed, and then
-                        // nobody waits for this message.
-                        let _ = progress_tx.send(StudyMessage::Progress(progress));
-                        progress_ctx.request_repaint();
-                    })
-                }));
-                let result = outcome.unwrap_or_else(|panic| {
-                    Err(format!(
-                        "the study worker panicked: {}",
-                        panic_message(panic.as_ref())
-                    ))
-                });
-                // The app holds the receiver; it is gone only once the window closed, and then
-                // nobody waits for this message.
-                let _ = tx.send(StudyMessage::Done(result));
-                ctx.request_repaint();
-            })
-            .map_err(|e| format!("could not start the study thread: {e}"))?;
-        self.run = Some(StudyRun { cancel, rx });
-        self.planned_steps = steps_of(spec.kind);
-        self.running_spec = Some(spec);
-        self.iterations.clear();
-        self.steps.clear();
-        self.plots = StudyPlots::default();
-        self.outcome = None;
-        Ok(())
-    }
-
-    /// Asks the running study to stop (it ends after the evaluation in flight).
-    pub fn stop(&mut self) {
-        if let Some(run) = &self.run {
-            run.cancel.cancel();
-        }
-    }
-
-    /// Takes the study thread's messages; errors go to `messages`.
-    pub fn poll(&mut self, messages: &mut Messages) {
-        let Some(run) = &self.run else { return };
-        let mut received = Vec::new();
-        while let Ok(message) = run.rx.try_recv() {
-            received.push(message);
-        }
-        self.fresh |= !received.is_empty();
-        for message in received {
-            match message {
-                StudyMessage::Progress(progress) => self.take_progress(progress),
-                StudyMessage::Done(Ok(outcome)) => {
-                    let text = match outcome.reason {
-                        StopReason::BudgetReached => "the budget was used",
-                        StopReason::StoppedByUser => "stopped",
-                        StopReason::Converged => "converged",
-                    };
-                    messages.info(format!(
-                        "Optimisation finished after {} iterations ({text}).",
-                        outcome.iterations
-                    ));
-                    self.outcome = Some(outcome);
-                    self.run = None;
-                }
-                StudyMessage::Done(Err(e)) => {
-                    messages.error(format!("Optimisation failed: {e}"));
-                    self.run = None;
-                }
-            }
-        }
-    }
-
-    /// Records one progress message and extends the plot data.
-    fn take_progress(&mut self, progress: StudyProgress) {
-        match progress {
-            StudyProgress::StepStarted(info) => {
-                self.plots.best.push((info.name.clone(), Vec::new()));
-                self.plots
-                    .step_starts
-                    .push(((self.iterations.len() + 1) as f64, info.name.clone()));
-                self.steps.push(StepState {
-                    info,
-                    iterations: 0,
-                    best: f64::INFINITY,
-                    finished: None,
-                    surrogate: None,
-                    sampled: Vec::new(),
-                });
-            }
-            StudyProgress::Iteration(mut event) => {
-                if self.steps.is_empty() {
-                    // A runner that does not announce its step: one unnamed step.
-                    self.take_progress(StudyProgress::StepStarted(StepInfo {
-                        index: 0,
-                        name: "study".into(),
-                        params: Vec::new(),
-                        bounds: Vec::new(),
-                        budget: self.running_spec.as_ref().map_or(0, |s| s.budget),
-                    }));
-                }
-                let index = event.step.min(self.steps.len() - 1);
-                let x_plot = (self.iterations.len() + 1) as f64;
-                let step = &mut self.steps[index];
-                step.iterations = step.iterations.max(event.iteration);
-                step.best = step.best.min(event.best);
-                if let Some(grid) = event.surrogate.take() {
-                    step.surrogate = Some(grid);
-                }
-                if event.x.len() == 2 {
-                    step.sampled.push(PlotPoint::new(event.x[0], event.x[1]));
-                }
-                let plots = &mut self.plots;
-                for (k, v) in event.x.iter().enumerate() {
-                    let label = step
-                        .info
-                        .params
-                        .get(k)
-                        .cloned()
-                        .unwrap_or_else(|| format!("parameter {k}"));
-                    let colour = match plots.param_labels.iter().position(|l| *l == label) {
-                        Some(c) => c,
-                        None => {
-                            plots.param_labels.push(label.clone());
-                            plots.param_labels.len() - 1
-                        }
-                    };
-                    // One line per step and parameter, so steps are not joined. Values are
-                    // drawn as the position in the box (0 = min, 1 = max): the boxes differ.
-                    let y = match step.info.bounds.get(k) {
-                        Some(&(lo, hi)) if hi > lo => (v - lo) / (hi - lo),
-                        _ => *v,
-                    };
-                    let point = PlotPoint::new(x_plot, y);
-                    match plots
-                        .params
-                        .iter_mut()
-                        .rev()
-                        .find(|l| l.step == index && l.param == k)
-                    {
-                        Some(line) => line.points.push(point),
-                        None => plots.params.push(ParamLine {
-                            label,
-                            colour,
-                            step: index,
-                            param: k,
-                            points: vec![point],
-                        }),
-                    }
-                }
-                match event.cost {
-                    Some(c) => plots.costs.push(PlotPoint::new(x_plot, c)),
-                    None => plots.failed += 1,
-                }
-                if event.best.is_finite()
-                    && let Some((_, line)) = plots.best.get_mut(index)
-                {
-                    line.push(PlotPoint::new(x_plot, event.best));
-                }
-                self.iterations.push(event);
-            }
-            StudyProgress::StepFinished {
-                step,
-                best_x,
-                best_cost,
-            } => {
-                if let Some(s) = self.steps.get_mut(step) {
-                    s.finished = Some((best_x, best_cost));
-                }
-            }
-        }
-    }
-
-    /// Writes every tuned parameter of the last study into `setup`; the number written.
-    pub fn apply_best(&self, setup: &mut Setup) -> Result<usize, String> {
-        let Some(outcome) = &self.outcome else {
-            return Ok(0);
-        };
-        let mut tuned = setup.clone();
-        for (path, value) in &outcome.tuned {
-            tuned = set_param(&tuned, path, *value).map_err(|e| e.to_string())?;
-        }
-        *setup = tuned;
-        Ok(outcome.tuned.len())
-    }
-}
 
 /// Distinct line colours for parameters and steps.
 fn palette(i: usize) -> egui::Color32 {
@@ -492,6 +66,11 @@ fn step_markers(plot_ui: &mut egui_plot::PlotUi<'_>, starts: &[(f64, String)], t
     }
 }
 
+/// The session's `[x, y]` points as a plot's.
+fn plot_points(points: &[[f64; 2]]) -> PlotPoints<'static> {
+    PlotPoints::Owned(points.iter().map(|&[x, y]| PlotPoint::new(x, y)).collect())
+}
+
 /// A parameter label without its unit, for compact table cells.
 fn short_label(label: &str) -> &str {
     label.split(" [").next().unwrap_or(label)
@@ -500,19 +79,17 @@ fn short_label(label: &str) -> &str {
 /// The study editor, the buttons, the live status, the steps table and the live plots.
 pub fn optimise_view_ui(
     ui: &mut egui::Ui,
-    state: &mut OptimiseState,
-    setup: &mut Setup,
+    session: &mut Session,
     selected_curve: usize,
     metric_names: &[(String, String)],
-    runner: &Arc<dyn StudyRunner>,
-    messages: &mut Messages,
 ) {
-    let running = state.is_running();
-    if std::mem::take(&mut state.fresh) {
+    let running = session.optimise().is_running();
+    if session.optimise_mut().take_fresh() {
         // New rows change the grids' column widths, which egui settles on the next frame.
         ui.ctx().request_repaint();
     }
     ui.heading("Optimisation");
+    let (state, setup) = session.study_editor();
     ui.horizontal(|ui| {
         ui.label("Study:");
         ui.add_enabled_ui(!running, |ui| {
@@ -531,33 +108,8 @@ pub fn optimise_view_ui(
             });
         }
     }
-    ui.horizontal(|ui| {
-        if ui
-            .add_enabled(!running, egui::Button::new("Optimise"))
-            .clicked()
-            && let Err(e) = state.start(setup, runner.clone(), ui.ctx())
-        {
-            messages.error(e);
-        }
-        if ui.add_enabled(running, egui::Button::new("Stop")).clicked() {
-            state.stop();
-        }
-        let has_best = state.outcome.as_ref().is_some_and(|o| !o.tuned.is_empty());
-        if ui
-            .add_enabled(has_best && !running, egui::Button::new("Apply best"))
-            .on_hover_text("copy the tuned parameters into the editable setup (undoable)")
-            .clicked()
-        {
-            match state.apply_best(setup) {
-                Ok(n) => messages.info(format!("Applied the {n} tuned parameter(s) of the study.")),
-                Err(e) => messages.error(format!("Could not apply the study's result: {e}")),
-            }
-        }
-        if running {
-            ui.spinner();
-        }
-        ui.label(study_status_text(state));
-    });
+    study_buttons_ui(ui, session, running);
+    let state = session.optimise();
     steps_table_ui(ui, state);
     if let Some(choice) = state
         .outcome
@@ -568,6 +120,34 @@ pub fn optimise_view_ui(
     }
     ui.separator();
     iteration_plots_ui(ui, state);
+}
+
+/// "Optimise", "Stop", "Apply best" and the live status line.
+fn study_buttons_ui(ui: &mut egui::Ui, session: &mut Session, running: bool) {
+    ui.horizontal(|ui| {
+        if ui
+            .add_enabled(!running, egui::Button::new("Optimise"))
+            .clicked()
+        {
+            session.start_study();
+        }
+        if ui.add_enabled(running, egui::Button::new("Stop")).clicked() {
+            session.stop_study();
+        }
+        let state = session.optimise();
+        let has_best = state.outcome.as_ref().is_some_and(|o| !o.tuned.is_empty());
+        if ui
+            .add_enabled(has_best && !running, egui::Button::new("Apply best"))
+            .on_hover_text("copy the tuned parameters into the editable setup (undoable)")
+            .clicked()
+        {
+            session.apply_best();
+        }
+        if running {
+            ui.spinner();
+        }
+        ui.label(study_status_text(session.optimise()));
+    });
 }
 
 /// What the three-step process will do, from the core's spec.
@@ -654,8 +234,8 @@ fn study_status_text(state: &OptimiseState) -> String {
                 format!("Step {} finished; {next}…", step.info.name)
             }
             Some(step) => {
-                let of_steps = if state.planned_steps > 1 {
-                    format!(" ({}/{})", step.info.index + 1, state.planned_steps)
+                let of_steps = if state.planned_steps() > 1 {
+                    format!(" ({}/{})", step.info.index + 1, state.planned_steps())
                 } else {
                     String::new()
                 };
@@ -686,12 +266,6 @@ fn study_status_text(state: &OptimiseState) -> String {
         }
         (None, false) if !state.steps.is_empty() => "The study ended with an error.".to_string(),
         (None, false) => "No study run yet.".to_string(),
-    }
-}
-
-impl OptimiseState {
-    fn kind_of_run(&self) -> Option<StudyKind> {
-        self.running_spec.as_ref().map(|s| s.kind)
     }
 }
 
@@ -896,7 +470,7 @@ fn iteration_plots_ui(ui: &mut egui::Ui, state: &OptimiseState) {
         ui.weak("Press \"Optimise\" to run the study; its iterations appear here live.");
         return;
     }
-    let plots = &state.plots;
+    let plots = state.plots();
     let height = 200.0;
     ui.columns(2, |columns| {
         let ui = &mut columns[0];
@@ -913,7 +487,7 @@ fn iteration_plots_ui(ui: &mut egui::Ui, state: &OptimiseState) {
                 step_markers(plot_ui, &plots.step_starts, 1.0);
                 for line in &plots.params {
                     plot_ui.line(
-                        Line::new(line.label.as_str(), PlotPoints::Borrowed(&line.points))
+                        Line::new(line.label.as_str(), plot_points(&line.points))
                             .color(palette(line.colour)),
                     );
                 }
@@ -932,7 +506,7 @@ fn iteration_plots_ui(ui: &mut egui::Ui, state: &OptimiseState) {
         let top = plots
             .costs
             .iter()
-            .map(|p| p.y)
+            .map(|p| p[1])
             .filter(|y| y.is_finite())
             .fold(0.0_f64, f64::max);
         Plot::new("study-cost-plot")
@@ -945,13 +519,13 @@ fn iteration_plots_ui(ui: &mut egui::Ui, state: &OptimiseState) {
             .allow_scroll(false)
             .show(ui, |plot_ui| {
                 step_markers(plot_ui, &plots.step_starts, top);
-                plot_ui.points(Points::new("cost", PlotPoints::Borrowed(&plots.costs)).radius(3.0));
+                plot_ui.points(Points::new("cost", plot_points(&plots.costs)).radius(3.0));
                 // Costs of different steps measure different metrics: one best line per step,
                 // under one legend entry.
                 for (i, (_, points)) in plots.best.iter().enumerate() {
                     let colour = if single { CURRENT_COLOUR } else { palette(i) };
                     plot_ui.line(
-                        Line::new("best so far (per step)", PlotPoints::Borrowed(points))
+                        Line::new("best so far (per step)", plot_points(points))
                             .color(colour)
                             .width(2.0),
                     );
@@ -1019,7 +593,7 @@ fn surrogate_ui(ui: &mut egui::Ui, state: &OptimiseState, height: f32) {
                 );
             }
             plot_ui.points(
-                Points::new("sampled points", PlotPoints::Borrowed(&step.sampled))
+                Points::new("sampled points", plot_points(step.sampled()))
                     .shape(MarkerShape::Circle)
                     .radius(3.5)
                     .color(egui::Color32::WHITE),

@@ -14,21 +14,9 @@ use super::{BASELINE_COLOUR, MEASURED_COLOUR, OUTSIDE_COLOUR, WITHIN_COLOUR};
 /// Heading of the metric bars (tests look for it).
 pub const METRIC_BARS_TITLE: &str = "Metric bars against targets";
 
-/// A metric as shown: `stale` when it comes from an older evaluation than the latest pass.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ShownMetric {
-    pub result: MetricResult,
-    pub stale: bool,
-}
-
-/// The measured values of an open measurement's run, by metric id (only the metrics the bars
-/// read from that run's case).
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct MeasuredMarkers {
-    /// The plan case the run was matched to.
-    pub case: String,
-    pub values: BTreeMap<String, f64>,
-}
+/// What the bars show; kept by the session and the measurement.
+pub use crate::measurement::MeasuredMarkers;
+pub use crate::session::ShownMetric;
 
 /// Legend text of the measured marker (tests look for it).
 pub const MEASURED_LEGEND: &str = "measured";
@@ -133,15 +121,12 @@ pub fn metric_bars_ui(
                             let spread = whiskers.and_then(|w| {
                                 w.p5_p95.get(&shown.result.id).map(|&r| (r, w.stale))
                             });
-                            metric_row_ui(
-                                ui,
-                                shown,
-                                baseline_value,
-                                measured_value,
+                            let marks = RowMarks {
+                                baseline: baseline_value,
+                                measured: measured_value,
                                 spread,
-                                targets,
-                                bar_width,
-                            );
+                            };
+                            metric_row_ui(ui, shown, marks, targets, bar_width);
                             ui.end_row();
                         }
                     });
@@ -155,12 +140,20 @@ fn legend_swatch_ui(ui: &mut egui::Ui, colour: egui::Color32, text: &str) {
     ui.small(text);
 }
 
+/// What a bar marks besides the metric's own value: the baseline's value, a measured run's
+/// (with its case) and the variants' p5–p95 (and whether they are of an older setup).
+#[derive(Clone, Copy)]
+struct RowMarks<'a> {
+    baseline: Option<f64>,
+    measured: Option<(f64, &'a str)>,
+    spread: Option<((f64, f64), bool)>,
+}
+
+/// One metric's row: its name, its bar (hover: the numbers) and its value.
 fn metric_row_ui(
     ui: &mut egui::Ui,
     shown: &ShownMetric,
-    baseline_value: Option<f64>,
-    measured_value: Option<(f64, &str)>,
-    spread: Option<((f64, f64), bool)>,
+    marks: RowMarks<'_>,
     targets: &BTreeMap<String, Target>,
     bar_width: f32,
 ) {
@@ -169,6 +162,14 @@ fn metric_row_ui(
         .target
         .map(|t| (t.min, t.max))
         .or_else(|| targets.get(&m.id).map(|t| (t.min, t.max)));
+    metric_name_ui(ui, m);
+    let response = metric_bar_ui(ui, shown, target, marks, bar_width);
+    response.on_hover_text(bar_hover_text(m, target, marks));
+    metric_value_ui(ui, shown);
+}
+
+/// The metric's id and name, shortened when long (in full on hover).
+fn metric_name_ui(ui: &mut egui::Ui, m: &MetricResult) {
     let name = if m.name.is_empty() {
         m.id.clone()
     } else {
@@ -182,9 +183,19 @@ fn metric_row_ui(
     } else {
         ui.label(name);
     }
+}
 
-    // The bar: scale to cover the band and the markers, with margin. An open side of a
-    // one-sided target (±∞) does not count for the scale; its band runs to the bar's edge.
+/// The bar: the target band, the baseline's line, the variants' whisker, the measured
+/// diamond and the current value's dot, on a scale that covers them all with margin. An open
+/// side of a one-sided target (±∞) does not count for the scale; its band runs to the edge.
+fn metric_bar_ui(
+    ui: &mut egui::Ui,
+    shown: &ShownMetric,
+    target: Option<(f64, f64)>,
+    marks: RowMarks<'_>,
+    bar_width: f32,
+) -> egui::Response {
+    let m = &shown.result;
     let (rect, response) =
         ui.allocate_exact_size(egui::vec2(bar_width, 16.0), egui::Sense::hover());
     let mut lo = f64::INFINITY;
@@ -192,11 +203,11 @@ fn metric_row_ui(
     for v in [
         target.map(|t| t.0),
         target.map(|t| t.1),
-        baseline_value,
+        marks.baseline,
         m.value,
-        measured_value.map(|(v, _)| v),
-        spread.map(|((p5, _), _)| p5),
-        spread.map(|((_, p95), _)| p95),
+        marks.measured.map(|(v, _)| v),
+        marks.spread.map(|((p5, _), _)| p5),
+        marks.spread.map(|((_, p95), _)| p95),
     ]
     .into_iter()
     .flatten()
@@ -213,90 +224,109 @@ fn metric_row_ui(
         egui::StrokeKind::Inside,
     );
     if lo.is_finite() && hi.is_finite() {
-        let span = (hi - lo).max(1e-9 * lo.abs().max(1.0));
-        let (lo, hi) = (lo - 0.2 * span, hi + 0.2 * span);
-        let x_of = |v: f64| rect.left() + ((v - lo) / (hi - lo)) as f32 * rect.width();
-        if let Some((t_lo, t_hi)) = target {
-            let left = if t_lo.is_finite() {
-                x_of(t_lo)
-            } else {
-                rect.left()
-            };
-            let right = if t_hi.is_finite() {
-                x_of(t_hi)
-            } else {
-                rect.right()
-            };
-            let band = egui::Rect::from_x_y_ranges(left..=right, rect.y_range());
-            painter.rect_filled(
-                band.shrink2(egui::vec2(0.0, 2.0)),
-                1.0,
-                ui.visuals().widgets.inactive.bg_fill,
-            );
-        }
-        if let Some(b) = baseline_value {
-            let x = x_of(b);
-            painter.line_segment(
-                [
-                    egui::pos2(x, rect.top() + 1.0),
-                    egui::pos2(x, rect.bottom() - 1.0),
-                ],
-                egui::Stroke::new(3.0, BASELINE_COLOUR),
-            );
-        }
-        if let Some(((p5, p95), stale)) = spread {
-            // A whisker through the bar's middle with end ticks: where the variants' metric
-            // lies, against the band, under the markers of the nominal car.
-            let colour = ui.visuals().text_color();
-            let colour = if stale {
-                colour.gamma_multiply(0.35)
-            } else {
-                colour
-            };
-            let stroke = egui::Stroke::new(1.5, colour);
-            let (a, b, y) = (x_of(p5), x_of(p95), rect.center().y);
-            painter.line_segment([egui::pos2(a, y), egui::pos2(b, y)], stroke);
-            for x in [a, b] {
-                painter.line_segment([egui::pos2(x, y - 4.0), egui::pos2(x, y + 4.0)], stroke);
-            }
-        }
-        if let Some((v, _)) = measured_value {
-            // A diamond outline: it stays readable under and over the current marker's dot.
-            let c = egui::pos2(x_of(v), rect.center().y);
-            let r = 6.0;
-            painter.add(egui::Shape::convex_polygon(
-                vec![
-                    egui::pos2(c.x, c.y - r),
-                    egui::pos2(c.x + r, c.y),
-                    egui::pos2(c.x, c.y + r),
-                    egui::pos2(c.x - r, c.y),
-                ],
-                egui::Color32::TRANSPARENT,
-                egui::Stroke::new(2.0, MEASURED_COLOUR),
-            ));
-        }
-        if let Some(v) = m.value {
-            let colour = match m.within {
-                Some(true) => WITHIN_COLOUR,
-                Some(false) => OUTSIDE_COLOUR,
-                None => ui.visuals().text_color(),
-            };
-            let colour = if shown.stale {
-                colour.gamma_multiply(0.4)
-            } else {
-                colour
-            };
-            let centre = egui::pos2(x_of(v), rect.center().y);
-            if m.censored.is_some() {
-                // Censored above: the true value lies somewhere right of the marker.
-                painter.line_segment(
-                    [centre, egui::pos2(rect.right() - 1.0, centre.y)],
-                    egui::Stroke::new(2.0, colour),
-                );
-            }
-            painter.circle_filled(centre, 5.0, colour);
+        paint_bar(ui, &painter, rect, (lo, hi), shown, target, marks);
+    }
+    response
+}
+
+/// Paints the bar's band and markers between `lo` and `hi` (before the margin).
+fn paint_bar(
+    ui: &egui::Ui,
+    painter: &egui::Painter,
+    rect: egui::Rect,
+    (lo, hi): (f64, f64),
+    shown: &ShownMetric,
+    target: Option<(f64, f64)>,
+    marks: RowMarks<'_>,
+) {
+    let m = &shown.result;
+    let span = (hi - lo).max(1e-9 * lo.abs().max(1.0));
+    let (lo, hi) = (lo - 0.2 * span, hi + 0.2 * span);
+    let x_of = |v: f64| rect.left() + ((v - lo) / (hi - lo)) as f32 * rect.width();
+    if let Some((t_lo, t_hi)) = target {
+        let left = if t_lo.is_finite() {
+            x_of(t_lo)
+        } else {
+            rect.left()
+        };
+        let right = if t_hi.is_finite() {
+            x_of(t_hi)
+        } else {
+            rect.right()
+        };
+        let band = egui::Rect::from_x_y_ranges(left..=right, rect.y_range());
+        painter.rect_filled(
+            band.shrink2(egui::vec2(0.0, 2.0)),
+            1.0,
+            ui.visuals().widgets.inactive.bg_fill,
+        );
+    }
+    if let Some(b) = marks.baseline {
+        let x = x_of(b);
+        painter.line_segment(
+            [
+                egui::pos2(x, rect.top() + 1.0),
+                egui::pos2(x, rect.bottom() - 1.0),
+            ],
+            egui::Stroke::new(3.0, BASELINE_COLOUR),
+        );
+    }
+    if let Some(((p5, p95), stale)) = marks.spread {
+        // A whisker through the bar's middle with end ticks: where the variants' metric
+        // lies, against the band, under the markers of the nominal car.
+        let colour = ui.visuals().text_color();
+        let colour = if stale {
+            colour.gamma_multiply(0.35)
+        } else {
+            colour
+        };
+        let stroke = egui::Stroke::new(1.5, colour);
+        let (a, b, y) = (x_of(p5), x_of(p95), rect.center().y);
+        painter.line_segment([egui::pos2(a, y), egui::pos2(b, y)], stroke);
+        for x in [a, b] {
+            painter.line_segment([egui::pos2(x, y - 4.0), egui::pos2(x, y + 4.0)], stroke);
         }
     }
+    if let Some((v, _)) = marks.measured {
+        // A diamond outline: it stays readable under and over the current marker's dot.
+        let c = egui::pos2(x_of(v), rect.center().y);
+        let r = 6.0;
+        painter.add(egui::Shape::convex_polygon(
+            vec![
+                egui::pos2(c.x, c.y - r),
+                egui::pos2(c.x + r, c.y),
+                egui::pos2(c.x, c.y + r),
+                egui::pos2(c.x - r, c.y),
+            ],
+            egui::Color32::TRANSPARENT,
+            egui::Stroke::new(2.0, MEASURED_COLOUR),
+        ));
+    }
+    if let Some(v) = m.value {
+        let colour = match m.within {
+            Some(true) => WITHIN_COLOUR,
+            Some(false) => OUTSIDE_COLOUR,
+            None => ui.visuals().text_color(),
+        };
+        let colour = if shown.stale {
+            colour.gamma_multiply(0.4)
+        } else {
+            colour
+        };
+        let centre = egui::pos2(x_of(v), rect.center().y);
+        if m.censored.is_some() {
+            // Censored above: the true value lies somewhere right of the marker.
+            painter.line_segment(
+                [centre, egui::pos2(rect.right() - 1.0, centre.y)],
+                egui::Stroke::new(2.0, colour),
+            );
+        }
+        painter.circle_filled(centre, 5.0, colour);
+    }
+}
+
+/// The hover text of a bar: target, baseline, measured and variants' values, threshold note.
+fn bar_hover_text(m: &MetricResult, target: Option<(f64, f64)>, marks: RowMarks<'_>) -> String {
     let target_text = match target {
         None => "no target".to_string(),
         Some((a, b)) if a.is_finite() && b.is_finite() => {
@@ -306,14 +336,14 @@ fn metric_row_ui(
         Some((_, b)) if b.is_finite() => format!("target ≤ {}", format_value(b)),
         Some(_) => "target: any value".to_string(),
     };
-    let baseline_text = baseline_value.map_or_else(
+    let baseline_text = marks.baseline.map_or_else(
         || "baseline –".to_string(),
         |b| format!("baseline {}", format_value(b)),
     );
-    let measured_text = measured_value.map_or_else(String::new, |(v, case)| {
+    let measured_text = marks.measured.map_or_else(String::new, |(v, case)| {
         format!(", measured {} ({case})", format_value(v))
     });
-    let spread_text = spread.map_or_else(String::new, |((p5, p95), stale)| {
+    let spread_text = marks.spread.map_or_else(String::new, |((p5, p95), stale)| {
         let old = if stale { " (of an earlier setup)" } else { "" };
         format!(
             ", variants p5 {} … p95 {}{old}",
@@ -324,11 +354,15 @@ fn metric_row_ui(
     let note_text = m
         .threshold_note()
         .map_or_else(String::new, |note| format!("\n{note}"));
-    response.on_hover_text(format!(
+    format!(
         "{}: {target_text}, {baseline_text}{measured_text}{spread_text}{note_text}",
         m.id
-    ));
+    )
+}
 
+/// The value with its unit and range status, shortened when long (in full on hover).
+fn metric_value_ui(ui: &mut egui::Ui, shown: &ShownMetric) {
+    let m = &shown.result;
     let value_text = match (m.value, &m.refused) {
         (Some(v), _) => {
             let status = match (m.within, m.censored) {

@@ -1,132 +1,11 @@
 //! The sensitivity view: the seed paper's Figure 12 table (normalised one-at-a-time
 //! sensitivity of every metric to every chosen parameter), coloured by sign and size, run in
-//! the background from a button.
+//! the background from a button (the session runs it: [`SensitivityState`]).
 
-use std::sync::Arc;
-use std::sync::mpsc::Receiver;
-
-use epas_core::evaluation::Cancel;
-use epas_core::setup::Setup;
-
-use crate::backend::{SensitivityRequest, SensitivityRunner, SensitivityView, TunableParam};
-use crate::messages::Messages;
-use crate::worker::{JobMessage, spawn_job};
-
-struct SensitivityRun {
-    cancel: Cancel,
-    rx: Receiver<JobMessage<SensitivityView>>,
-}
-
-/// What the sensitivity view keeps.
-pub struct SensitivityState {
-    /// Candidate parameters and whether each is ticked.
-    pub params: Vec<(TunableParam, bool)>,
-    /// Points per parameter over its range (seed eq. 3 sweep).
-    pub steps: usize,
-    pub table: Option<SensitivityView>,
-    pub progress: (usize, usize),
-    run: Option<SensitivityRun>,
-}
-
-impl Default for SensitivityState {
-    fn default() -> Self {
-        Self {
-            params: vec![
-                (
-                    TunableParam::BstA {
-                        curve: epas_optimise::space::PAPER_BST_CURVE,
-                    },
-                    true,
-                ),
-                (
-                    TunableParam::BstB {
-                        curve: epas_optimise::space::PAPER_BST_CURVE,
-                    },
-                    true,
-                ),
-                (TunableParam::ActiveReturnGain, true),
-                (TunableParam::ActiveDampingGain, true),
-                (TunableParam::ActiveDampingFadeTorque, false),
-                (TunableParam::ActiveReturnFadeTorque, false),
-            ],
-            steps: 5,
-            table: None,
-            progress: (0, 0),
-            run: None,
-        }
-    }
-}
-
-impl SensitivityState {
-    /// True while a sensitivity study runs.
-    pub fn is_running(&self) -> bool {
-        self.run.is_some()
-    }
-
-    /// Starts the study on a background thread.
-    pub fn start(
-        &mut self,
-        setup: &Setup,
-        runner: Arc<dyn SensitivityRunner>,
-        ctx: &egui::Context,
-    ) -> Result<(), String> {
-        if self.run.is_some() {
-            return Err("a sensitivity study is already running".into());
-        }
-        let spec = SensitivityRequest {
-            params: self
-                .params
-                .iter()
-                .filter(|(_, on)| *on)
-                .map(|(p, _)| *p)
-                .collect(),
-            steps: self.steps,
-        };
-        if spec.params.is_empty() {
-            return Err("sensitivity: tick at least one parameter".into());
-        }
-        let cancel = Cancel::default();
-        let (setup, thread_cancel) = (setup.clone(), cancel.clone());
-        let rx = spawn_job(
-            "epas-gui-sensitivity",
-            "sensitivity",
-            ctx,
-            move |progress| runner.run(&setup, &spec, &thread_cancel, progress),
-        )?;
-        self.run = Some(SensitivityRun { cancel, rx });
-        self.progress = (0, 0);
-        Ok(())
-    }
-
-    /// Asks the running study to stop.
-    pub fn stop(&mut self) {
-        if let Some(run) = &self.run {
-            run.cancel.cancel();
-        }
-    }
-
-    /// Takes the thread's messages; errors go to `messages`.
-    pub fn poll(&mut self, messages: &mut Messages) {
-        let Some(run) = &self.run else { return };
-        let mut finished = false;
-        while let Ok(message) = run.rx.try_recv() {
-            match message {
-                JobMessage::Progress(done, total) => self.progress = (done, total),
-                JobMessage::Done(Ok(table)) => {
-                    self.table = Some(table);
-                    finished = true;
-                }
-                JobMessage::Done(Err(e)) => {
-                    messages.error(e);
-                    finished = true;
-                }
-            }
-        }
-        if finished {
-            self.run = None;
-        }
-    }
-}
+use crate::backend::TunableParam;
+use crate::session::Session;
+/// The sensitivity table's state lives in the session.
+pub use crate::session::sensitivity::SensitivityState;
 
 /// A diverging colour: blue for negative, red for positive, stronger with |s| (saturating at 1).
 /// The paper's Figure 12 scale: no colour at 0 %, full colour at 15 % and above.
@@ -137,19 +16,13 @@ fn sensitivity_colour(change_pct: f64) -> egui::Color32 {
 }
 
 /// The controls and the table.
-pub fn sensitivity_view_ui(
-    ui: &mut egui::Ui,
-    state: &mut SensitivityState,
-    setup: &Setup,
-    selected_curve: usize,
-    runner: &Arc<dyn SensitivityRunner>,
-    messages: &mut Messages,
-) {
+pub fn sensitivity_view_ui(ui: &mut egui::Ui, session: &mut Session, selected_curve: usize) {
     ui.heading("Sensitivity (as the paper's Figure 12)");
     ui.label(
         "One parameter at a time is raised by the relative step; each cell is the normalised \
          sensitivity (ΔM/M)/(ΔP/P). Red: the metric rises with the parameter, blue: it falls.",
     );
+    let (state, setup) = session.sensitivity_editor();
     let running = state.is_running();
     for (param, on) in &mut state.params {
         if let TunableParam::BstA { curve } | TunableParam::BstB { curve } = param
@@ -173,22 +46,26 @@ pub fn sensitivity_view_ui(
         if ui
             .add_enabled(!running, egui::Button::new("Run sensitivity"))
             .clicked()
-            && let Err(e) = state.start(setup, runner.clone(), ui.ctx())
         {
-            messages.error(e);
+            session.start_sensitivity();
         }
         if ui
             .add_enabled(running, egui::Button::new("Stop sensitivity"))
             .clicked()
         {
-            state.stop();
+            session.stop_sensitivity();
         }
         if running {
             ui.spinner();
-            let (done, total) = state.progress;
+            let (done, total) = session.sensitivity().progress;
             ui.label(format!("Sensitivity: {done}/{total} evaluations"));
         }
     });
+    sensitivity_table_ui(ui, session.sensitivity());
+}
+
+/// The table of the last finished sweep, or a hint to run one.
+fn sensitivity_table_ui(ui: &mut egui::Ui, state: &SensitivityState) {
     ui.separator();
     let Some(table) = &state.table else {
         ui.weak("No sensitivity table yet: press \"Run sensitivity\".");

@@ -1,10 +1,11 @@
 //! The background evaluation worker: one long-lived thread per worker that runs
-//! [`Backend::evaluate`](super::backend::Backend) so the UI thread never simulates.
+//! [`Backend::evaluate`](crate::backend::Backend) so the UI thread never simulates.
 //!
 //! Coalescing: every submit gets a new generation number and cancels the previous job's
 //! [`Cancel`]; the thread drains its queue and only runs the newest job, and the UI drops events
 //! of older generations. A job runs a quick pass (the nominal ramp and on-centre weave) first,
-//! then the whole plan. Panics in the evaluation are caught and reported as errors.
+//! then the whole plan. Panics in the evaluation are caught and reported as errors. Every
+//! event wakes the window through the job's [`Repaint`].
 
 use std::panic::AssertUnwindSafe;
 use std::sync::Arc;
@@ -13,8 +14,9 @@ use std::sync::mpsc::{self, Receiver, Sender, TryRecvError};
 use epas_core::evaluation::{Cancel, EvalError, EvalOptions, Progress};
 use epas_core::setup::Setup;
 
-use super::backend::{EvaluateFn, QUICK_GROUPS};
-use super::plot_data::PreparedEvaluation;
+use super::repaint::Repaint;
+use crate::backend::{EvaluateFn, QUICK_GROUPS};
+use crate::plot_data::PreparedEvaluation;
 
 /// Which pass of a job an event belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -88,7 +90,7 @@ struct Job {
     setup: Arc<Setup>,
     plan: JobPlan,
     cancel: Cancel,
-    repaint: Option<egui::Context>,
+    repaint: Repaint,
 }
 
 /// The UI side of a worker thread.
@@ -121,7 +123,7 @@ impl EvalWorker {
     }
 
     /// Queues an evaluation of `setup`; the previous job is cancelled. Returns its generation.
-    pub fn submit(&mut self, setup: Setup, plan: JobPlan, repaint: Option<egui::Context>) -> u64 {
+    pub fn submit(&mut self, setup: Setup, plan: JobPlan, repaint: Repaint) -> u64 {
         if let Some(previous) = self.cancel.take() {
             previous.cancel();
         }
@@ -247,13 +249,7 @@ fn worker_loop(evaluate: &EvaluateFn, jobs: &Receiver<Job>, events: &Sender<Work
         };
         for &pass in passes {
             if job.cancel.is_cancelled() {
-                send(
-                    events,
-                    &job,
-                    WorkerEvent::Cancelled {
-                        generation: job.generation,
-                    },
-                );
+                send_cancelled(events, &job);
                 break;
             }
             match run_pass(evaluate, &job, pass, events) {
@@ -267,13 +263,7 @@ fn worker_loop(evaluate: &EvaluateFn, jobs: &Receiver<Job>, events: &Sender<Work
                     },
                 ),
                 PassResult::Cancelled => {
-                    send(
-                        events,
-                        &job,
-                        WorkerEvent::Cancelled {
-                            generation: job.generation,
-                        },
-                    );
+                    send_cancelled(events, &job);
                     break;
                 }
                 PassResult::Failed(message) => {
@@ -292,13 +282,7 @@ fn worker_loop(evaluate: &EvaluateFn, jobs: &Receiver<Job>, events: &Sender<Work
             // A newer job is waiting: drop the rest of this one.
             match jobs.try_recv() {
                 Ok(newer) => {
-                    send(
-                        events,
-                        &job,
-                        WorkerEvent::Cancelled {
-                            generation: job.generation,
-                        },
-                    );
+                    send_cancelled(events, &job);
                     next = Some(newer);
                     break;
                 }
@@ -344,9 +328,7 @@ fn run_pass(
             done,
             total,
         });
-        if let Some(ctx) = &repaint {
-            ctx.request_repaint();
-        }
+        repaint.request();
     };
     let setup = job.setup.clone();
     let outcome = std::panic::catch_unwind(AssertUnwindSafe(|| {
@@ -365,46 +347,6 @@ fn run_pass(
     }
 }
 
-/// A message of a background job ([`spawn_job`]): its progress, then its result.
-pub enum JobMessage<T> {
-    Progress(usize, usize),
-    Done(Result<T, String>),
-}
-
-/// Runs `work` on a thread named `name`, handing it a `progress(done, total)` callback; every
-/// message repaints `ctx`. A panic in `work` becomes an error result naming `what`.
-pub fn spawn_job<T: Send + 'static>(
-    name: &str,
-    what: &'static str,
-    ctx: &egui::Context,
-    work: impl FnOnce(&dyn Fn(usize, usize)) -> Result<T, String> + Send + 'static,
-) -> Result<Receiver<JobMessage<T>>, String> {
-    let (tx, rx) = mpsc::channel();
-    let ctx = ctx.clone();
-    std::thread::Builder::new()
-        .name(name.to_owned())
-        .spawn(move || {
-            let progress = |done, total| {
-                // The app holds the receiver; it is gone only once the window closed, and then
-                // nobody waits for this message.
-                let _ = tx.send(JobMessage::Progress(done, total));
-                ctx.request_repaint();
-            };
-            let outcome = std::panic::catch_unwind(AssertUnwindSafe(|| work(&progress)));
-            let result = outcome.unwrap_or_else(|panic| {
-                Err(format!(
-                    "the {what} worker panicked: {}",
-                    panic_message(panic.as_ref())
-                ))
-            });
-            // As above: no receiver means no window to show it in.
-            let _ = tx.send(JobMessage::Done(result));
-            ctx.request_repaint();
-        })
-        .map_err(|e| format!("could not start the {what} thread: {e}"))?;
-    Ok(rx)
-}
-
 /// The text of a caught panic payload.
 pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
     if let Some(s) = payload.downcast_ref::<&str>() {
@@ -416,10 +358,14 @@ pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
+/// Reports that `job` was superseded or stopped.
+fn send_cancelled(events: &Sender<WorkerEvent>, job: &Job) {
+    let generation = job.generation;
+    send(events, job, WorkerEvent::Cancelled { generation });
+}
+
 fn send(events: &Sender<WorkerEvent>, job: &Job, event: WorkerEvent) {
     // The UI may be gone during shutdown; nothing to report to then.
     let _ = events.send(event);
-    if let Some(ctx) = &job.repaint {
-        ctx.request_repaint();
-    }
+    job.repaint.request();
 }
