@@ -3,7 +3,8 @@
 //! with controlled timing afterwards). Its numbers are made up: the friction feel rises with the
 //! active-damping gain, the torque deadband falls with the active-return gain and rises with B
 //! of the seed's curve V5, the torque build-up rises with its A (so the seed's three-step
-//! process over A and B has something to find). Never used by the product.
+//! process over A and B has something to find). Never used by the product. Also the tests'
+//! scratch folders ([`test_dir`]).
 
 use std::sync::Arc;
 use std::time::Duration;
@@ -15,6 +16,19 @@ use epas_tuner::gui::backend::EvaluateFn;
 use epas_tuner::metrics::realism::realism_report;
 use epas_tuner::setup::Setup;
 use epas_tuner::sim::{Trace, ch};
+
+/// A fresh, empty folder `group/test-PID` in the temp dir for one test's files (never the
+/// real home).
+pub fn test_dir(group: &str, test: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir()
+        .join(group)
+        .join(format!("{test}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    if let Err(e) = std::fs::create_dir_all(&dir) {
+        panic!("cannot create {}: {e}", dir.display());
+    }
+    dir
+}
 
 /// How the synthetic core behaves.
 #[derive(Debug, Clone, Copy, Default)]
@@ -100,6 +114,24 @@ fn evaluate(
         });
     }
     let ran = |group: &str| selected.iter().any(|(_, g, _, _)| *g == group);
+    let metrics = synthetic_metrics(setup, friction, &ran);
+    let cost = synthetic_cost(&metrics);
+    Ok(Evaluation {
+        preset: setup.name.clone(),
+        cost: Some(cost),
+        realism: realism_report(&metrics),
+        metrics,
+        cases,
+        timing: Timing { wall_ms: 1.0 },
+    })
+}
+
+/// The synthetic metrics of `setup`: a value where `ran(group)` says its case group ran.
+fn synthetic_metrics(
+    setup: &Setup,
+    friction: f64,
+    ran: &dyn Fn(&str) -> bool,
+) -> Vec<MetricResult> {
     let v5 = setup
         .ecu
         .bst
@@ -125,7 +157,7 @@ fn evaluate(
             details: Default::default(),
         }
     };
-    let metrics = vec![
+    vec![
         metric(
             "T1",
             "Friction feel (SWT at 0 g)",
@@ -162,8 +194,12 @@ fn evaluate(
             "%",
             ran("SWD-L").then_some(12.0),
         ),
-    ];
-    let cost = metrics
+    ]
+}
+
+/// Seed eq. 4 with unit weights over the metrics that have a two-sided target.
+fn synthetic_cost(metrics: &[MetricResult]) -> f64 {
+    metrics
         .iter()
         .filter_map(|m| {
             let t = m.target?;
@@ -175,15 +211,7 @@ fn evaluate(
             let half = (0.5 * (t.max - t.min)).max(1e-12);
             Some(((v - 0.5 * (t.min + t.max)) / half).powi(2))
         })
-        .sum::<f64>();
-    Ok(Evaluation {
-        preset: setup.name.clone(),
-        cost: Some(cost),
-        realism: realism_report(&metrics),
-        metrics,
-        cases,
-        timing: Timing { wall_ms: 1.0 },
-    })
+        .sum::<f64>()
 }
 
 fn trace_for(id: &str, friction: f64) -> Trace {

@@ -33,14 +33,7 @@ const THREE_STEPS: [&str; 5] = ["single T9", "single T10", "single T1", "multi",
 
 /// A fresh folder for one test's state and autosave files (never the real home).
 fn temp_dir(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir()
-        .join("epas-gui-tests")
-        .join(format!("{test}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    if let Err(e) = std::fs::create_dir_all(&dir) {
-        panic!("cannot create {}: {e}", dir.display());
-    }
-    dir
+    epas_tuner_gui_tests::test_dir("epas-gui-tests", test)
 }
 
 fn app_with(backend: Backend, dir: &Path) -> TunerApp {
