@@ -103,41 +103,40 @@ impl TunerApp {
                 );
             },
         );
-        let ecu = &mut setup.ecu;
         section_ui(
             ui,
             ("Active return", "ar-section", true),
             &section("ecu.active_return"),
-            |ui| active_return_ui(ui, &mut ecu.active_return),
+            |ui| active_return_ui(ui, setup),
         );
         section_ui(
             ui,
             ("Active damping", "ad-section", true),
             &section("ecu.active_damping"),
-            |ui| active_damping_ui(ui, &mut ecu.active_damping),
+            |ui| active_damping_ui(ui, setup),
         );
         section_ui(
             ui,
             ("Friction compensation", "fc-section", true),
             &section("ecu.friction_compensation"),
-            |ui| friction_compensation_ui(ui, &mut ecu.friction_compensation),
+            |ui| friction_compensation_ui(ui, setup),
         );
         section_ui(
             ui,
             ("Inertia compensation", "ic-section", true),
             &section("ecu.inertia_compensation"),
-            |ui| inertia_compensation_ui(ui, &mut ecu.inertia_compensation),
+            |ui| inertia_compensation_ui(ui, setup),
         );
         section_ui(
             ui,
             ("Stability compensator", "comp-section", false),
             &section("ecu.compensator"),
-            |ui| compensator_ui(ui, &mut ecu.compensator),
+            |ui| compensator_ui(ui, setup),
         );
         problems_ui(ui, &section("vehicle"));
-        vehicle_ui(ui, &mut setup.vehicle);
+        vehicle_ui(ui, setup);
         problems_ui(ui, &section("steering"));
-        steering_ui(ui, &mut setup.steering);
+        steering_ui(ui, setup);
     }
 
     pub(super) fn central_ui(&mut self, ui: &mut egui::Ui) {

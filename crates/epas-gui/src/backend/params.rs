@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use epas_core::setup::Setup;
+use epas_core::setup::param_table::{self, Param};
 
 /// A scalar ECU parameter that studies and the sensitivity table can vary.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -27,6 +28,12 @@ pub enum TunableParam {
 }
 
 impl TunableParam {
+    /// Its row of the parameter table ([`epas_core::setup::param_table`]): the label, unit,
+    /// GUI range and field, written there once.
+    pub fn param(&self) -> Option<&'static Param> {
+        param_table::param(&self.path())
+    }
+
     /// Label with unit, naming the curve's speed when there is one.
     pub fn label(&self, setup: &Setup) -> String {
         let speed = |curve: usize| {
@@ -36,44 +43,38 @@ impl TunableParam {
             )
         };
         match self {
+            // The table's unit of A is `-` (its error messages); the power law's is N·m/N^B.
             TunableParam::BstA { curve } => format!("BST A @ {} [N·m/N^B]", speed(*curve)),
             TunableParam::BstB { curve } => format!("BST B @ {} [-]", speed(*curve)),
-            TunableParam::ActiveReturnGain => "Active return gain [-]".into(),
-            TunableParam::ActiveDampingGain => "Active damping gain [-]".into(),
-            TunableParam::ActiveDampingFadeTorque => "Active damping fade torque [N·m]".into(),
-            TunableParam::ActiveReturnFadeTorque => "Active return fade torque [N·m]".into(),
-            TunableParam::FrictionCompensationGain => "Friction compensation gain [-]".into(),
-            TunableParam::InertiaCompensationGain => "Inertia compensation gain [-]".into(),
+            scalar => scalar
+                .param()
+                .map_or_else(|| scalar.path(), Param::label_with_unit),
         }
     }
 
     /// Current value in `setup` (None when the curve does not exist).
     pub fn get(&self, setup: &Setup) -> Option<f64> {
-        let ecu = &setup.ecu;
+        let curves = &setup.ecu.bst.curves;
         match self {
-            TunableParam::BstA { curve } => ecu.bst.curves.get(*curve).map(|c| c.a),
-            TunableParam::BstB { curve } => ecu.bst.curves.get(*curve).map(|c| c.b),
-            TunableParam::ActiveReturnGain => Some(ecu.active_return.gain),
-            TunableParam::ActiveDampingGain => Some(ecu.active_damping.gain),
-            TunableParam::ActiveDampingFadeTorque => Some(ecu.active_damping.fade_torque_nm),
-            TunableParam::ActiveReturnFadeTorque => Some(ecu.active_return.fade_torque_nm),
-            TunableParam::FrictionCompensationGain => Some(ecu.friction_compensation.gain),
-            TunableParam::InertiaCompensationGain => Some(ecu.inertia_compensation.gain),
+            TunableParam::BstA { curve } => curves.get(*curve).map(|c| c.a),
+            TunableParam::BstB { curve } => curves.get(*curve).map(|c| c.b),
+            scalar => {
+                let field = scalar.param()?.field?;
+                // The table's fields take a `&mut Setup`; reading one needs a copy.
+                Some(*field(&mut setup.clone()))
+            }
         }
     }
 
     /// Writes `value` into `setup`; false when the curve does not exist.
     pub fn set(&self, setup: &mut Setup, value: f64) -> bool {
-        let ecu = &mut setup.ecu;
         let slot = match self {
-            TunableParam::BstA { curve } => ecu.bst.curves.get_mut(*curve).map(|c| &mut c.a),
-            TunableParam::BstB { curve } => ecu.bst.curves.get_mut(*curve).map(|c| &mut c.b),
-            TunableParam::ActiveReturnGain => Some(&mut ecu.active_return.gain),
-            TunableParam::ActiveDampingGain => Some(&mut ecu.active_damping.gain),
-            TunableParam::ActiveDampingFadeTorque => Some(&mut ecu.active_damping.fade_torque_nm),
-            TunableParam::ActiveReturnFadeTorque => Some(&mut ecu.active_return.fade_torque_nm),
-            TunableParam::FrictionCompensationGain => Some(&mut ecu.friction_compensation.gain),
-            TunableParam::InertiaCompensationGain => Some(&mut ecu.inertia_compensation.gain),
+            TunableParam::BstA { curve } => setup.ecu.bst.curves.get_mut(*curve).map(|c| &mut c.a),
+            TunableParam::BstB { curve } => setup.ecu.bst.curves.get_mut(*curve).map(|c| &mut c.b),
+            scalar => scalar
+                .param()
+                .and_then(|p| p.field)
+                .map(|field| field(setup)),
         };
         match slot {
             Some(v) => {
@@ -84,19 +85,11 @@ impl TunableParam {
         }
     }
 
-    /// The allowed range (also the slider range); BST A/B default to the seed paper's box.
+    /// The allowed range (also the slider range), the parameter table's GUI range; BST A/B
+    /// default to the seed paper's box.
     pub fn allowed_range(&self) -> (f64, f64) {
-        match self {
-            TunableParam::BstA { .. } => (0.05, 1.0),
-            TunableParam::BstB { .. } => (0.1, 0.9),
-            TunableParam::ActiveReturnGain | TunableParam::ActiveDampingGain => (0.0, 3.0),
-            TunableParam::FrictionCompensationGain | TunableParam::InertiaCompensationGain => {
-                (0.0, 2.0)
-            }
-            TunableParam::ActiveDampingFadeTorque | TunableParam::ActiveReturnFadeTorque => {
-                (0.2, 6.0)
-            }
-        }
+        // Every variant's path has a GUI range in the table (tested).
+        self.param().and_then(|p| p.gui_range).unwrap_or((0.0, 1.0))
     }
 
     /// The stable setup path of the parameter (see `epas_core::setup::load::set_param`).
@@ -150,5 +143,38 @@ impl TunableParam {
             TunableParam::BstB { .. } => (0.25, 0.4),
             other => other.allowed_range(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::TunableParam;
+
+    /// Every tunable parameter has its row in the parameter table, with a GUI range (the
+    /// allowed range's fallback is never used) and, for a scalar, its field.
+    #[test]
+    fn every_tunable_parameter_has_its_table_row() {
+        let all = [
+            TunableParam::BstA { curve: 2 },
+            TunableParam::BstB { curve: 2 },
+            TunableParam::ActiveReturnGain,
+            TunableParam::ActiveDampingGain,
+            TunableParam::ActiveDampingFadeTorque,
+            TunableParam::ActiveReturnFadeTorque,
+            TunableParam::FrictionCompensationGain,
+            TunableParam::InertiaCompensationGain,
+        ];
+        for p in all {
+            let row = p.param().unwrap_or_else(|| panic!("{p:?}: no table row"));
+            assert!(row.gui_range.is_some(), "{p:?}: no GUI range");
+            let indexed = matches!(p, TunableParam::BstA { .. } | TunableParam::BstB { .. });
+            assert_eq!(row.field.is_some(), !indexed, "{p:?}");
+        }
+        assert_eq!(TunableParam::ActiveDampingGain.allowed_range(), (0.0, 3.0));
+        assert_eq!(
+            TunableParam::FrictionCompensationGain.allowed_range(),
+            (0.0, 2.0)
+        );
+        assert_eq!(TunableParam::BstA { curve: 0 }.allowed_range(), (0.05, 1.0));
     }
 }

@@ -6,12 +6,8 @@
 
 use std::ops::RangeInclusive;
 
-use epas_core::setup::{
-    ActiveDampingParams, ActiveReturnParams, CompensatorParams, FrictionCompensationParams,
-    InertiaCompensationParams,
-};
-
-use crate::backend::TunableParam;
+use epas_core::setup::Setup;
+use epas_core::setup::param_table::gui_params;
 
 pub mod bst;
 pub mod hardware;
@@ -64,34 +60,20 @@ fn drag_row_ui(ui: &mut egui::Ui, label: &str, value: &mut f64, range: RangeIncl
     ui.end_row();
 }
 
+/// One slider per parameter under `prefix` that the parameter table gives a GUI range, in the
+/// table's order, with its label, unit and range from there.
+fn param_sliders_ui(ui: &mut egui::Ui, setup: &mut Setup, prefix: &'static str) {
+    for param in gui_params(prefix) {
+        if let (Some(field), Some((lo, hi))) = (param.field, param.gui_range) {
+            slider_row_ui(ui, field(setup), lo..=hi, &param.label_with_unit());
+        }
+    }
+}
+
 /// Active return: overall gain, rate damping, fade and limit, and the stiffness table.
-pub fn active_return_ui(ui: &mut egui::Ui, active_return: &mut ActiveReturnParams) {
-    let (lo, hi) = TunableParam::ActiveReturnGain.allowed_range();
-    slider_row_ui(
-        ui,
-        &mut active_return.gain,
-        lo..=hi,
-        "Active return gain [-]",
-    );
-    slider_row_ui(
-        ui,
-        &mut active_return.rate_damping_nms_per_rad,
-        0.0..=2.0,
-        "Return rate damping [N·m·s/rad]",
-    );
-    let (lo, hi) = TunableParam::ActiveReturnFadeTorque.allowed_range();
-    slider_row_ui(
-        ui,
-        &mut active_return.fade_torque_nm,
-        lo..=hi,
-        "Active return fade torque [N·m]",
-    );
-    slider_row_ui(
-        ui,
-        &mut active_return.max_torque_nm,
-        0.0..=5.0,
-        "Active return max torque [N·m]",
-    );
+pub fn active_return_ui(ui: &mut egui::Ui, setup: &mut Setup) {
+    param_sliders_ui(ui, setup, "ecu.active_return.");
+    let active_return = &mut setup.ecu.active_return;
     egui::CollapsingHeader::new("Return stiffness per speed")
         .id_salt("ar-table")
         .show(ui, |ui| {
@@ -107,21 +89,9 @@ pub fn active_return_ui(ui: &mut egui::Ui, active_return: &mut ActiveReturnParam
 }
 
 /// Active damping: overall gain, fade torque and the damping table.
-pub fn active_damping_ui(ui: &mut egui::Ui, active_damping: &mut ActiveDampingParams) {
-    let (lo, hi) = TunableParam::ActiveDampingGain.allowed_range();
-    slider_row_ui(
-        ui,
-        &mut active_damping.gain,
-        lo..=hi,
-        "Active damping gain [-]",
-    );
-    let (lo, hi) = TunableParam::ActiveDampingFadeTorque.allowed_range();
-    slider_row_ui(
-        ui,
-        &mut active_damping.fade_torque_nm,
-        lo..=hi,
-        "Active damping fade torque [N·m]",
-    );
+pub fn active_damping_ui(ui: &mut egui::Ui, setup: &mut Setup) {
+    param_sliders_ui(ui, setup, "ecu.active_damping.");
+    let active_damping = &mut setup.ecu.active_damping;
     egui::CollapsingHeader::new("Damping per speed")
         .id_salt("ad-table")
         .show(ui, |ui| {
@@ -138,33 +108,9 @@ pub fn active_damping_ui(ui: &mut egui::Ui, active_damping: &mut ActiveDampingPa
 
 /// Friction compensation: overall gain, the compensated friction per speed, and how it is
 /// shaped (rate scale and filter, fade torque, output limit).
-pub fn friction_compensation_ui(ui: &mut egui::Ui, fc: &mut FrictionCompensationParams) {
-    let (lo, hi) = TunableParam::FrictionCompensationGain.allowed_range();
-    slider_row_ui(ui, &mut fc.gain, lo..=hi, "Friction compensation gain [-]");
-    slider_row_ui(
-        ui,
-        &mut fc.rate_scale_rad_s,
-        0.001..=0.2,
-        "Friction comp. rate scale ω0 [rad/s]",
-    );
-    slider_row_ui(
-        ui,
-        &mut fc.rate_filter_s,
-        0.0..=0.05,
-        "Friction comp. rate filter [s]",
-    );
-    slider_row_ui(
-        ui,
-        &mut fc.fade_torque_nm,
-        0.2..=8.0,
-        "Friction comp. fade torque [N·m]",
-    );
-    slider_row_ui(
-        ui,
-        &mut fc.max_torque_nm,
-        0.0..=5.0,
-        "Friction comp. max torque [N·m]",
-    );
+pub fn friction_compensation_ui(ui: &mut egui::Ui, setup: &mut Setup) {
+    param_sliders_ui(ui, setup, "ecu.friction_compensation.");
+    let fc = &mut setup.ecu.friction_compensation;
     egui::CollapsingHeader::new("Compensated friction per speed")
         .id_salt("fc-table")
         .show(ui, |ui| {
@@ -181,15 +127,9 @@ pub fn friction_compensation_ui(ui: &mut egui::Ui, fc: &mut FrictionCompensation
 
 /// Inertia compensation: overall gain, the compensated inertia per speed and the filter of the
 /// steering-wheel acceleration estimate.
-pub fn inertia_compensation_ui(ui: &mut egui::Ui, ic: &mut InertiaCompensationParams) {
-    let (lo, hi) = TunableParam::InertiaCompensationGain.allowed_range();
-    slider_row_ui(ui, &mut ic.gain, lo..=hi, "Inertia compensation gain [-]");
-    slider_row_ui(
-        ui,
-        &mut ic.acceleration_filter_s,
-        0.0..=0.05,
-        "Inertia comp. acceleration filter [s]",
-    );
+pub fn inertia_compensation_ui(ui: &mut egui::Ui, setup: &mut Setup) {
+    param_sliders_ui(ui, setup, "ecu.inertia_compensation.");
+    let ic = &mut setup.ecu.inertia_compensation;
     egui::CollapsingHeader::new("Compensated inertia per speed")
         .id_salt("ic-table")
         .show(ui, |ui| {
@@ -205,26 +145,12 @@ pub fn inertia_compensation_ui(ui: &mut egui::Ui, ic: &mut InertiaCompensationPa
 }
 
 /// The stability compensator: the gradient-scaled lead and the fixed torque-rate lead τ0.
-pub fn compensator_ui(ui: &mut egui::Ui, compensator: &mut CompensatorParams) {
-    ui.checkbox(&mut compensator.enabled, "Stability compensator on");
-    slider_row_ui(
-        ui,
-        &mut compensator.lead_time_s,
-        0.0..=0.02,
-        "Gradient-scaled lead τd [s]",
+pub fn compensator_ui(ui: &mut egui::Ui, setup: &mut Setup) {
+    ui.checkbox(
+        &mut setup.ecu.compensator.enabled,
+        "Stability compensator on",
     );
-    slider_row_ui(
-        ui,
-        &mut compensator.derivative_filter_s,
-        0.0..=0.01,
-        "Derivative filter [s]",
-    );
-    slider_row_ui(
-        ui,
-        &mut compensator.torque_rate_gain_s,
-        0.0..=0.01,
-        "Torque-rate lead τ0 [s]",
-    );
+    param_sliders_ui(ui, setup, "ecu.compensator.");
 }
 
 fn speed_table_ui(
