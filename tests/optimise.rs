@@ -7,8 +7,8 @@ use epas_tuner::evaluation::{EvalOptions, QUICK_GROUPS};
 use epas_tuner::optimise::sensitivity::{SensitivitySpec, run_sensitivity};
 use epas_tuner::optimise::space::{ParamSpec, paper_bst_space};
 use epas_tuner::optimise::study::{
-    CHOICE_SHARE, GuardSpec, MetricWeight, OptimisationSpec, StudyEvent, StudyResult, StudySpec,
-    ThreeStepSpec, run_study,
+    CHOICE_SHARE, GuardSpec, MetricWeight, OptimisationSpec, StudyEvent, StudyOptions, StudyResult,
+    StudySpec, ThreeStepSpec, run_study,
 };
 use epas_tuner::setup::load::default_setup;
 
@@ -245,12 +245,14 @@ fn small_study() -> StudySpec {
             weight: 1.0,
         }],
         budget: 8,
-        seed: 7,
-        guard: GuardSpec::default(),
-        robust: None,
-        // Rounds of 2 evaluated in parallel: the thread-count test then covers the parallel
-        // evaluation, and the cancel test a cancellation inside a round.
-        batch: 2,
+        options: StudyOptions {
+            seed: 7,
+            guard: GuardSpec::default(),
+            robust: None,
+            // Rounds of 2 evaluated in parallel: the thread-count test then covers the parallel
+            // evaluation, and the cancel test a cancellation inside a round.
+            batch: 2,
+        },
     })
 }
 

@@ -208,7 +208,7 @@ fn a_robust_study_tells_ego_the_p95_of_j_over_its_variants() {
     let StudySpec::Optimisation(spec) = &study else {
         panic!("an optimisation")
     };
-    let robust = spec.robust.as_ref().expect("robust");
+    let robust = spec.options.robust.as_ref().expect("robust");
     let result = run_study(&setup, &study, &EvalOptions::default(), &|_| {}).expect("runs");
     assert_eq!(
         result.evaluations,
@@ -249,7 +249,7 @@ fn a_robust_study_tells_ego_the_p95_of_j_over_its_variants() {
     // A bad robust spec is an error naming the field.
     let mut bad = study.clone();
     if let StudySpec::Optimisation(o) = &mut bad {
-        o.robust.as_mut().unwrap().quantile = 1.5;
+        o.options.robust.as_mut().unwrap().quantile = 1.5;
     }
     let e = run_study(&setup, &bad, &EvalOptions::default(), &|_| {}).unwrap_err();
     assert!(e.to_string().contains("robust.quantile = 1.5"), "{e}");

@@ -22,8 +22,8 @@ use epas_core::setup::load::get_param;
 use epas_optimise::sensitivity::run_sensitivity_with;
 use epas_optimise::space::ParamSpec;
 use epas_optimise::study::{
-    DEFAULT_BATCH, GlobalChoice, GuardSpec, MetricWeight, OptimisationSpec, StudyEvent, StudySpec,
-    ThreeStepSpec, run_study_with, weighted_cost,
+    DEFAULT_BATCH, GlobalChoice, GuardSpec, MetricWeight, OptimisationSpec, StudyEvent,
+    StudyOptions, StudySpec, ThreeStepSpec, run_study_with, weighted_cost,
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -555,10 +555,12 @@ impl StudyRunner for EgoStudy {
                         params,
                         metrics: study_metrics(&spec.metric_ids, setup),
                         budget,
-                        seed: 1,
-                        guard: GuardSpec::default(),
-                        robust: None,
-                        batch: DEFAULT_BATCH,
+                        options: StudyOptions {
+                            seed: 1,
+                            guard: GuardSpec::default(),
+                            robust: None,
+                            batch: DEFAULT_BATCH,
+                        },
                     }),
                     Box::new(move |_: &str| (step_specs.clone(), budget)),
                 )

@@ -19,6 +19,8 @@ use std::collections::BTreeMap;
 use std::sync::Mutex;
 
 use super::*;
+use crate::ego::{Ego, EgoConfig, InitialDesign};
+use crate::space::{apply, start_point};
 use epas_core::evaluation::{MetricValue, Progress, Timing, cost_j, report_metrics};
 use epas_core::metrics::realism::realism_report;
 use epas_core::metrics::refusal::Refusal;
@@ -113,10 +115,12 @@ fn toy_three_step() -> ThreeStepSpec {
         budget_single: 8,
         budget_multi: 8,
         budget_global: 4,
-        seed: 5,
-        guard: GuardSpec { enabled: false },
-        robust: None,
-        batch: DEFAULT_BATCH,
+        options: StudyOptions {
+            seed: 5,
+            guard: GuardSpec { enabled: false },
+            robust: None,
+            batch: DEFAULT_BATCH,
+        },
     }
 }
 
@@ -149,10 +153,12 @@ fn run_toy_batch(
             },
         ],
         budget,
-        seed: 3,
-        guard: GuardSpec { enabled: guard },
-        robust: None,
-        batch,
+        options: StudyOptions {
+            seed: 3,
+            guard: GuardSpec { enabled: guard },
+            robust: None,
+            batch,
+        },
     });
     let result = run_study_with(
         &evaluator,
@@ -310,7 +316,10 @@ fn the_guard_holds_in_every_step_of_the_three_step_process() {
     let spec = StudySpec::ThreeStep(ThreeStepSpec {
         budget_single: 14,
         budget_multi: 14,
-        guard: GuardSpec::default(),
+        options: StudyOptions {
+            guard: GuardSpec::default(),
+            ..toy_three_step().options
+        },
         ..toy_three_step()
     });
     let result = run_study_with(
@@ -354,15 +363,52 @@ fn study_files_without_a_guard_key_are_guarded() {
     let StudySpec::Optimisation(o) = spec else {
         panic!("an optimisation");
     };
-    assert!(o.guard.enabled);
+    assert!(o.options.guard.enabled);
     let off = r#"{"kind": "optimisation", "params": [], "metrics": [], "budget": 10,
         "guard": {"enabled": false}}"#;
     let spec: StudySpec = serde_json::from_str(off).expect("parses");
-    assert!(matches!(spec, StudySpec::Optimisation(o) if !o.guard.enabled));
+    assert!(matches!(spec, StudySpec::Optimisation(o) if !o.options.guard.enabled));
     let typo = r#"{"kind": "optimisation", "params": [], "metrics": [], "budget": 10,
         "guard": {"enable": false}}"#;
     assert!(serde_json::from_str::<StudySpec>(typo).is_err());
-    assert!(ThreeStepSpec::paper().guard.enabled);
+    assert!(ThreeStepSpec::paper().options.guard.enabled);
+}
+
+/// The options every study shares are keys of the study itself in its file, read and written
+/// there as when each spec had its own; unknown keys are refused with the whole list of keys.
+#[test]
+fn study_options_are_keys_of_the_study_file() {
+    let text = r#"{"kind":"optimisation","name":"n","params":[],"metrics":[],"budget":4,"seed":3,"guard":{"enabled":false},"batch":2}"#;
+    let spec: StudySpec = serde_json::from_str(text).expect("parses");
+    let expected = StudyOptions {
+        seed: 3,
+        guard: GuardSpec { enabled: false },
+        robust: None,
+        batch: 2,
+    };
+    assert_eq!(spec.options(), &expected);
+    assert_eq!(serde_json::to_string(&spec).expect("writes"), text);
+    let paper =
+        serde_json::to_string(&StudySpec::ThreeStep(ThreeStepSpec::paper())).expect("writes");
+    assert!(
+        paper.ends_with(r#""budget_global":30,"seed":1,"guard":{"enabled":true},"batch":1}"#),
+        "{paper}"
+    );
+
+    let unknown = r#"{"kind": "three_step", "metrics": [], "bst": [], "weight_param": 0,
+        "weight_step": 0.02, "budget_single": 1, "budget_multi": 1, "budget_global": 1, "sede": 1}"#;
+    let err = serde_json::from_str::<StudySpec>(unknown).expect_err("unknown key");
+    assert_eq!(
+        err.to_string(),
+        "unknown field `sede`, expected one of `metrics`, `bst`, `weight_param`, `weight_step`, \
+         `next`, `next_candidates`, `next_max`, `budget_single`, `budget_multi`, `budget_global`, \
+         `seed`, `guard`, `robust`, `batch`"
+    );
+    let err = serde_json::from_str::<StudySpec>(r#"["optimisation"]"#).expect_err("too short");
+    assert_eq!(
+        err.to_string(),
+        "invalid length 1, expected struct OptimisationSpec with 8 elements"
+    );
 }
 
 #[test]
@@ -379,11 +425,11 @@ fn a_bad_batch_is_an_error_naming_the_field_value_and_range() {
     }
     let text = r#"{"kind": "optimisation", "params": [], "metrics": [], "budget": 10}"#;
     let spec: StudySpec = serde_json::from_str(text).expect("parses");
-    assert!(matches!(spec, StudySpec::Optimisation(o) if o.batch == DEFAULT_BATCH));
+    assert!(matches!(spec, StudySpec::Optimisation(o) if o.options.batch == DEFAULT_BATCH));
     let negative = r#"{"kind": "optimisation", "params": [], "metrics": [], "budget": 10,
         "batch": -1}"#;
     assert!(serde_json::from_str::<StudySpec>(negative).is_err());
-    assert_eq!(ThreeStepSpec::paper().batch, DEFAULT_BATCH);
+    assert_eq!(ThreeStepSpec::paper().options.batch, DEFAULT_BATCH);
 }
 
 #[test]
@@ -432,10 +478,12 @@ fn a_one_sided_target_cannot_be_a_study_metric() {
             weight: 1.0,
         }],
         budget: 5,
-        seed: 1,
-        guard: GuardSpec { enabled: false },
-        robust: None,
-        batch: DEFAULT_BATCH,
+        options: StudyOptions {
+            seed: 1,
+            guard: GuardSpec { enabled: false },
+            robust: None,
+            batch: DEFAULT_BATCH,
+        },
     });
     let err = run_study_with(&evaluator, &setup, &spec, &EvalOptions::default(), &|_| {})
         .err()
@@ -465,10 +513,12 @@ fn a_step_without_a_feasible_point_keeps_the_setup() {
             weight: 1.0,
         }],
         budget: 6,
-        seed: 2,
-        guard: GuardSpec::default(),
-        robust: None,
-        batch: DEFAULT_BATCH,
+        options: StudyOptions {
+            seed: 2,
+            guard: GuardSpec::default(),
+            robust: None,
+            batch: DEFAULT_BATCH,
+        },
     });
     let setup = toy_setup();
     let result =
@@ -538,10 +588,12 @@ fn a_cancel_inside_the_design_round_keeps_the_points_that_finished() {
             weight: 1.0,
         }],
         budget: 20,
-        seed: 3,
-        guard: GuardSpec { enabled: false },
-        robust: None,
-        batch: 1,
+        options: StudyOptions {
+            seed: 3,
+            guard: GuardSpec { enabled: false },
+            robust: None,
+            batch: 1,
+        },
     });
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(1)

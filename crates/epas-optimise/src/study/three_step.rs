@@ -10,10 +10,10 @@
 use serde::Serialize;
 
 use super::{
-    MetricOutcome, MetricWeight, Runner, StepResult, StudyError, StudyResult, ThreeStepSpec, apply,
+    MetricOutcome, MetricWeight, Runner, StepResult, StudyError, StudyResult, ThreeStepSpec,
     step_started,
 };
-use crate::space::ParamSpec;
+use crate::space::{ParamSpec, apply};
 use epas_core::evaluation::EvalError;
 use epas_core::setup::Setup;
 
@@ -132,8 +132,8 @@ pub(super) fn three_step(
                 weight: 1.0,
             }],
             t.budget_single,
-            t.seed + k as u64,
-            t.batch,
+            t.options.seed + k as u64,
+            t.options.batch,
         )
     };
     let mut optima: Vec<Vec<f64>> = Vec::new();
@@ -240,8 +240,8 @@ pub(super) fn three_step(
         &t.bst,
         &weights,
         t.budget_multi,
-        t.seed + 100,
-        t.batch,
+        t.options.seed + 100,
+        t.options.batch,
     )?;
     let multi_outcome = step.best_metrics.clone();
     steps.push(step);
@@ -272,8 +272,8 @@ pub(super) fn three_step(
         &next,
         &weights,
         t.budget_global,
-        t.seed + 200,
-        t.batch,
+        t.options.seed + 200,
+        t.options.batch,
     )?;
     steps.push(step);
     finish(runner, tuned, steps, weights)
