@@ -116,123 +116,19 @@ pub(super) fn three_step(
     setup: &Setup,
     t: &ThreeStepSpec,
 ) -> Result<StudyResult, StudyError> {
-    let mut steps = Vec::new();
-    // i) Single metric, one optimisation per metric from the same start. They are
-    // independent, so with two or more workers in the pool they run side by side (each on a
-    // forked runner, merged in metric order: history and results are those of running them
-    // one after another). They are announced together, in order, and their iterations go out
-    // live as they come, each naming its step. With one worker they run in turn as before.
-    let single = |runner: &mut Runner<'_>, k: usize, id: &String| {
-        runner.optimise(
-            &format!("single {id}"),
-            setup,
-            &t.bst,
-            &[MetricWeight {
-                id: id.clone(),
-                weight: 1.0,
-            }],
-            t.budget_single,
-            t.options.seed + k as u64,
-            t.options.batch,
-        )
+    // i) Single metric, one optimisation per metric from the same start.
+    let Singles {
+        mut steps,
+        optima,
+        stopped,
+    } = single_steps(runner, setup, t)?;
+    if stopped {
+        return finish(runner, setup.clone(), steps, Vec::new());
+    }
+    // ii) Eq. 7 weights at each metric's optimum.
+    let Some(weights) = eq7_weights(runner, setup, t, &optima)? else {
+        return finish(runner, setup.clone(), steps, Vec::new());
     };
-    let mut optima: Vec<Vec<f64>> = Vec::new();
-    if rayon::current_num_threads() >= 2 && t.metrics.len() >= 2 {
-        for id in &t.metrics {
-            (runner.on_event)(step_started(&format!("single {id}"), &t.bst));
-        }
-        let order: Vec<usize> = (0..t.metrics.len()).collect();
-        let base = &*runner;
-        let results = epas_core::manoeuvre::plan::queue_map(&order, &|&k: &usize| {
-            let mut fork = base.fork();
-            let result = single(&mut fork, k, &t.metrics[k]);
-            (fork, result)
-        });
-        let mut first_error = None;
-        for (fork, result) in results {
-            runner.absorb(fork);
-            match result {
-                Ok((step, _)) => {
-                    optima.push(step.best_x.clone());
-                    steps.push(step);
-                }
-                Err(e) => {
-                    first_error.get_or_insert(e);
-                }
-            }
-        }
-        if let Some(e) = first_error {
-            return Err(e);
-        }
-        if runner.stopped {
-            return finish(runner, setup.clone(), steps, Vec::new());
-        }
-    } else {
-        for (k, id) in t.metrics.iter().enumerate() {
-            let (step, _) = single(runner, k, id)?;
-            optima.push(step.best_x.clone());
-            steps.push(step);
-            if runner.stopped {
-                return finish(runner, setup.clone(), steps, Vec::new());
-            }
-        }
-    }
-    // ii) Eq. 7: ω = (dM/dA)_opt / M_opt, by central differences at each metric's optimum.
-    // The 3 points of every metric are independent, so all of them are evaluated side by side;
-    // their results are then read in the order they were once evaluated in turn (per metric:
-    // A − h, A + h, A), so the first failure in that order is the one reported.
-    let p = &t.bst[t.weight_param];
-    let h = t.weight_step * (p.max - p.min);
-    let mut points = Vec::new();
-    let mut jobs = Vec::new();
-    for (id, x_opt) in t.metrics.iter().zip(&optima) {
-        let a0 = x_opt[t.weight_param];
-        let (lo, hi) = ((a0 - h).max(p.min), (a0 + h).min(p.max));
-        for a in [lo, hi, a0] {
-            let mut x = x_opt.clone();
-            x[t.weight_param] = a.clamp(p.min, p.max);
-            let job = apply(setup, &t.bst, &x)
-                .map(|s| (s, vec![id.clone()]))
-                .map_err(|e| EvalError::Plan(format!("eq. 7 point A = {a}: {e}")));
-            jobs.push(job);
-        }
-        points.push((lo, hi, a0));
-    }
-    let results = runner.evaluate_all(jobs);
-    let mut weights = Vec::new();
-    for ((id, &(lo, hi, a0)), samples) in t.metrics.iter().zip(&points).zip(results.chunks(3)) {
-        // The metric at each point: None when it was refused there; a cancellation stops the
-        // study like any step, and any other failure says what failed.
-        let mut values = [None; 3];
-        for ((value, result), a) in values.iter_mut().zip(samples).zip([lo, hi, a0]) {
-            match result {
-                Ok(e) => *value = e.metrics.iter().find(|m| &m.id == id).and_then(|m| m.value),
-                Err(EvalError::Cancelled) => {
-                    runner.stopped = true;
-                    return finish(runner, setup.clone(), steps, Vec::new());
-                }
-                Err(e) => {
-                    return Err(StudyError::Invalid(format!(
-                        "eq. 7 weight of {id}: the evaluation at A = {a} failed: {e}"
-                    )));
-                }
-            }
-        }
-        let weight = match values {
-            [Some(m_lo), Some(m_hi), Some(m0)] if m0.abs() > 1e-12 && hi > lo => {
-                ((m_hi - m_lo) / (hi - lo) / m0).abs()
-            }
-            _ => {
-                return Err(StudyError::Invalid(format!(
-                    "eq. 7 weight of {id}: the metric was refused (or is 0) near its optimum"
-                )));
-            }
-        };
-        weights.push(MetricWeight {
-            id: id.clone(),
-            weight,
-        });
-    }
     // iii) Multiple metrics with those weights (eq. 8), from the original start.
     let (step, tuned_bst) = runner.optimise(
         "multi",
@@ -277,6 +173,156 @@ pub(super) fn three_step(
     )?;
     steps.push(step);
     finish(runner, tuned, steps, weights)
+}
+
+/// What step i left.
+struct Singles {
+    /// One per metric, in metric order (up to the one the study was stopped in).
+    steps: Vec<StepResult>,
+    /// The best point of each of `steps`.
+    optima: Vec<Vec<f64>>,
+    /// Whether the study was stopped in step i: the process ends there.
+    stopped: bool,
+}
+
+/// Step i: one optimisation per metric from the same start. They are independent, so
+/// with two or more workers in the pool they run side by side (each on a forked runner,
+/// merged in metric order: history and results are those of running them one after
+/// another). They are announced together, in order, and their iterations go out live as they
+/// come, each naming its step. With one worker they run in turn.
+fn single_steps(
+    runner: &mut Runner<'_>,
+    setup: &Setup,
+    t: &ThreeStepSpec,
+) -> Result<Singles, StudyError> {
+    let single = |runner: &mut Runner<'_>, k: usize, id: &String| {
+        runner.optimise(
+            &format!("single {id}"),
+            setup,
+            &t.bst,
+            &[MetricWeight {
+                id: id.clone(),
+                weight: 1.0,
+            }],
+            t.budget_single,
+            t.options.seed + k as u64,
+            t.options.batch,
+        )
+    };
+    let mut steps = Vec::new();
+    let mut optima: Vec<Vec<f64>> = Vec::new();
+    let mut stopped = false;
+    if rayon::current_num_threads() >= 2 && t.metrics.len() >= 2 {
+        for id in &t.metrics {
+            (runner.on_event)(step_started(&format!("single {id}"), &t.bst));
+        }
+        let order: Vec<usize> = (0..t.metrics.len()).collect();
+        let base = &*runner;
+        let results = epas_core::manoeuvre::plan::queue_map(&order, &|&k: &usize| {
+            let mut fork = base.fork();
+            let result = single(&mut fork, k, &t.metrics[k]);
+            (fork, result)
+        });
+        let mut first_error = None;
+        for (fork, result) in results {
+            runner.absorb(fork);
+            match result {
+                Ok((step, _)) => {
+                    optima.push(step.best_x.clone());
+                    steps.push(step);
+                }
+                Err(e) => {
+                    first_error.get_or_insert(e);
+                }
+            }
+        }
+        if let Some(e) = first_error {
+            return Err(e);
+        }
+        stopped = runner.stopped;
+    } else {
+        for (k, id) in t.metrics.iter().enumerate() {
+            let (step, _) = single(runner, k, id)?;
+            optima.push(step.best_x.clone());
+            steps.push(step);
+            if runner.stopped {
+                stopped = true;
+                break;
+            }
+        }
+    }
+    Ok(Singles {
+        steps,
+        optima,
+        stopped,
+    })
+}
+
+/// Step ii, eq. 7: ω = (dM/dA)_opt / M_opt, by central differences at each metric's optimum
+/// (`optima`, in metric order). `None` when the study was cancelled meanwhile.
+///
+/// The 3 points of every metric are independent, so all of them are evaluated side by side;
+/// their results are then read in the order they were once evaluated in turn (per metric:
+/// A − h, A + h, A), so the first failure in that order is the one reported.
+fn eq7_weights(
+    runner: &mut Runner<'_>,
+    setup: &Setup,
+    t: &ThreeStepSpec,
+    optima: &[Vec<f64>],
+) -> Result<Option<Vec<MetricWeight>>, StudyError> {
+    let p = &t.bst[t.weight_param];
+    let h = t.weight_step * (p.max - p.min);
+    let mut points = Vec::new();
+    let mut jobs = Vec::new();
+    for (id, x_opt) in t.metrics.iter().zip(optima) {
+        let a0 = x_opt[t.weight_param];
+        let (lo, hi) = ((a0 - h).max(p.min), (a0 + h).min(p.max));
+        for a in [lo, hi, a0] {
+            let mut x = x_opt.clone();
+            x[t.weight_param] = a.clamp(p.min, p.max);
+            let job = apply(setup, &t.bst, &x)
+                .map(|s| (s, vec![id.clone()]))
+                .map_err(|e| EvalError::Plan(format!("eq. 7 point A = {a}: {e}")));
+            jobs.push(job);
+        }
+        points.push((lo, hi, a0));
+    }
+    let results = runner.evaluate_all(jobs);
+    let mut weights = Vec::new();
+    for ((id, &(lo, hi, a0)), samples) in t.metrics.iter().zip(&points).zip(results.chunks(3)) {
+        // The metric at each point: None when it was refused there; a cancellation stops the
+        // study like any step, and any other failure says what failed.
+        let mut values = [None; 3];
+        for ((value, result), a) in values.iter_mut().zip(samples).zip([lo, hi, a0]) {
+            match result {
+                Ok(e) => *value = e.metrics.iter().find(|m| &m.id == id).and_then(|m| m.value),
+                Err(EvalError::Cancelled) => {
+                    runner.stopped = true;
+                    return Ok(None);
+                }
+                Err(e) => {
+                    return Err(StudyError::Invalid(format!(
+                        "eq. 7 weight of {id}: the evaluation at A = {a} failed: {e}"
+                    )));
+                }
+            }
+        }
+        let weight = match values {
+            [Some(m_lo), Some(m_hi), Some(m0)] if m0.abs() > 1e-12 && hi > lo => {
+                ((m_hi - m_lo) / (hi - lo) / m0).abs()
+            }
+            _ => {
+                return Err(StudyError::Invalid(format!(
+                    "eq. 7 weight of {id}: the metric was refused (or is 0) near its optimum"
+                )));
+            }
+        };
+        weights.push(MetricWeight {
+            id: id.clone(),
+            weight,
+        });
+    }
+    Ok(Some(weights))
 }
 
 fn finish(
