@@ -261,6 +261,20 @@ fn cost_over(runs: &[RunCorrelation], keys: &[(usize, String)]) -> Result<f64, S
     Ok((sum / keys.len() as f64).sqrt())
 }
 
+/// The start of a fit: every factor at 1 (clamped into its box), its setup and correlation,
+/// the cost's metric set (fixed there) and the cost.
+struct FitStart {
+    factors: Vec<f64>,
+    setup: Setup,
+    correlation: Vec<RunCorrelation>,
+    /// `(run, metric id)`: every metric with a value on both sides at the start.
+    keys: Vec<(usize, String)>,
+    cost: f64,
+}
+
+/// The best point of a fit: factors, cost, correlation and setup.
+type FitBest = (Vec<f64>, f64, Vec<RunCorrelation>, Setup);
+
 /// Fits `spec` to `runs`; `on_iteration` sees every evaluation as it is told to EGO.
 pub fn fit(
     setup: &Setup,
@@ -274,56 +288,18 @@ pub fn fit(
     if runs.is_empty() {
         return Err(FitError::Invalid("no measured run to fit to".to_owned()));
     }
-    let d = spec.params.len();
-    let start_factors: Vec<f64> = spec
-        .params
-        .iter()
-        .map(|p| 1.0_f64.clamp(p.min, p.max))
-        .collect();
-    let start_setup = apply_factors(setup, spec, &base, &start_factors).map_err(FitError::Param)?;
-    let correlation_start = correlate_all(&start_setup, base_dir, runs, cancel)
-        .map_err(|e| FitError::Start(format!("the start point does not simulate: {e}")))?;
-    // The cost's metric set is fixed at the start: every metric with a value on both sides.
-    let keys: Vec<(usize, String)> = correlation_start
-        .iter()
-        .enumerate()
-        .flat_map(|(i, r)| {
-            r.metrics
-                .iter()
-                .filter(|m| m.relative.is_some() && !spec.exclude_metrics.contains(&m.id))
-                .map(move |m| (i, m.id.clone()))
-        })
-        .collect();
-    if keys.is_empty() {
-        return Err(FitError::Start(
-            "no metric has a value on both sides at the start point: nothing to fit".to_owned(),
-        ));
-    }
-    let cost_start = cost_over(&correlation_start, &keys).map_err(FitError::Start)?;
-
-    let mut config = EgoConfig::new(
-        spec.params.iter().map(|p| (p.min, p.max)).collect(),
-        spec.seed,
-    );
-    config.initial_design = InitialDesign::StartPlusLhs {
-        start: Some(start_factors.clone()),
-        n: 2 * d + 1,
-    };
-    config.max_evaluations = Some(spec.evaluations);
-    // EGO models the mean square, not the RMS: near the fit it is a quadratic bowl that a
-    // smooth kernel represents, where the RMS has a cone's kink; and it spans decades from the
-    // first guesses to the fit, which the automatic log transform is for.
-    config.auto_transform = true;
-    let mut ego = Ego::new(config)?;
+    let start = fit_start(setup, base_dir, spec, &base, runs, cancel)?;
+    let keys = &start.keys;
+    let mut ego = fit_ego(spec, &start.factors)?;
     let mut history: Vec<FitIteration> = Vec::new();
-    let mut best: Option<(Vec<f64>, f64, Vec<RunCorrelation>, Setup)> = None;
+    let mut best: Option<FitBest> = None;
     let mut stopped = false;
     // The start point is already evaluated: it is the design's first point, told without a
     // second simulation.
     let mut known: BTreeMap<Vec<u64>, (f64, Vec<RunCorrelation>, Setup)> = BTreeMap::new();
     known.insert(
-        start_factors.iter().map(|v| v.to_bits()).collect(),
-        (cost_start, correlation_start.clone(), start_setup.clone()),
+        start.factors.iter().map(|v| v.to_bits()).collect(),
+        (start.cost, start.correlation.clone(), start.setup.clone()),
     );
     while ego.evaluations() < spec.evaluations {
         if cancel.is_cancelled() {
@@ -342,7 +318,7 @@ pub fn fit(
                 .map_err(|e| e.to_string())
                 .and_then(|s| {
                     let runs = correlate_all(&s, base_dir, runs, cancel)?;
-                    let c = cost_over(&runs, &keys)?;
+                    let c = cost_over(&runs, keys)?;
                     Ok((c, runs, s))
                 }),
         };
@@ -372,19 +348,95 @@ pub fn fit(
     if stopped && best.is_none() {
         return Err(FitError::Cancelled);
     }
+    Ok(fit_result(spec, &base, start, best, history, stopped))
+}
+
+/// The fit's start point, evaluated, and the cost's metric set fixed there.
+fn fit_start(
+    setup: &Setup,
+    base_dir: Option<&Path>,
+    spec: &FitSpec,
+    base: &[Vec<f64>],
+    runs: &[FitRun],
+    cancel: &Cancel,
+) -> Result<FitStart, FitError> {
+    let factors: Vec<f64> = spec
+        .params
+        .iter()
+        .map(|p| 1.0_f64.clamp(p.min, p.max))
+        .collect();
+    let start_setup = apply_factors(setup, spec, base, &factors).map_err(FitError::Param)?;
+    let correlation = correlate_all(&start_setup, base_dir, runs, cancel)
+        .map_err(|e| FitError::Start(format!("the start point does not simulate: {e}")))?;
+    // The cost's metric set is fixed at the start: every metric with a value on both sides.
+    let keys: Vec<(usize, String)> = correlation
+        .iter()
+        .enumerate()
+        .flat_map(|(i, r)| {
+            r.metrics
+                .iter()
+                .filter(|m| m.relative.is_some() && !spec.exclude_metrics.contains(&m.id))
+                .map(move |m| (i, m.id.clone()))
+        })
+        .collect();
+    if keys.is_empty() {
+        return Err(FitError::Start(
+            "no metric has a value on both sides at the start point: nothing to fit".to_owned(),
+        ));
+    }
+    let cost = cost_over(&correlation, &keys).map_err(FitError::Start)?;
+    Ok(FitStart {
+        factors,
+        setup: start_setup,
+        correlation,
+        keys,
+        cost,
+    })
+}
+
+/// The fit's EGO over the factor boxes: a design of the start plus 2·d + 1 Latin-hypercube
+/// points, `spec.evaluations` in all.
+fn fit_ego(spec: &FitSpec, start_factors: &[f64]) -> Result<Ego, EgoError> {
+    let d = spec.params.len();
+    let mut config = EgoConfig::new(
+        spec.params.iter().map(|p| (p.min, p.max)).collect(),
+        spec.seed,
+    );
+    config.initial_design = InitialDesign::StartPlusLhs {
+        start: Some(start_factors.to_vec()),
+        n: 2 * d + 1,
+    };
+    config.max_evaluations = Some(spec.evaluations);
+    // EGO models the mean square, not the RMS: near the fit it is a quadratic bowl that a
+    // smooth kernel represents, where the RMS has a cone's kink; and it spans decades from the
+    // first guesses to the fit, which the automatic log transform is for.
+    config.auto_transform = true;
+    Ego::new(config)
+}
+
+/// The result: the best point (the start when no point was better), the fitted factors with
+/// the values they give, both correlations and the history.
+fn fit_result(
+    spec: &FitSpec,
+    base: &[Vec<f64>],
+    start: FitStart,
+    best: Option<FitBest>,
+    history: Vec<FitIteration>,
+    stopped: bool,
+) -> FitResult {
     let (best_x, cost_best, correlation_best, fitted) = match best {
         Some(b) => b,
         None => (
-            start_factors,
-            cost_start,
-            correlation_start.clone(),
-            start_setup,
+            start.factors,
+            start.cost,
+            start.correlation.clone(),
+            start.setup,
         ),
     };
     let params = spec
         .params
         .iter()
-        .zip(&base)
+        .zip(base)
         .zip(&best_x)
         .map(|((p, values), f)| FittedParam {
             label: p.label.clone(),
@@ -397,18 +449,19 @@ pub fn fit(
                 .collect(),
         })
         .collect();
-    Ok(FitResult {
+    FitResult {
         params,
-        metrics: keys
+        metrics: start
+            .keys
             .iter()
-            .map(|(i, id)| format!("{}:{id}", correlation_start[*i].case))
+            .map(|(i, id)| format!("{}:{id}", start.correlation[*i].case))
             .collect(),
-        cost_start,
+        cost_start: start.cost,
         cost_best,
-        correlation_start,
+        correlation_start: start.correlation,
         correlation_best,
         history,
         stopped,
         fitted,
-    })
+    }
 }
