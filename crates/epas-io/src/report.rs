@@ -290,6 +290,18 @@ fn series_line<'a>(s: &'a Series, colour: &'a str, label: &str, dashed: bool) ->
 
 /// The report page of `report`, with the plots of the checked setup and of its baseline.
 pub fn html(report: &CheckReport, plots: &PlotData, baseline: Option<&PlotData>) -> String {
+    let mut page = page_header(report);
+    page.push_str("<div class=\"plots\">\n");
+    push_plots(&mut page, report, plots, baseline);
+    page.push_str("\n</div>\n");
+    push_metrics_table(&mut page, report);
+    push_failed_cases(&mut page, report);
+    page.push_str("</body></html>\n");
+    page
+}
+
+/// The page up to its plots: the head with the style, and the verdict line.
+fn page_header(report: &CheckReport) -> String {
     let mut page = String::from(
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
          <title>epas-tuner check</title>\
@@ -318,7 +330,17 @@ pub fn html(report: &CheckReport, plots: &PlotData, baseline: Option<&PlotData>)
         report.cases.len(),
         report.cost.map_or("—".to_owned(), |c| format!("{c:.5}"))
     );
-    page.push_str("<div class=\"plots\">\n");
+    page
+}
+
+/// The plots, each checked over its baseline where there is one: the hysteresis, the metric
+/// bars, the three frequency responses and the sine-with-dwell runs.
+fn push_plots(
+    page: &mut String,
+    report: &CheckReport,
+    plots: &PlotData,
+    baseline: Option<&PlotData>,
+) {
     // The hysteresis over its baseline.
     let mut loops = Vec::new();
     if let Some(b) = baseline.and_then(|b| b.hysteresis.as_ref()) {
@@ -399,8 +421,12 @@ pub fn html(report: &CheckReport, plots: &PlotData, baseline: Option<&PlotData>)
         &swd,
         false,
     ));
+}
+
+/// The metrics table: value, target, weight, baseline and verdict of each.
+fn push_metrics_table(page: &mut String, report: &CheckReport) {
     page.push_str(
-        "\n</div>\n<h2>Metrics</h2><table><tr><th>id</th><th>metric</th><th>value</th>\
+        "<h2>Metrics</h2><table><tr><th>id</th><th>metric</th><th>value</th>\
          <th>target</th><th>weight</th><th>baseline</th><th>verdict</th></tr>\n",
     );
     let num = |v: Option<f64>| v.map_or("—".to_owned(), tick_text);
@@ -430,6 +456,10 @@ pub fn html(report: &CheckReport, plots: &PlotData, baseline: Option<&PlotData>)
         );
     }
     page.push_str("</table>\n");
+}
+
+/// The cases that failed, with why (nothing when none did).
+fn push_failed_cases(page: &mut String, report: &CheckReport) {
     let failed: Vec<_> = report.cases.iter().filter(|c| !c.ok).collect();
     if !failed.is_empty() {
         page.push_str("<h2>Failed cases</h2><ul>\n");
@@ -443,8 +473,6 @@ pub fn html(report: &CheckReport, plots: &PlotData, baseline: Option<&PlotData>)
         }
         page.push_str("</ul>\n");
     }
-    page.push_str("</body></html>\n");
-    page
 }
 
 #[cfg(test)]
