@@ -8,10 +8,11 @@
 //! the study's best point. See [`GuardSpec`] for how this is checked without running the
 //! whole plan at every evaluation.
 //!
-//! Batches: each step asks EGO for `batch` points at a time ([`Ego::ask_batch`]) and evaluates
-//! them in parallel (an evaluation's serial phases leave cores idle that a second evaluation
-//! fills); results are collected in index order and told, checked and reported one by one in
-//! that order, so a seed gives the same history on any thread count.
+//! Batches: each step asks EGO for `batch` points at a time
+//! ([`Ego::ask_batch`](crate::ego::Ego::ask_batch)) and evaluates them in parallel (an
+//! evaluation's serial phases leave cores idle that a second evaluation fills); results are
+//! collected in index order and told, checked and reported one by one in that order, so a
+//! seed gives the same history on any thread count.
 //!
 //! The parts: `spec` the study file, `record` what a study reports, `cost` what a
 //! candidate costs (eq. 4), `guard` the guard set and its checks, `step` one EGO step, `robust`
