@@ -23,6 +23,7 @@
 //! setup.
 
 use epas_core::setup::load::Problem;
+use epas_core::setup::param_table;
 use epas_core::setup::{CalibrationNames, EcuParams};
 
 mod export;
@@ -100,9 +101,9 @@ fn normalise_unit(text: &str) -> String {
 /// One speed table of the ECU with its gain: active return, active damping, friction and
 /// inertia compensation.
 struct CurveSpec {
-    /// JSON keys in `calibration` of the curve and its gain.
+    /// JSON key in `calibration` of the curve (its gain's is the parameter table's `dcm_key`
+    /// of `{path}.gain`).
     curve_key: &'static str,
-    gain_key: &'static str,
     /// Preset path of the block, and of the values field inside it.
     path: &'static str,
     values_field: &'static str,
@@ -112,6 +113,21 @@ struct CurveSpec {
     names: fn(&CalibrationNames) -> (&str, &str, &str),
     get: fn(&EcuParams) -> SpeedTable<'_>,
     set: fn(&mut EcuParams) -> SpeedTableMut<'_>,
+}
+
+impl CurveSpec {
+    /// The JSON key in `calibration` of the gain's DCM name, from the parameter table.
+    fn gain_key(&self) -> &'static str {
+        dcm_key(&format!("{}.gain", self.path))
+    }
+}
+
+/// The JSON key in `calibration` of a scalar's DCM name: the parameter table's `dcm_key` of its
+/// path (every gain the file holds has one; tested).
+fn dcm_key(path: &str) -> &'static str {
+    param_table::param(path)
+        .and_then(|p| p.dcm_key)
+        .unwrap_or("")
 }
 
 /// A speed table of the ECU as the file sees it: the axis, the values, the gain.
@@ -131,7 +147,6 @@ struct SpeedTableMut<'a> {
 const CURVES: [CurveSpec; 4] = [
     CurveSpec {
         curve_key: "active_return_curve",
-        gain_key: "active_return_gain",
         path: "ecu.active_return",
         values_field: "stiffness_nm_per_deg",
         quantity: Quantity::StiffnessPerDeg,
@@ -163,7 +178,6 @@ const CURVES: [CurveSpec; 4] = [
     },
     CurveSpec {
         curve_key: "active_damping_curve",
-        gain_key: "active_damping_gain",
         path: "ecu.active_damping",
         values_field: "damping_nms_per_rad",
         quantity: Quantity::DampingPerRad,
@@ -195,7 +209,6 @@ const CURVES: [CurveSpec; 4] = [
     },
     CurveSpec {
         curve_key: "friction_compensation_curve",
-        gain_key: "friction_compensation_gain",
         path: "ecu.friction_compensation",
         values_field: "torque_nm",
         quantity: Quantity::Torque,
@@ -227,7 +240,6 @@ const CURVES: [CurveSpec; 4] = [
     },
     CurveSpec {
         curve_key: "inertia_compensation_curve",
-        gain_key: "inertia_compensation_gain",
         path: "ecu.inertia_compensation",
         values_field: "inertia_kgm2",
         quantity: Quantity::Inertia,

@@ -5,7 +5,7 @@
 use epas_core::setup::validate::validation_problems;
 use epas_core::setup::{BstCurve, BstForm, CalibrationNames, Setup};
 
-use super::{CURVES, Quantity};
+use super::{CURVES, Quantity, dcm_key};
 use crate::calibration::CalibrationError;
 use crate::calibration::dcm::{BlockKind, DcmFile, Note, Values};
 
@@ -60,9 +60,9 @@ impl Slot {
     fn key(self) -> &'static str {
         match self {
             Slot::BstMap => "bst_map",
-            Slot::BstGain => "bst_gain",
+            Slot::BstGain => dcm_key("ecu.bst.gain"),
             Slot::Curve(i) => CURVES[i].curve_key,
-            Slot::Gain(i) => CURVES[i].gain_key,
+            Slot::Gain(i) => CURVES[i].gain_key(),
         }
     }
 

@@ -82,3 +82,26 @@ fn differing_table_breakpoints_are_exported_as_their_union_and_stay_exact() {
         / (c1.torsion_bar_torque_nm[n - 1] - c1.torsion_bar_torque_nm[n - 2]);
     assert!((w[1][at(8.5)] - (c1.assist_nm[n - 1] + 0.5 * slope)).abs() < 1e-9);
 }
+
+/// Every scalar the DCM file holds takes its `calibration` key from the parameter table, and
+/// those keys are the ones `CalibrationNames::characteristics` lists.
+#[test]
+fn the_gains_keys_come_from_the_parameter_table() {
+    let names = epas_core::setup::CalibrationNames::default();
+    let keys: Vec<&str> = names.characteristics().iter().map(|(k, _)| *k).collect();
+    let mut gains = vec![super::dcm_key("ecu.bst.gain")];
+    gains.extend(super::CURVES.iter().map(|c| c.gain_key()));
+    assert_eq!(
+        gains,
+        [
+            "bst_gain",
+            "active_return_gain",
+            "active_damping_gain",
+            "friction_compensation_gain",
+            "inertia_compensation_gain"
+        ]
+    );
+    for key in gains {
+        assert!(keys.contains(&key), "{key} is not a calibration key");
+    }
+}
