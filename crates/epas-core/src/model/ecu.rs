@@ -37,7 +37,7 @@ enum Curve {
     PowerLawTotal { inv_a: f64, inv_b: f64 },
     /// Assist vs torsion-bar torque; extrapolated with the last slope.
     Table {
-        swt_nm: Vec<f64>,
+        torsion_bar_torque_nm: Vec<f64>,
         assist_nm: Vec<f64>,
     },
     /// A·max(|T| − T0, 0)^B.
@@ -62,7 +62,7 @@ impl Curve {
                 t0: c.t0_nm,
             },
             BstForm::Table => Curve::Table {
-                swt_nm: c.torsion_bar_torque_nm.clone(),
+                torsion_bar_torque_nm: c.torsion_bar_torque_nm.clone(),
                 assist_nm: c.assist_nm.clone(),
             },
         }
@@ -102,20 +102,25 @@ impl Curve {
                     (a * power, a * b * power / excess)
                 }
             }
-            Curve::Table { swt_nm, assist_nm } => {
-                let n = swt_nm.len();
+            Curve::Table {
+                torsion_bar_torque_nm,
+                assist_nm,
+            } => {
+                let n = torsion_bar_torque_nm.len();
                 if n < 2 {
                     return (0.0, 0.0);
                 }
-                let (i, w) = if t_abs >= swt_nm[n - 1] {
+                let (i, w) = if t_abs >= torsion_bar_torque_nm[n - 1] {
                     (
                         n - 2,
-                        (t_abs - swt_nm[n - 2]) / (swt_nm[n - 1] - swt_nm[n - 2]),
+                        (t_abs - torsion_bar_torque_nm[n - 2])
+                            / (torsion_bar_torque_nm[n - 1] - torsion_bar_torque_nm[n - 2]),
                     )
                 } else {
-                    bracket(swt_nm, t_abs)
+                    bracket(torsion_bar_torque_nm, t_abs)
                 };
-                let slope = (assist_nm[i + 1] - assist_nm[i]) / (swt_nm[i + 1] - swt_nm[i]);
+                let slope = (assist_nm[i + 1] - assist_nm[i])
+                    / (torsion_bar_torque_nm[i + 1] - torsion_bar_torque_nm[i]);
                 let value = assist_nm[i] + w * (assist_nm[i + 1] - assist_nm[i]);
                 (value.max(0.0), slope.max(0.0))
             }
