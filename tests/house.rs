@@ -81,7 +81,7 @@ fn code_of(line: &str) -> String {
 
 /// The name of the function a line starts, if it does (`pub(crate) fn name`, `const fn`).
 fn fn_name(line: &str) -> Option<&str> {
-    let mut words = line.trim_start().split_whitespace().peekable();
+    let mut words = line.split_whitespace().peekable();
     while let Some(w) = words.next() {
         if w == "fn" {
             let name = words.next()?;

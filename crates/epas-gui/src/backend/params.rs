@@ -60,8 +60,7 @@ impl TunableParam {
             TunableParam::BstB { curve } => curves.get(*curve).map(|c| c.b),
             scalar => {
                 let field = scalar.param()?.field?;
-                // The table's fields take a `&mut Setup`; reading one needs a copy.
-                Some(*field(&mut setup.clone()))
+                Some((field.get)(setup))
             }
         }
     }
@@ -74,7 +73,7 @@ impl TunableParam {
             scalar => scalar
                 .param()
                 .and_then(|p| p.field)
-                .map(|field| field(setup)),
+                .map(|field| (field.get_mut)(setup)),
         };
         match slot {
             Some(v) => {

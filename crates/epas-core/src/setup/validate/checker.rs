@@ -3,8 +3,10 @@
 //! positive, a range, a speed axis, ...) return whether the value passed, so a section can skip
 //! the checks that build on a refused field. A found number is written by [`number_text`].
 
+use super::super::Setup;
 use super::super::limits;
 use super::super::load::Problem;
+use super::super::param_table::{self, Lower};
 
 /// A found value as a message shows it: plain decimals, but an exponent far from 1, where the
 /// plain form of 1e-310 would be 300 digits.
@@ -48,6 +50,35 @@ impl Checker {
             self.push(path, expected, number_text(v));
         }
         ok
+    }
+
+    /// A parameter of the table ([`param_table`]) at `path`: its value, checked against the
+    /// table's lower bound and its ± bound. A path without a row (or with a rule of its own) is
+    /// a defect of the validation itself, reported as a problem so tests see it.
+    pub(super) fn param(&mut self, setup: &Setup, path: &str) -> bool {
+        let row = param_table::param(path).and_then(|p| Some((p.lower, p.field?)));
+        let Some((lower, field)) = row else {
+            self.push(
+                path,
+                "a parameter of the parameter table",
+                "no table row with a field",
+            );
+            return false;
+        };
+        let v = (field.get)(setup);
+        match lower {
+            Lower::Finite => self.finite(path, v),
+            Lower::NonNegative => self.non_negative(path, v),
+            Lower::Positive => self.positive(path, v),
+            Lower::OwnRule => {
+                self.push(
+                    path,
+                    "a parameter without a rule of its own",
+                    "an own-rule row",
+                );
+                false
+            }
+        }
     }
 
     /// A finite number, within ± its [`limits::param_max`] where the field has one.

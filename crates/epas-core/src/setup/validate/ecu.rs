@@ -2,28 +2,23 @@
 //! form's numbers only finite), compensator, active return and damping, friction and inertia
 //! compensation, motor.
 
-use super::super::params::{BstCurve, BstForm, BstParams, EcuParams};
+use super::super::Setup;
+use super::super::params::{BstCurve, BstForm};
 use super::checker::{Checker, at};
 
 /// The ECU section, in field order.
-pub(super) fn check_ecu(c: &mut Checker, e: &EcuParams) {
-    c.non_negative("ecu.torque_sensor_filter_s", e.torque_sensor_filter_s);
-    check_bst(c, &e.bst);
+pub(super) fn check_ecu(c: &mut Checker, setup: &Setup) {
+    let e = &setup.ecu;
+    c.param(setup, "ecu.torque_sensor_filter_s");
+    check_bst(c, setup);
 
-    let p = "ecu.compensator";
-    c.non_negative(&at(p, "lead_time_s"), e.compensator.lead_time_s);
-    c.non_negative(
-        &at(p, "derivative_filter_s"),
-        e.compensator.derivative_filter_s,
-    );
-    c.non_negative(
-        &at(p, "torque_rate_gain_s"),
-        e.compensator.torque_rate_gain_s,
-    );
+    c.param(setup, "ecu.compensator.lead_time_s");
+    c.param(setup, "ecu.compensator.derivative_filter_s");
+    c.param(setup, "ecu.compensator.torque_rate_gain_s");
 
     let r = &e.active_return;
     let p = "ecu.active_return";
-    c.non_negative(&at(p, "gain"), r.gain);
+    c.param(setup, "ecu.active_return.gain");
     c.axis(&at(p, "speeds_kph"), &r.speeds_kph);
     c.same_len(
         &at(p, "stiffness_nm_per_deg"),
@@ -34,16 +29,13 @@ pub(super) fn check_ecu(c: &mut Checker, e: &EcuParams) {
     for (i, &k) in r.stiffness_nm_per_deg.iter().enumerate() {
         c.non_negative(&format!("{p}.stiffness_nm_per_deg[{i}]"), k);
     }
-    c.non_negative(
-        &at(p, "rate_damping_nms_per_rad"),
-        r.rate_damping_nms_per_rad,
-    );
-    c.positive(&at(p, "fade_torque_nm"), r.fade_torque_nm);
-    c.non_negative(&at(p, "max_torque_nm"), r.max_torque_nm);
+    c.param(setup, "ecu.active_return.rate_damping_nms_per_rad");
+    c.param(setup, "ecu.active_return.fade_torque_nm");
+    c.param(setup, "ecu.active_return.max_torque_nm");
 
     let d = &e.active_damping;
     let p = "ecu.active_damping";
-    c.non_negative(&at(p, "gain"), d.gain);
+    c.param(setup, "ecu.active_damping.gain");
     c.axis(&at(p, "speeds_kph"), &d.speeds_kph);
     c.same_len(
         &at(p, "damping_nms_per_rad"),
@@ -54,29 +46,27 @@ pub(super) fn check_ecu(c: &mut Checker, e: &EcuParams) {
     for (i, &k) in d.damping_nms_per_rad.iter().enumerate() {
         c.non_negative(&format!("{p}.damping_nms_per_rad[{i}]"), k);
     }
-    c.positive(&at(p, "fade_torque_nm"), d.fade_torque_nm);
+    c.param(setup, "ecu.active_damping.fade_torque_nm");
 
     let f = &e.friction_compensation;
     let p = "ecu.friction_compensation";
-    c.non_negative(&at(p, "gain"), f.gain);
+    c.param(setup, "ecu.friction_compensation.gain");
     speed_table(c, p, &f.speeds_kph, "torque_nm", &f.torque_nm);
-    c.positive(&at(p, "rate_scale_rad_s"), f.rate_scale_rad_s);
-    c.non_negative(&at(p, "rate_filter_s"), f.rate_filter_s);
-    c.positive(&at(p, "fade_torque_nm"), f.fade_torque_nm);
-    c.non_negative(&at(p, "max_torque_nm"), f.max_torque_nm);
+    c.param(setup, "ecu.friction_compensation.rate_scale_rad_s");
+    c.param(setup, "ecu.friction_compensation.rate_filter_s");
+    c.param(setup, "ecu.friction_compensation.fade_torque_nm");
+    c.param(setup, "ecu.friction_compensation.max_torque_nm");
 
     let j = &e.inertia_compensation;
     let p = "ecu.inertia_compensation";
-    c.non_negative(&at(p, "gain"), j.gain);
+    c.param(setup, "ecu.inertia_compensation.gain");
     speed_table(c, p, &j.speeds_kph, "inertia_kgm2", &j.inertia_kgm2);
-    c.non_negative(&at(p, "acceleration_filter_s"), j.acceleration_filter_s);
+    c.param(setup, "ecu.inertia_compensation.acceleration_filter_s");
 
     let m = &e.motor;
     let p = "ecu.motor";
-    c.positive(&at(p, "torque_limit_nm"), m.torque_limit_nm);
-    if c.positive(&at(p, "base_speed_rad_s"), m.base_speed_rad_s)
-        && c.finite(&at(p, "max_speed_rad_s"), m.max_speed_rad_s)
-    {
+    c.param(setup, "ecu.motor.torque_limit_nm");
+    if c.param(setup, "ecu.motor.base_speed_rad_s") && c.param(setup, "ecu.motor.max_speed_rad_s") {
         c.require(
             m.max_speed_rad_s > m.base_speed_rad_s,
             &at(p, "max_speed_rad_s"),
@@ -84,11 +74,8 @@ pub(super) fn check_ecu(c: &mut Checker, e: &EcuParams) {
             m.max_speed_rad_s,
         );
     }
-    c.non_negative(&at(p, "time_constant_s"), m.time_constant_s);
-    c.positive(
-        &at(p, "torque_constant_nm_per_a"),
-        m.torque_constant_nm_per_a,
-    );
+    c.param(setup, "ecu.motor.time_constant_s");
+    c.param(setup, "ecu.motor.torque_constant_nm_per_a");
 }
 
 /// A per-speed table: a speed axis and non-negative values of the same length.
@@ -102,13 +89,14 @@ fn speed_table(c: &mut Checker, p: &str, speeds_kph: &[f64], name: &str, values:
 
 /// The form in use is checked strictly; the other form's numbers only need to be finite, so
 /// a preset can carry both (the default does) and switch `form` without edits.
-fn check_bst(c: &mut Checker, bst: &BstParams) {
+fn check_bst(c: &mut Checker, setup: &Setup) {
+    let bst = &setup.ecu.bst;
     let p = "ecu.bst.curves";
     if bst.curves.is_empty() {
         c.push(p, "at least one BST curve", "an empty list");
         return;
     }
-    c.non_negative("ecu.bst.gain", bst.gain);
+    c.param(setup, "ecu.bst.gain");
     let speeds: Vec<f64> = bst.curves.iter().map(|k| k.speed_kph).collect();
     for (i, curve) in bst.curves.iter().enumerate() {
         let cp = format!("{p}[{i}]");

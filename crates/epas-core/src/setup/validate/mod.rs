@@ -56,11 +56,11 @@ pub fn validation_problems(setup: &Setup) -> Vec<Problem> {
             setup.format.to_string(),
         );
     }
-    vehicle::check_vehicle(&mut c, &setup.vehicle);
+    vehicle::check_vehicle(&mut c, setup);
     tyres::check_tyre(&mut c, "tyres.front", &setup.tyres.front);
     tyres::check_tyre(&mut c, "tyres.rear", &setup.tyres.rear);
-    steering::check_steering(&mut c, &setup.steering);
-    ecu::check_ecu(&mut c, &setup.ecu);
+    steering::check_steering(&mut c, setup);
+    ecu::check_ecu(&mut c, setup);
     options::check_options(&mut c, &setup.options);
     plan::check_plan(&mut c, &setup.test_plan);
     for (id, t) in &setup.targets {

@@ -1,45 +1,37 @@
 //! Validation of the `steering` section: torsion bar, rack and gear, friction and column.
 
-use super::super::params::SteeringParams;
+use super::super::Setup;
 use super::checker::{Checker, at};
 
 /// The steering section, in field order.
-pub(super) fn check_steering(c: &mut Checker, s: &SteeringParams) {
+pub(super) fn check_steering(c: &mut Checker, setup: &Setup) {
+    let s = &setup.steering;
     let p = "steering";
-    c.positive(
-        &at(p, "torsion_bar_stiffness_nm_per_deg"),
-        s.torsion_bar_stiffness_nm_per_deg,
-    );
-    c.non_negative(
-        &at(p, "torsion_bar_damping_nms_per_rad"),
-        s.torsion_bar_damping_nms_per_rad,
-    );
-    c.positive(&at(p, "rack_travel_per_rev_mm"), s.rack_travel_per_rev_mm);
-    c.positive(&at(p, "steering_arm_m"), s.steering_arm_m);
-    c.positive(&at(p, "rack_mass_kg"), s.rack_mass_kg);
-    c.non_negative(&at(p, "pinion_inertia_kgm2"), s.pinion_inertia_kgm2);
-    c.non_negative(&at(p, "kingpin_inertia_kgm2"), s.kingpin_inertia_kgm2);
-    c.non_negative(&at(p, "motor_inertia_kgm2"), s.motor_inertia_kgm2);
-    c.positive(&at(p, "belt_ratio"), s.belt_ratio);
-    c.positive(&at(p, "ballscrew_lead_mm"), s.ballscrew_lead_mm);
+    c.param(setup, "steering.torsion_bar_stiffness_nm_per_deg");
+    c.param(setup, "steering.torsion_bar_damping_nms_per_rad");
+    c.param(setup, "steering.rack_travel_per_rev_mm");
+    c.param(setup, "steering.steering_arm_m");
+    c.param(setup, "steering.rack_mass_kg");
+    c.param(setup, "steering.pinion_inertia_kgm2");
+    c.param(setup, "steering.kingpin_inertia_kgm2");
+    c.param(setup, "steering.motor_inertia_kgm2");
+    c.param(setup, "steering.belt_ratio");
+    c.param(setup, "steering.ballscrew_lead_mm");
     c.require(
         s.assist_efficiency > 0.0 && s.assist_efficiency <= 1.0,
         &at(p, "assist_efficiency"),
         "a number in (0, 1]",
         s.assist_efficiency,
     );
-    c.non_negative(&at(p, "rack_damping_ns_per_m"), s.rack_damping_ns_per_m);
-    c.non_negative(
-        &at(p, "motor_damping_nms_per_rad"),
-        s.motor_damping_nms_per_rad,
-    );
-    c.finite(&at(p, "caster_trail_m"), s.caster_trail_m);
-    c.finite(&at(p, "scrub_radius_m"), s.scrub_radius_m);
-    c.finite(&at(p, "jacking_m_per_rad"), s.jacking_m_per_rad);
+    c.param(setup, "steering.rack_damping_ns_per_m");
+    c.param(setup, "steering.motor_damping_nms_per_rad");
+    c.param(setup, "steering.caster_trail_m");
+    c.param(setup, "steering.scrub_radius_m");
+    c.param(setup, "steering.jacking_m_per_rad");
 
     let f = &s.friction;
     let p = "steering.friction";
-    if c.non_negative(&at(p, "coulomb_n"), f.coulomb_n) && c.finite(&at(p, "static_n"), f.static_n)
+    if c.param(setup, "steering.friction.coulomb_n") && c.param(setup, "steering.friction.static_n")
     {
         c.require(
             f.static_n >= f.coulomb_n,
@@ -48,31 +40,14 @@ pub(super) fn check_steering(c: &mut Checker, s: &SteeringParams) {
             f.static_n,
         );
     }
-    c.positive(&at(p, "stribeck_velocity_mps"), f.stribeck_velocity_mps);
-    c.positive(
-        &at(p, "bristle_stiffness_n_per_m"),
-        f.bristle_stiffness_n_per_m,
-    );
-    c.non_negative(
-        &at(p, "bristle_damping_ns_per_m"),
-        f.bristle_damping_ns_per_m,
-    );
-    c.positive(
-        &at(p, "bristle_damping_velocity_mps"),
-        f.bristle_damping_velocity_mps,
-    );
-    c.non_negative(&at(p, "viscous_ns_per_m"), f.viscous_ns_per_m);
+    c.param(setup, "steering.friction.stribeck_velocity_mps");
+    c.param(setup, "steering.friction.bristle_stiffness_n_per_m");
+    c.param(setup, "steering.friction.bristle_damping_ns_per_m");
+    c.param(setup, "steering.friction.bristle_damping_velocity_mps");
+    c.param(setup, "steering.friction.viscous_ns_per_m");
 
-    let col = &s.column;
-    let p = "steering.column";
-    c.positive(
-        &at(p, "steering_wheel_inertia_kgm2"),
-        col.steering_wheel_inertia_kgm2,
-    );
-    c.non_negative(&at(p, "friction_nm"), col.friction_nm);
-    c.positive(
-        &at(p, "friction_velocity_rad_s"),
-        col.friction_velocity_rad_s,
-    );
-    c.non_negative(&at(p, "damping_nms_per_rad"), col.damping_nms_per_rad);
+    c.param(setup, "steering.column.steering_wheel_inertia_kgm2");
+    c.param(setup, "steering.column.friction_nm");
+    c.param(setup, "steering.column.friction_velocity_rad_s");
+    c.param(setup, "steering.column.damping_nms_per_rad");
 }

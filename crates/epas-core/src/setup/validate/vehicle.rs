@@ -1,15 +1,14 @@
 //! Validation of the `vehicle` section: masses, geometry, roll and the speed controller.
 
-use super::super::params::VehicleParams;
+use super::super::Setup;
 use super::checker::{Checker, at};
 
 /// The vehicle section, in field order.
-pub(super) fn check_vehicle(c: &mut Checker, v: &VehicleParams) {
+pub(super) fn check_vehicle(c: &mut Checker, setup: &Setup) {
+    let v = &setup.vehicle;
     let p = "vehicle";
-    c.positive(&at(p, "mass_kg"), v.mass_kg);
-    if c.positive(&at(p, "wheelbase_m"), v.wheelbase_m)
-        && c.finite(&at(p, "cog_to_front_axle_m"), v.cog_to_front_axle_m)
-    {
+    c.param(setup, "vehicle.mass_kg");
+    if c.param(setup, "vehicle.wheelbase_m") && c.param(setup, "vehicle.cog_to_front_axle_m") {
         c.require(
             v.cog_to_front_axle_m > 0.0 && v.cog_to_front_axle_m < v.wheelbase_m,
             &at(p, "cog_to_front_axle_m"),
@@ -17,13 +16,13 @@ pub(super) fn check_vehicle(c: &mut Checker, v: &VehicleParams) {
             v.cog_to_front_axle_m,
         );
     }
-    c.positive(&at(p, "cog_height_m"), v.cog_height_m);
-    c.positive(&at(p, "track_front_m"), v.track_front_m);
-    c.positive(&at(p, "track_rear_m"), v.track_rear_m);
-    c.positive(&at(p, "yaw_inertia_kgm2"), v.yaw_inertia_kgm2);
-    c.positive(&at(p, "roll_inertia_kgm2"), v.roll_inertia_kgm2);
-    let uf = c.positive(&at(p, "unsprung_mass_front_kg"), v.unsprung_mass_front_kg);
-    let ur = c.positive(&at(p, "unsprung_mass_rear_kg"), v.unsprung_mass_rear_kg);
+    c.param(setup, "vehicle.cog_height_m");
+    c.param(setup, "vehicle.track_front_m");
+    c.param(setup, "vehicle.track_rear_m");
+    c.param(setup, "vehicle.yaw_inertia_kgm2");
+    c.param(setup, "vehicle.roll_inertia_kgm2");
+    let uf = c.param(setup, "vehicle.unsprung_mass_front_kg");
+    let ur = c.param(setup, "vehicle.unsprung_mass_rear_kg");
     if uf && ur && v.mass_kg.is_finite() {
         // The sprung mass m − m_uf − m_ur carries the roll DOF.
         let unsprung = v.unsprung_mass_front_kg + v.unsprung_mass_rear_kg;
@@ -38,23 +37,11 @@ pub(super) fn check_vehicle(c: &mut Checker, v: &VehicleParams) {
             );
         }
     }
-    c.positive(&at(p, "unsprung_cog_height_m"), v.unsprung_cog_height_m);
-    c.finite(
-        &at(p, "roll_centre_height_front_m"),
-        v.roll_centre_height_front_m,
-    );
-    c.finite(
-        &at(p, "roll_centre_height_rear_m"),
-        v.roll_centre_height_rear_m,
-    );
-    let kf = c.non_negative(
-        &at(p, "roll_stiffness_front_nm_per_rad"),
-        v.roll_stiffness_front_nm_per_rad,
-    );
-    let kr = c.non_negative(
-        &at(p, "roll_stiffness_rear_nm_per_rad"),
-        v.roll_stiffness_rear_nm_per_rad,
-    );
+    c.param(setup, "vehicle.unsprung_cog_height_m");
+    c.param(setup, "vehicle.roll_centre_height_front_m");
+    c.param(setup, "vehicle.roll_centre_height_rear_m");
+    let kf = c.param(setup, "vehicle.roll_stiffness_front_nm_per_rad");
+    let kr = c.param(setup, "vehicle.roll_stiffness_rear_nm_per_rad");
     if kf && kr && v.roll_stiffness_front_nm_per_rad + v.roll_stiffness_rear_nm_per_rad <= 0.0 {
         c.push(
             &at(p, "roll_stiffness_front_nm_per_rad"),
@@ -62,35 +49,15 @@ pub(super) fn check_vehicle(c: &mut Checker, v: &VehicleParams) {
             "0 at both axles",
         );
     }
-    c.non_negative(
-        &at(p, "roll_damping_front_nms_per_rad"),
-        v.roll_damping_front_nms_per_rad,
-    );
-    c.non_negative(
-        &at(p, "roll_damping_rear_nms_per_rad"),
-        v.roll_damping_rear_nms_per_rad,
-    );
-    c.finite(
-        &at(p, "compliance_steer_front_deg_per_kn"),
-        v.compliance_steer_front_deg_per_kn,
-    );
-    c.finite(
-        &at(p, "compliance_steer_rear_deg_per_kn"),
-        v.compliance_steer_rear_deg_per_kn,
-    );
-    c.finite(
-        &at(p, "roll_steer_front_deg_per_deg"),
-        v.roll_steer_front_deg_per_deg,
-    );
-    c.finite(
-        &at(p, "roll_steer_rear_deg_per_deg"),
-        v.roll_steer_rear_deg_per_deg,
-    );
-    c.non_negative(&at(p, "drag_area_m2"), v.drag_area_m2);
-    c.non_negative(&at(p, "air_density_kg_per_m3"), v.air_density_kg_per_m3);
-    let s = &v.speed_controller;
-    let p = "vehicle.speed_controller";
-    c.non_negative(&at(p, "kp_n_per_mps"), s.kp_n_per_mps);
-    c.non_negative(&at(p, "ki_n_per_m"), s.ki_n_per_m);
-    c.positive(&at(p, "max_force_n"), s.max_force_n);
+    c.param(setup, "vehicle.roll_damping_front_nms_per_rad");
+    c.param(setup, "vehicle.roll_damping_rear_nms_per_rad");
+    c.param(setup, "vehicle.compliance_steer_front_deg_per_kn");
+    c.param(setup, "vehicle.compliance_steer_rear_deg_per_kn");
+    c.param(setup, "vehicle.roll_steer_front_deg_per_deg");
+    c.param(setup, "vehicle.roll_steer_rear_deg_per_deg");
+    c.param(setup, "vehicle.drag_area_m2");
+    c.param(setup, "vehicle.air_density_kg_per_m3");
+    c.param(setup, "vehicle.speed_controller.kp_n_per_mps");
+    c.param(setup, "vehicle.speed_controller.ki_n_per_m");
+    c.param(setup, "vehicle.speed_controller.max_force_n");
 }

@@ -22,7 +22,12 @@ fn field_grid_ui<'p>(
             for param in rows {
                 // `gui_params` yields only rows with a field and a range.
                 if let (Some(field), Some((lo, hi))) = (param.field, param.gui_range) {
-                    drag_row_ui(ui, &param.label_with_unit(), field(setup), lo..=hi);
+                    drag_row_ui(
+                        ui,
+                        &param.label_with_unit(),
+                        (field.get_mut)(setup),
+                        lo..=hi,
+                    );
                 }
             }
         });

@@ -65,7 +65,12 @@ fn drag_row_ui(ui: &mut egui::Ui, label: &str, value: &mut f64, range: RangeIncl
 fn param_sliders_ui(ui: &mut egui::Ui, setup: &mut Setup, prefix: &'static str) {
     for param in gui_params(prefix) {
         if let (Some(field), Some((lo, hi))) = (param.field, param.gui_range) {
-            slider_row_ui(ui, field(setup), lo..=hi, &param.label_with_unit());
+            slider_row_ui(
+                ui,
+                (field.get_mut)(setup),
+                lo..=hi,
+                &param.label_with_unit(),
+            );
         }
     }
 }
