@@ -237,6 +237,61 @@ fn a_job_that_errs_or_panics_reports_an_error() {
     assert_eq!(panicking.state(), JobState::Failed);
 }
 
+#[test]
+fn a_replaced_job_stops_the_old_one_and_only_the_newest_answers() {
+    let (release_tx, release_rx) = std::sync::mpsc::channel::<()>();
+    let mut job: Job<&str> = Job::default();
+    // The old job waits until released, then answers: too late, it was replaced.
+    job.replace("test", Repaint::none(), move |cancel: &Cancel, _| {
+        let _ = release_rx.recv_timeout(TIMEOUT);
+        Ok(if cancel.is_cancelled() {
+            "stopped"
+        } else {
+            "old"
+        })
+    });
+    job.replace("test", Repaint::none(), |_: &Cancel, _| Ok("new"));
+    let _ = release_tx.send(());
+    let events = run_to_end(&mut job);
+    assert!(
+        matches!(
+            events.as_slice(),
+            [JobEvent::Ended(JobEnd::Finished("new"))]
+        ),
+        "{events:?}"
+    );
+
+    // A forgotten job is idle at once and answers nothing.
+    job.replace("test", Repaint::none(), |_: &Cancel, _| Ok("forgotten"));
+    job.forget();
+    assert_eq!(job.state(), JobState::Idle);
+    std::thread::sleep(Duration::from_millis(20));
+    assert!(job.poll().is_empty());
+}
+
+#[test]
+fn poll_latest_keeps_the_last_progress_and_hands_over_the_result() {
+    let mut job: Job<usize> = Job::spawn("test", Repaint::none(), |_: &Cancel, progress| {
+        for done in 1..=3 {
+            progress((done, 3));
+        }
+        Ok(42)
+    })
+    .expect("the thread starts");
+    let deadline = Instant::now() + TIMEOUT;
+    let mut progress = (0, 0);
+    let result = loop {
+        if let Some(result) = job.poll_latest(&mut progress) {
+            break result;
+        }
+        assert!(Instant::now() < deadline, "the job did not end");
+        std::thread::sleep(Duration::from_millis(2));
+    };
+    assert_eq!(result, Ok(42));
+    assert_eq!(progress, (3, 3));
+    assert_eq!(job.poll_latest(&mut progress), None);
+}
+
 /// A study runner that panics, to see the session survive it.
 struct PanickingStudy;
 

@@ -1,10 +1,12 @@
-//! Native file dialogs (rfd). A dialog runs on its own thread and posts the chosen path back
-//! over a channel, so it never blocks the UI thread. With dialogs disabled (tests), a request
+//! Native file dialogs (rfd). A dialog runs as a background [`Job`] whose result is the chosen
+//! path, so it never blocks the UI thread. With dialogs disabled (tests), a request
 //! is only recorded. What is done with the chosen file is the session's
 //! ([`crate::session::files`], where the exports live).
 
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{self, Receiver, Sender};
+
+use crate::session::job::Job;
+use crate::session::repaint::Repaint;
 
 /// The exports are the session's; they were here.
 pub use crate::session::files::{export_evaluation_json, export_traces_csv};
@@ -52,12 +54,11 @@ pub struct DialogAnswer {
 /// Runs dialogs off the UI thread.
 pub struct FileDialogs {
     enabled: bool,
-    tx: Sender<DialogAnswer>,
-    rx: Receiver<DialogAnswer>,
+    /// What the open dialog is for (its title names it when it fails).
     open: Option<DialogPurpose>,
-    /// The open dialog's thread: when it ends without an answer (it panicked inside the native
+    /// The open dialog as a background job. When it fails (it panicked inside the native
     /// dialog), the dialog counts as closed so the next one can open.
-    thread: Option<std::thread::JoinHandle<()>>,
+    dialog: Job<DialogAnswer>,
     /// Requests made while dialogs are disabled (what a test can check).
     pub requested: Vec<DialogPurpose>,
 }
@@ -65,20 +66,17 @@ pub struct FileDialogs {
 impl FileDialogs {
     /// `enabled = false` never opens a native dialog (tests, headless runs).
     pub fn new(enabled: bool) -> Self {
-        let (tx, rx) = mpsc::channel();
         Self {
             enabled,
-            tx,
-            rx,
             open: None,
-            thread: None,
+            dialog: Job::default(),
             requested: Vec::new(),
         }
     }
 
     /// True while a dialog is open (only one at a time).
     pub fn is_open(&self) -> bool {
-        self.open.is_some()
+        self.dialog.is_running()
     }
 
     /// Opens a dialog for `purpose` on a helper thread. `suggested` seeds the folder and name.
@@ -88,93 +86,83 @@ impl FileDialogs {
         suggested: Option<&Path>,
         ctx: &egui::Context,
     ) -> Result<(), String> {
-        if self.open.is_some() {
+        if self.is_open() {
             return Err("a file dialog is already open".into());
         }
         if !self.enabled {
             self.requested.push(purpose);
             return Ok(());
         }
-        let tx = self.tx.clone();
-        let ctx = ctx.clone();
         let suggested = suggested.map(Path::to_path_buf);
-        let thread = std::thread::Builder::new()
-            .name("epas-gui-file-dialog".into())
-            .spawn(move || {
-                let mut dialog = rfd::FileDialog::new().set_title(purpose.title());
-                if let Some(s) = &suggested {
-                    if let Some(dir) = s.parent().filter(|d| d.is_dir()) {
-                        dialog = dialog.set_directory(dir);
-                    }
-                    if let Some(name) = s.file_name() {
-                        dialog = dialog.set_file_name(name.to_string_lossy());
-                    }
-                }
-                let path = match purpose {
-                    DialogPurpose::OpenPreset | DialogPurpose::OpenBaseline => dialog
-                        .add_filter("epas-tuner preset", &["json"])
-                        .add_filter("all files", &["*"])
-                        .pick_file(),
-                    DialogPurpose::SavePresetAs => dialog
-                        .add_filter("epas-tuner preset", &["json"])
-                        .save_file(),
-                    DialogPurpose::ExportEvaluationJson => {
-                        dialog.add_filter("JSON", &["json"]).save_file()
-                    }
-                    DialogPurpose::ExportTracesCsv => dialog.pick_folder(),
-                    DialogPurpose::OpenMeasurement => dialog
-                        .add_filter("measured run (CSV, MDF4)", &["csv", "mf4", "mdf"])
-                        .add_filter("all files", &["*"])
-                        .pick_file(),
-                    DialogPurpose::ExportDcm => dialog
-                        .add_filter("DCM calibration", &["dcm", "DCM"])
-                        .save_file(),
-                    DialogPurpose::ImportDcm => dialog
-                        .add_filter("DCM calibration", &["dcm", "DCM"])
-                        .add_filter("all files", &["*"])
-                        .pick_file(),
-                };
-                // The receiver lives as long as the app; a send can only fail while it quits.
-                let _ = tx.send(DialogAnswer { purpose, path });
-                ctx.request_repaint();
+        self.start(purpose, ctx.into(), move || {
+            show_dialog(purpose, suggested.as_deref())
+        })
+    }
+
+    /// Runs `show` (the native dialog) as the open dialog's job.
+    fn start(
+        &mut self,
+        purpose: DialogPurpose,
+        repaint: Repaint,
+        show: impl FnOnce() -> Option<PathBuf> + Send + 'static,
+    ) -> Result<(), String> {
+        self.dialog = Job::spawn("file dialog", repaint, move |_, _| {
+            Ok(DialogAnswer {
+                purpose,
+                path: show(),
             })
-            .map_err(|e| format!("could not start the file dialog: {e}"))?;
+        })?;
         self.open = Some(purpose);
-        self.thread = Some(thread);
         Ok(())
     }
 
-    /// The answer of the open dialog once it is closed; an error when its thread died without
-    /// one (the dialog is then closed, and the next request opens a new one).
+    /// The answer of the open dialog once it is closed; an error when it failed (the dialog is
+    /// then closed, and the next request opens a new one).
     pub fn poll(&mut self) -> Option<Result<DialogAnswer, String>> {
-        if let Ok(answer) = self.rx.try_recv() {
-            self.open = None;
-            self.thread = None;
-            return Some(Ok(answer));
-        }
-        let finished = self.thread.as_ref().is_some_and(|t| t.is_finished());
-        if !finished {
-            return None;
-        }
-        // The thread may have sent its answer just before it ended.
-        if let Ok(answer) = self.rx.try_recv() {
-            self.open = None;
-            self.thread = None;
-            return Some(Ok(answer));
-        }
+        let ended = self.dialog.poll_result()?;
         let purpose = self.open.take();
-        let why = match self.thread.take().map(std::thread::JoinHandle::join) {
-            Some(Err(panic)) => panic
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| panic.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "unknown panic".to_string()),
-            _ => "it ended without an answer".to_string(),
-        };
-        Some(Err(format!(
-            "The file dialog{} failed ({why}); try again.",
-            purpose.map_or(String::new(), |p| format!(" \"{}\"", p.title()))
-        )))
+        Some(ended.map_err(|why| {
+            format!(
+                "The file dialog{} failed ({why}); try again.",
+                purpose.map_or(String::new(), |p| format!(" \"{}\"", p.title()))
+            )
+        }))
+    }
+}
+
+/// Shows the native dialog for `purpose` (blocking its thread until the user closes it):
+/// the chosen path, None when cancelled. `suggested` seeds the folder and name.
+fn show_dialog(purpose: DialogPurpose, suggested: Option<&Path>) -> Option<PathBuf> {
+    let mut dialog = rfd::FileDialog::new().set_title(purpose.title());
+    if let Some(s) = suggested {
+        if let Some(dir) = s.parent().filter(|d| d.is_dir()) {
+            dialog = dialog.set_directory(dir);
+        }
+        if let Some(name) = s.file_name() {
+            dialog = dialog.set_file_name(name.to_string_lossy());
+        }
+    }
+    match purpose {
+        DialogPurpose::OpenPreset | DialogPurpose::OpenBaseline => dialog
+            .add_filter("epas-tuner preset", &["json"])
+            .add_filter("all files", &["*"])
+            .pick_file(),
+        DialogPurpose::SavePresetAs => dialog
+            .add_filter("epas-tuner preset", &["json"])
+            .save_file(),
+        DialogPurpose::ExportEvaluationJson => dialog.add_filter("JSON", &["json"]).save_file(),
+        DialogPurpose::ExportTracesCsv => dialog.pick_folder(),
+        DialogPurpose::OpenMeasurement => dialog
+            .add_filter("measured run (CSV, MDF4)", &["csv", "mf4", "mdf"])
+            .add_filter("all files", &["*"])
+            .pick_file(),
+        DialogPurpose::ExportDcm => dialog
+            .add_filter("DCM calibration", &["dcm", "DCM"])
+            .save_file(),
+        DialogPurpose::ImportDcm => dialog
+            .add_filter("DCM calibration", &["dcm", "DCM"])
+            .add_filter("all files", &["*"])
+            .pick_file(),
     }
 }
 
@@ -185,9 +173,12 @@ mod tests {
     #[test]
     fn a_dialog_thread_that_dies_is_reported_and_the_next_dialog_opens() {
         let mut dialogs = FileDialogs::new(false);
-        // What `request` leaves behind when the native dialog then panics on its thread.
-        dialogs.open = Some(DialogPurpose::OpenPreset);
-        dialogs.thread = Some(std::thread::spawn(|| panic!("native dialog crashed")));
+        // The native dialog panics on its thread.
+        dialogs
+            .start(DialogPurpose::OpenPreset, Repaint::none(), || {
+                panic!("native dialog crashed")
+            })
+            .expect("the dialog's thread starts");
         let ctx = egui::Context::default();
         assert!(
             dialogs

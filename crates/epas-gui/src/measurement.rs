@@ -1,6 +1,6 @@
 //! A measured run in the GUI (File → Open measurement…): the file is read, matched to a plan
-//! case and its plot series prepared on a helper thread ([`MeasurementJobs`]), once per file;
-//! the correlation with the simulated case ([`correlate`]) is recomputed on a helper thread
+//! case and its plot series prepared in a background job ([`MeasurementJobs`]), once per file;
+//! the correlation with the simulated case ([`correlate`]) is recomputed in a background job
 //! from each new evaluation's trace of that case (the same per-run extraction on both sides as
 //! `epas-tuner correlate`). Free of egui, so it can be unit-tested; the session
 //! ([`crate::session`]) keeps the open run.
@@ -10,7 +10,6 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::sync::mpsc::{self, Receiver, Sender};
 
 use epas_core::evaluation::{Evaluation, groups_for_metric};
 use epas_core::manoeuvre::plan::CaseInfo;
@@ -22,8 +21,8 @@ use epas_optimise::correlation::{
 };
 
 use crate::plot_data::{PlotData, RAMP_CASE, WEAVE_CASE, weave_hysteresis, xy_series};
+use crate::session::job::Job;
 use crate::session::repaint::Repaint;
-use crate::session::worker::panic_message;
 
 /// The measured values of an open measurement's run, by metric id (only the metrics the bars
 /// read from that run's case).
@@ -216,52 +215,38 @@ pub enum JobAnswer {
     },
 }
 
-/// The helper threads of the measurement: reading and matching files, and the comparisons with
-/// each new evaluation (tens of milliseconds for a 1 kHz simulated weave: too long for the UI
-/// thread). The newest job of each kind wins; older answers are dropped.
+/// The background [`Job`]s of the measurement: reading and matching files, and the comparisons
+/// with each new evaluation (tens of milliseconds for a 1 kHz simulated weave: too long for the
+/// UI thread). The newest job of each kind wins ([`Job::replace`]); older answers are dropped.
+#[derive(Default)]
 pub struct MeasurementJobs {
-    tx: Sender<(Kind, u64, JobAnswer)>,
-    rx: Receiver<(Kind, u64, JobAnswer)>,
-    /// Generation of the newest job per kind, and whether it has answered.
-    load: (u64, bool),
-    compare: (u64, bool),
+    /// The file being read or re-matched: the job's own error (a panic, no thread) outside,
+    /// the library's answer inside, since a failed re-match reads as a plan mismatch only
+    /// when the library said so.
+    load: Job<Result<LoadedMeasurement, String>>,
+    /// Whether the pending load is a re-match of the open run.
+    rematch: bool,
+    compare: Job<ShownCorrelation>,
 }
 
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Kind {
-    Load,
-    Compare,
-}
-
-impl Default for MeasurementJobs {
-    fn default() -> Self {
-        let (tx, rx) = mpsc::channel();
-        Self {
-            tx,
-            rx,
-            load: (0, false),
-            compare: (0, false),
-        }
-    }
-}
+/// Names the measurement's threads and their errors.
+const WHAT: &str = "measurement";
 
 impl MeasurementJobs {
     /// Reads `path` and matches it against `plan` in the background.
     pub fn open(&mut self, path: &Path, plan: TestPlan, repaint: Repaint) {
         let path = path.to_path_buf();
-        self.spawn(Kind::Load, repaint, move || JobAnswer::Loaded {
-            result: load(&path, &plan),
-            rematch: false,
-        });
+        self.rematch = false;
+        self.load
+            .replace(WHAT, repaint, move |_, _| Ok(load(&path, &plan)));
     }
 
     /// Matches an open run against another `plan` (a preset with another test plan).
     pub fn rematch(&mut self, open: &LoadedMeasurement, plan: TestPlan, repaint: Repaint) {
         let (path, trace) = (open.path.clone(), open.trace.clone());
-        self.spawn(Kind::Load, repaint, move || JobAnswer::Loaded {
-            result: prepare(&path, trace, &plan),
-            rematch: true,
-        });
+        self.rematch = true;
+        self.load
+            .replace(WHAT, repaint, move |_, _| Ok(prepare(&path, trace, &plan)));
     }
 
     /// Compares `measured` with its case in `evaluation` of `setup` ([`correlate`]).
@@ -272,89 +257,53 @@ impl MeasurementJobs {
         setup: Arc<Setup>,
         repaint: Repaint,
     ) {
-        self.spawn(Kind::Compare, repaint, move || JobAnswer::Correlated {
-            result: correlate(&measured, &evaluation, &setup),
+        self.compare.replace(WHAT, repaint, move |_, _| {
+            correlate(&measured, &evaluation, &setup)
         });
     }
 
     /// Forgets the pending file (its answer will be dropped).
     pub fn cancel_load(&mut self) {
-        self.load = (self.load.0 + 1, false);
+        self.load.forget();
     }
 
     /// Forgets the pending comparison (the measurement it was for is gone).
     pub fn cancel_compare(&mut self) {
-        self.compare = (self.compare.0 + 1, false);
+        self.compare.forget();
     }
 
     /// True while the newest file has not answered.
     pub fn is_loading(&self) -> bool {
-        self.load.1
+        self.load.is_running()
     }
 
     /// True while the newest comparison has not answered.
     pub fn is_comparing(&self) -> bool {
-        self.compare.1
+        self.compare.is_running()
     }
 
-    /// The answers of the newest jobs that arrived since the last call, in arrival order.
+    /// The answers of the newest jobs that arrived since the last call (a replaced or
+    /// forgotten job never answers): a comparison before a file, so that a comparison of the
+    /// run a new file replaces is never shown with the new one.
     pub fn poll(&mut self) -> Vec<JobAnswer> {
         let mut out = Vec::new();
-        while let Ok((kind, generation, answer)) = self.rx.try_recv() {
-            let newest = match kind {
-                Kind::Load => &mut self.load,
-                Kind::Compare => &mut self.compare,
-            };
-            if generation == newest.0 {
-                newest.1 = false;
-                out.push(answer);
-            }
+        if let Some(result) = self.compare.poll_result() {
+            out.push(JobAnswer::Correlated { result });
+        }
+        if let Some(result) = self.load.poll_result() {
+            out.push(match result {
+                Ok(result) => JobAnswer::Loaded {
+                    result,
+                    rematch: self.rematch,
+                },
+                // The job itself failed: reported as a file that could not be opened.
+                Err(why) => JobAnswer::Loaded {
+                    result: Err(why),
+                    rematch: false,
+                },
+            });
         }
         out
-    }
-
-    fn spawn(
-        &mut self,
-        kind: Kind,
-        repaint: Repaint,
-        job: impl FnOnce() -> JobAnswer + Send + 'static,
-    ) {
-        let newest = match kind {
-            Kind::Load => &mut self.load,
-            Kind::Compare => &mut self.compare,
-        };
-        *newest = (newest.0 + 1, true);
-        let generation = newest.0;
-        let failed = move |why: String| match kind {
-            Kind::Load => JobAnswer::Loaded {
-                result: Err(why),
-                rematch: false,
-            },
-            Kind::Compare => JobAnswer::Correlated { result: Err(why) },
-        };
-        let tx = self.tx.clone();
-        let spawned = std::thread::Builder::new()
-            .name("epas-gui-measurement".into())
-            .spawn(move || {
-                let answer = std::panic::catch_unwind(std::panic::AssertUnwindSafe(job))
-                    .unwrap_or_else(|panic| {
-                        failed(format!(
-                            "the measurement job panicked: {}",
-                            panic_message(panic.as_ref())
-                        ))
-                    });
-                // The receiver lives as long as the app; a send fails only while it quits.
-                let _ = tx.send((kind, generation, answer));
-                repaint.request();
-            });
-        if let Err(e) = spawned {
-            // Our own channel: the answer is picked up by the next poll.
-            let _ = self.tx.send((
-                kind,
-                generation,
-                failed(format!("could not start a measurement thread: {e}")),
-            ));
-        }
     }
 }
 

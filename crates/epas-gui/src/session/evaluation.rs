@@ -10,6 +10,8 @@ use epas_core::setup::Setup;
 
 use super::Session;
 use super::files::file_name;
+use super::job::Job;
+use super::repaint::Repaint;
 use super::worker::{JobPlan, Pass, WorkerEvent};
 use crate::plot_data::{PlotData, PreparedEvaluation};
 
@@ -320,9 +322,10 @@ impl Results {
 /// Frees a value on another thread. An evaluation holds 46 traces (≈ 80 MB of samples); freeing
 /// them on the UI thread took 25–50 ms, a visible stutter.
 fn drop_in_background<T: Send + 'static>(value: T) {
-    let spawned = std::thread::Builder::new()
-        .name("epas-gui-free".into())
-        .spawn(move || drop(value));
-    // If no thread can be started the value was dropped with the closure: the same as before.
-    let _ = spawned;
+    // Nobody polls the job: the drop is all it does. If no thread can be started the value was
+    // dropped with the closure, on this thread: the same as before.
+    let _ = Job::<()>::spawn("free", Repaint::none(), move |_, _| {
+        drop(value);
+        Ok(())
+    });
 }

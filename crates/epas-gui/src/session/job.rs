@@ -1,7 +1,9 @@
-//! [`Job`]: one piece of background work (a study, a sensitivity table, a robustness run) on
-//! its own thread, with a cancel flag the work checks, its progress and then its result over a
-//! channel, polled from the UI thread without blocking. A panic in the work becomes an error
-//! result naming the job, so a failing job never takes the app down.
+//! [`Job`]: one piece of background work (a study, a sensitivity table, a robustness run, a
+//! measured file read and matched, a file dialog) on its own thread, with a cancel flag the
+//! work checks, its progress and then its result over a channel, polled from the UI thread
+//! without blocking. A panic in the work becomes an error result naming the job
+//! ([`panic_message`] gives its text), so a failing job never takes the app down. Where only
+//! the newest request matters, [`Job::replace`] stops the old job and forgets its answer.
 
 use std::panic::AssertUnwindSafe;
 use std::sync::mpsc::{self, Receiver, TryRecvError};
@@ -9,7 +11,6 @@ use std::sync::mpsc::{self, Receiver, TryRecvError};
 use epas_core::evaluation::Cancel;
 
 use super::repaint::Repaint;
-use super::worker::panic_message;
 
 /// What the job's thread sends: progress while it runs, then its result once.
 enum Message<T, P> {
@@ -118,6 +119,32 @@ impl<T: Send + 'static, P: Send + 'static> Job<T, P> {
             state: JobState::Running,
         })
     }
+
+    /// Newest wins: stops this job (its answer is never polled) and runs `work` in its place.
+    /// When no thread can be started, the new job ends with that error at the next poll, as if
+    /// its work had failed.
+    pub fn replace(
+        &mut self,
+        what: &'static str,
+        repaint: Repaint,
+        work: impl FnOnce(&Cancel, &dyn Fn(P)) -> Result<T, String> + Send + 'static,
+    ) {
+        self.forget();
+        *self = Self::spawn(what, repaint, work).unwrap_or_else(|why| Self::failed(what, why));
+    }
+
+    /// A job that already failed with `why` (delivered by the next poll).
+    fn failed(what: &'static str, why: String) -> Self {
+        let (tx, rx) = mpsc::channel();
+        // The receiver is right here.
+        let _ = tx.send(Message::Done(Err(why)));
+        Self {
+            what,
+            cancel: Cancel::default(),
+            rx,
+            state: JobState::Running,
+        }
+    }
 }
 
 impl<T, P> Default for Job<T, P> {
@@ -137,6 +164,13 @@ impl<T, P> Job<T, P> {
     /// Asks the work to stop (it ends at its next check of the cancel flag).
     pub fn stop(&self) {
         self.cancel.cancel();
+    }
+
+    /// Stops the job and drops it unpolled: nothing of it arrives any more, and it is
+    /// [`JobState::Idle`] again.
+    pub fn forget(&mut self) {
+        self.stop();
+        *self = Self::default();
     }
 
     /// True until the job's end has been polled.
@@ -168,6 +202,29 @@ impl<T, P> Job<T, P> {
         events
     }
 
+    /// [`Job::poll`] for work that reports no progress: what it returned (stopped or not), once
+    /// it ended.
+    pub fn poll_result(&mut self) -> Option<Result<T, String>> {
+        self.poll().into_iter().find_map(|event| match event {
+            JobEvent::Ended(end) => Some(end.into_result()),
+            JobEvent::Progress(_) => None,
+        })
+    }
+
+    /// [`Job::poll`] for work whose progress is a state (a count, not a log): the last progress
+    /// that arrived goes to `progress`, and once the job ended, what the work returned (stopped
+    /// or not).
+    pub fn poll_latest(&mut self, progress: &mut P) -> Option<Result<T, String>> {
+        let mut result = None;
+        for event in self.poll() {
+            match event {
+                JobEvent::Progress(p) => *progress = p,
+                JobEvent::Ended(end) => result = Some(end.into_result()),
+            }
+        }
+        result
+    }
+
     fn end(&mut self, result: Result<T, String>) -> JobEnd<T> {
         let end = match result {
             result if self.cancel.is_cancelled() => JobEnd::Cancelled(result),
@@ -176,5 +233,16 @@ impl<T, P> Job<T, P> {
         };
         self.state = end.state();
         end
+    }
+}
+
+/// The text of a caught panic payload.
+pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic payload".to_string()
     }
 }

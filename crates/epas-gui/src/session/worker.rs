@@ -14,6 +14,8 @@ use std::sync::mpsc::{self, Receiver, Sender, TryRecvError};
 use epas_core::evaluation::{Cancel, EvalError, EvalOptions, Progress};
 use epas_core::setup::Setup;
 
+/// The text of a caught panic payload; one helper for every thread of the GUI (it was here).
+pub use super::job::panic_message;
 use super::repaint::Repaint;
 use crate::backend::{EvaluateFn, QUICK_GROUPS};
 use crate::plot_data::PreparedEvaluation;
@@ -344,17 +346,6 @@ fn run_pass(
             pass.label(),
             panic_message(panic.as_ref())
         )),
-    }
-}
-
-/// The text of a caught panic payload.
-pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
-    if let Some(s) = payload.downcast_ref::<&str>() {
-        (*s).to_string()
-    } else if let Some(s) = payload.downcast_ref::<String>() {
-        s.clone()
-    } else {
-        "unknown panic payload".to_string()
     }
 }
 
