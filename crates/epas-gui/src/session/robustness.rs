@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use epas_core::setup::Setup;
 
-use super::job::{Job, JobEvent};
+use super::job::Job;
 use super::repaint::Repaint;
 use crate::backend::{RobustnessRunner, RobustnessSpread};
 use crate::messages::Messages;
@@ -81,18 +81,14 @@ impl RobustnessState {
 
     /// Takes the thread's messages; errors go to `messages`.
     pub fn poll(&mut self, messages: &mut Messages) {
-        for event in self.run.poll() {
-            match event {
-                JobEvent::Progress(progress) => self.progress = progress,
-                JobEvent::Ended(end) => match end.into_result() {
-                    Ok(spread) => {
-                        if let Some(setup) = self.run_setup.take() {
-                            self.spread = Some((spread, setup));
-                        }
-                    }
-                    Err(e) => messages.error(e),
-                },
+        match self.run.poll_latest(&mut self.progress) {
+            Some(Ok(spread)) => {
+                if let Some(setup) = self.run_setup.take() {
+                    self.spread = Some((spread, setup));
+                }
             }
+            Some(Err(e)) => messages.error(e),
+            None => {}
         }
     }
 }

@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use epas_core::setup::Setup;
 
-use super::job::{Job, JobEvent};
+use super::job::Job;
 use super::repaint::Repaint;
 use crate::backend::{SensitivityRequest, SensitivityRunner, SensitivityView, TunableParam};
 use crate::messages::Messages;
@@ -97,14 +97,10 @@ impl SensitivityState {
 
     /// Takes the thread's messages; errors go to `messages`.
     pub fn poll(&mut self, messages: &mut Messages) {
-        for event in self.run.poll() {
-            match event {
-                JobEvent::Progress(progress) => self.progress = progress,
-                JobEvent::Ended(end) => match end.into_result() {
-                    Ok(table) => self.table = Some(table),
-                    Err(e) => messages.error(e),
-                },
-            }
+        match self.run.poll_latest(&mut self.progress) {
+            Some(Ok(table)) => self.table = Some(table),
+            Some(Err(e)) => messages.error(e),
+            None => {}
         }
     }
 }
