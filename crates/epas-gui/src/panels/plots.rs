@@ -210,6 +210,61 @@ fn response_series(
     })
 }
 
+/// One plot of the frequency response: the gain or the phase of one response of the sweep.
+struct ResponsePlot {
+    /// The egui id of the plot.
+    id: &'static str,
+    /// The title, before "(SWEEP_CASE)".
+    title: &'static str,
+    /// The series' name in the legend (after "current"/"baseline").
+    name: &'static str,
+    y_label: &'static str,
+    response: fn(&PlotData) -> Option<&FrequencyResponse>,
+    /// The phase, else the gain.
+    phase: bool,
+}
+
+/// The frequency-response plots by column: yaw rate on the left, ay on the right; gain above
+/// phase.
+const RESPONSE_PLOTS: [[ResponsePlot; 2]; 2] = [
+    [
+        ResponsePlot {
+            id: "fr-yaw-gain",
+            title: "Yaw-rate gain",
+            name: "yaw gain",
+            y_label: "yaw rate / SWA [(deg/s)/deg]",
+            response: |p| p.yaw_response.as_ref(),
+            phase: false,
+        },
+        ResponsePlot {
+            id: "fr-yaw-phase",
+            title: "Yaw-rate phase",
+            name: "yaw phase",
+            y_label: "phase [deg]",
+            response: |p| p.yaw_response.as_ref(),
+            phase: true,
+        },
+    ],
+    [
+        ResponsePlot {
+            id: "fr-ay-gain",
+            title: "Lateral-acceleration gain",
+            name: "ay gain",
+            y_label: "ay / SWA [g/100 deg]",
+            response: |p| p.ay_response.as_ref(),
+            phase: false,
+        },
+        ResponsePlot {
+            id: "fr-ay-phase",
+            title: "Lateral-acceleration phase",
+            name: "ay phase",
+            y_label: "phase [deg]",
+            response: |p| p.ay_response.as_ref(),
+            phase: true,
+        },
+    ],
+];
+
 /// Frequency response of the sweep: yaw-rate and ay gain, and their phase.
 pub fn frequency_response_ui(
     ui: &mut egui::Ui,
@@ -218,76 +273,25 @@ pub fn frequency_response_ui(
     height: f32,
 ) {
     ui.columns(2, |columns| {
-        let ui = &mut columns[0];
-        overlay_plot_ui(
-            ui,
-            "fr-yaw-gain",
-            &format!("Yaw-rate gain ({SWEEP_CASE})"),
-            ("frequency [Hz]", "yaw rate / SWA [(deg/s)/deg]"),
-            Layers {
-                current: response_series("yaw gain", current.yaw_response.as_ref(), false).as_ref(),
-                baseline: response_series(
-                    "yaw gain",
-                    baseline.and_then(|b| b.yaw_response.as_ref()),
-                    false,
-                )
-                .as_ref(),
-                measured: None,
-            },
-            height,
-        );
-        overlay_plot_ui(
-            ui,
-            "fr-yaw-phase",
-            &format!("Yaw-rate phase ({SWEEP_CASE})"),
-            ("frequency [Hz]", "phase [deg]"),
-            Layers {
-                current: response_series("yaw phase", current.yaw_response.as_ref(), true).as_ref(),
-                baseline: response_series(
-                    "yaw phase",
-                    baseline.and_then(|b| b.yaw_response.as_ref()),
-                    true,
-                )
-                .as_ref(),
-                measured: None,
-            },
-            height,
-        );
-        let ui = &mut columns[1];
-        overlay_plot_ui(
-            ui,
-            "fr-ay-gain",
-            &format!("Lateral-acceleration gain ({SWEEP_CASE})"),
-            ("frequency [Hz]", "ay / SWA [g/100 deg]"),
-            Layers {
-                current: response_series("ay gain", current.ay_response.as_ref(), false).as_ref(),
-                baseline: response_series(
-                    "ay gain",
-                    baseline.and_then(|b| b.ay_response.as_ref()),
-                    false,
-                )
-                .as_ref(),
-                measured: None,
-            },
-            height,
-        );
-        overlay_plot_ui(
-            ui,
-            "fr-ay-phase",
-            &format!("Lateral-acceleration phase ({SWEEP_CASE})"),
-            ("frequency [Hz]", "phase [deg]"),
-            Layers {
-                current: response_series("ay phase", current.ay_response.as_ref(), true).as_ref(),
-                baseline: response_series(
-                    "ay phase",
-                    baseline.and_then(|b| b.ay_response.as_ref()),
-                    true,
-                )
-                .as_ref(),
-                measured: None,
-            },
-            height,
-        );
+        for (ui, plots) in columns.iter_mut().zip(&RESPONSE_PLOTS) {
+            for plot in plots {
+                let series = |data: Option<&PlotData>| {
+                    response_series(plot.name, data.and_then(plot.response), plot.phase)
+                };
+                overlay_plot_ui(
+                    ui,
+                    plot.id,
+                    &format!("{} ({SWEEP_CASE})", plot.title),
+                    ("frequency [Hz]", plot.y_label),
+                    Layers {
+                        current: series(Some(current)).as_ref(),
+                        baseline: series(baseline).as_ref(),
+                        measured: None,
+                    },
+                    height,
+                );
+            }
+        }
     });
 }
 
