@@ -106,17 +106,19 @@ impl TunableParam {
         }
     }
 
+    /// Every parameter that is not on a BST curve, in declaration order.
+    pub const SCALARS: [TunableParam; 6] = [
+        TunableParam::ActiveReturnGain,
+        TunableParam::ActiveDampingGain,
+        TunableParam::ActiveDampingFadeTorque,
+        TunableParam::ActiveReturnFadeTorque,
+        TunableParam::FrictionCompensationGain,
+        TunableParam::InertiaCompensationGain,
+    ];
+
     /// The parameter at a stable setup path, if it is one of these.
     pub fn from_path(path: &str) -> Option<Self> {
-        const SCALARS: [TunableParam; 6] = [
-            TunableParam::ActiveReturnGain,
-            TunableParam::ActiveDampingGain,
-            TunableParam::ActiveDampingFadeTorque,
-            TunableParam::ActiveReturnFadeTorque,
-            TunableParam::FrictionCompensationGain,
-            TunableParam::InertiaCompensationGain,
-        ];
-        if let Some(p) = SCALARS.into_iter().find(|p| p.path() == path) {
+        if let Some(p) = Self::SCALARS.into_iter().find(|p| p.path() == path) {
             return Some(p);
         }
         let rest = path.strip_prefix("ecu.bst.curves[")?;
@@ -154,17 +156,11 @@ mod tests {
     /// allowed range's fallback is never used) and, for a scalar, its field.
     #[test]
     fn every_tunable_parameter_has_its_table_row() {
-        let all = [
+        let curve = [
             TunableParam::BstA { curve: 2 },
             TunableParam::BstB { curve: 2 },
-            TunableParam::ActiveReturnGain,
-            TunableParam::ActiveDampingGain,
-            TunableParam::ActiveDampingFadeTorque,
-            TunableParam::ActiveReturnFadeTorque,
-            TunableParam::FrictionCompensationGain,
-            TunableParam::InertiaCompensationGain,
         ];
-        for p in all {
+        for p in curve.into_iter().chain(TunableParam::SCALARS) {
             let row = p.param().unwrap_or_else(|| panic!("{p:?}: no table row"));
             assert!(row.gui_range.is_some(), "{p:?}: no GUI range");
             let indexed = matches!(p, TunableParam::BstA { .. } | TunableParam::BstB { .. });
