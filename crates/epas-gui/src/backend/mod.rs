@@ -90,9 +90,10 @@ fn study_options(cancel: &Cancel) -> EvalOptions {
 }
 
 /// Runs `work` on a scoped thread and hands each message it sends to `on_message` on this
-/// thread, so the GUI's callbacks need not be `Sync`. A panic in `work` becomes an error.
-fn relay_on_this_thread<M: Send, R: Send>(
-    work: impl FnOnce(&(dyn Fn(M) + Sync)) -> R + Send,
+/// thread, so the GUI's callbacks need not be `Sync`. A panic in `work` and the error it
+/// returns both become the error's text.
+fn relay_on_this_thread<M: Send, R: Send, E: std::fmt::Display + Send>(
+    work: impl FnOnce(&(dyn Fn(M) + Sync)) -> Result<R, E> + Send,
     on_message: impl Fn(M),
 ) -> Result<R, String> {
     let (tx, rx) = std::sync::mpsc::channel::<M>();
@@ -117,7 +118,8 @@ fn relay_on_this_thread<M: Send, R: Send>(
         }
         worker
             .join()
-            .map_err(|_| "the background thread panicked".to_string())
+            .map_err(|_| "the background thread panicked".to_string())?
+            .map_err(|e| e.to_string())
     })
 }
 

@@ -347,7 +347,6 @@ impl StudyRunner for EgoStudy {
             |send| run_study_with(&*self.evaluate, setup, &core_spec, &options, send),
             |event| on_progress(mapper.map(event)),
         )?;
-        let result = result.map_err(|e| e.to_string())?;
         let step = result.steps.last();
         // Every tuned parameter, read back from the tuned setup (a step without a feasible
         // point left its parameters at the start).

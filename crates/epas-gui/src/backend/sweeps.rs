@@ -76,8 +76,7 @@ impl SensitivityRunner for SweepSensitivity {
                 })
             },
             |(done, total)| progress(done, total),
-        )?
-        .map_err(|e| e.to_string())?;
+        )?;
         let metrics: Vec<(String, String, String)> = epas_core::metrics::catalogue::CATALOGUE
             .iter()
             .map(|d| (d.id.to_string(), d.name.to_string(), d.unit.to_string()))
@@ -152,8 +151,7 @@ impl RobustnessRunner for VariantRobustness {
                 )
             },
             |(done, total)| progress(done, total),
-        )?
-        .map_err(|e| e.to_string())?;
+        )?;
         let p5_p95 = report
             .metrics
             .iter()
