@@ -294,6 +294,28 @@ pub fn frequency_response(
     (!response.gain.is_empty()).then_some(response)
 }
 
+/// An evaluation whose only case is `trace` as a run of the [`WEAVE_CASE`] (100 km/h, no
+/// metrics, no cost, no smoothness verdict): what the hysteresis plot and a measured run's
+/// correlation read, for checking them on a known trace without simulating one.
+pub fn weave_run_evaluation(preset: &str, trace: Arc<Trace>) -> Evaluation {
+    Evaluation {
+        preset: preset.to_owned(),
+        cost: None,
+        metrics: Vec::new(),
+        realism: crate::metrics::realism::realism_report(&[]),
+        cases: vec![crate::evaluation::CaseOutcome {
+            id: WEAVE_CASE.into(),
+            manoeuvre: "weave".into(),
+            speed_kph: 100.0,
+            ok: true,
+            error: None,
+            smoothness: None,
+            trace: Some(trace),
+        }],
+        timing: crate::evaluation::Timing { wall_ms: 0.0 },
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -403,23 +425,7 @@ mod tests {
     #[test]
     fn plot_data_uses_the_plan_frequency_and_keeps_the_reason() {
         let setup = crate::setup::load::default_setup().expect("embedded preset");
-        let case = |trace: Trace| crate::evaluation::CaseOutcome {
-            id: WEAVE_CASE.into(),
-            manoeuvre: "weave".into(),
-            speed_kph: 100.0,
-            ok: true,
-            error: None,
-            smoothness: None,
-            trace: Some(Arc::new(trace)),
-        };
-        let evaluation = |trace: Trace| Evaluation {
-            preset: setup.name.clone(),
-            cost: None,
-            metrics: Vec::new(),
-            realism: crate::metrics::realism::realism_report(&[]),
-            cases: vec![case(trace)],
-            timing: crate::evaluation::Timing { wall_ms: 0.0 },
-        };
+        let evaluation = |trace: Trace| weave_run_evaluation(&setup.name, Arc::new(trace));
         let good = PlotData::from_evaluation(&evaluation(weave_trace(3.0, 0.2, 6)), &setup);
         assert!(good.hysteresis.is_some() && good.hysteresis_refusal.is_none());
         assert!(good.hysteresis_window.is_some_and(|w| w.start_s >= 8.0));

@@ -310,6 +310,7 @@ impl MeasurementJobs {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::plot_data::weave_run_evaluation;
 
     fn fixture() -> PathBuf {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/measured/oc100.csv")
@@ -337,22 +338,7 @@ mod tests {
         let setup = Arc::new(setup());
         let m = load(&fixture(), &setup.test_plan).unwrap_or_else(|e| panic!("{e}"));
         // The "simulated" case is the measured trace itself: every difference is 0.
-        let evaluation = Evaluation {
-            preset: setup.name.clone(),
-            cost: None,
-            metrics: Vec::new(),
-            realism: epas_core::metrics::realism::realism_report(&[]),
-            cases: vec![epas_core::evaluation::CaseOutcome {
-                id: WEAVE_CASE.into(),
-                manoeuvre: "weave".into(),
-                speed_kph: 100.0,
-                ok: true,
-                error: None,
-                smoothness: None,
-                trace: Some(m.trace.clone()),
-            }],
-            timing: epas_core::evaluation::Timing { wall_ms: 0.0 },
-        };
+        let evaluation = weave_run_evaluation(&setup.name, m.trace.clone());
         let shown = correlate(&m, &evaluation, &setup).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(shown.run.case, WEAVE_CASE);
         assert_eq!(shown.run.rms_relative, Some(0.0));
