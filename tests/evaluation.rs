@@ -15,18 +15,10 @@ use epas_tuner::setup::{Setup, default_setup, get_param, set_param};
 use epas_tuner::sim::engine::CHANNELS;
 use epas_tuner::sim::{Trace, ch};
 
-/// The 32 metric ids in report order (docs/metrics.md §5.1), written out so a reordered or
-/// renamed catalogue fails here.
-const METRIC_IDS: [&str; 32] = [
-    "T1", "T2", "T3", "T4", "T5", "T6", "T7", "T8", "T9", "T10", "T11", "T12", "R1", "R2", "R3",
-    "R4", "R5", "R6", "R7", "R8", "R9", "R10", "R11", "S1", "S2", "S3", "S4", "S5", "E1", "E2",
-    "E3", "E4",
-];
+#[path = "common/metric_ids.rs"]
+mod metric_ids;
+use metric_ids::{METRIC_IDS, WEAVE_METRICS};
 
-/// Metrics read from the nominal on-centre weave OC-100-ay3.
-const WEAVE_METRICS: [&str; 14] = [
-    "T1", "T2", "T3", "T4", "T5", "T6", "T7", "T8", "R1", "R2", "R3", "R4", "R6", "R7",
-];
 /// Metrics read from the nominal ramps RS-100-L/R.
 const RAMP_METRICS: [&str; 6] = ["T9", "T10", "T11", "S1", "S2", "S3"];
 /// Metrics read from the nominal sweep FS-100-ay3.
