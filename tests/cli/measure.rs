@@ -1,7 +1,10 @@
 //! `measure` on a CSV: the simulated weave gives back what `evaluate` computes, and a missing
 //! column or a cell that is not a number is named with its file, line and column.
 
+use std::ffi::OsStr;
 use std::fs;
+use std::path::Path;
+use std::process::Output;
 
 use serde_json::Value;
 
@@ -9,21 +12,34 @@ use crate::bin::{assert_bad_input, assert_ok, epas, text};
 use crate::metric_ids::WEAVE_METRICS;
 use crate::{TempDir, evaluate_json, oc_100_csv};
 
+/// `measure --csv FILE --manoeuvre MANOEUVRE EXTRA...`.
+fn measure(file: &Path, manoeuvre: &str, extra: &[&str]) -> Output {
+    let mut args: Vec<&OsStr> = vec![
+        "measure".as_ref(),
+        "--csv".as_ref(),
+        file.as_os_str(),
+        "--manoeuvre".as_ref(),
+        manoeuvre.as_ref(),
+    ];
+    args.extend(extra.iter().map(OsStr::new));
+    epas(&args)
+}
+
+/// Writes the simulated weave's first `rows` data rows to `file` with one column renamed in
+/// the header (`from` and `to` include the comma after the name).
+fn write_renamed_column(file: &Path, (from, to): (&str, &str), rows: usize) {
+    let mut lines = oc_100_csv().lines();
+    let header = lines.next().unwrap().replace(from, to);
+    let body: Vec<&str> = lines.take(rows).collect();
+    fs::write(file, format!("{header}\n{}\n", body.join("\n"))).unwrap();
+}
+
 #[test]
 fn measure_on_the_simulated_weave_reproduces_evaluate() {
     let dir = TempDir::new("measure");
     let file = dir.path("oc.csv");
     fs::write(&file, oc_100_csv()).unwrap();
-    let out = epas(&[
-        "measure".as_ref(),
-        "--csv".as_ref(),
-        file.as_os_str(),
-        "--manoeuvre".as_ref(),
-        "weave".as_ref(),
-        "--speed-kph".as_ref(),
-        "100".as_ref(),
-        "--json".as_ref(),
-    ]);
+    let out = measure(&file, "weave", &["--speed-kph", "100", "--json"]);
     assert_ok(&out, "measure");
     let measured: Value = serde_json::from_str(&text(&out.stdout)).expect("one JSON object");
     let rows = measured["metrics"].as_array().expect("metrics");
@@ -72,17 +88,8 @@ fn measure_names_a_missing_column() {
     let dir = TempDir::new("missing-column");
     // A required channel (the torque) missing: bad input naming it, the header and the fix.
     let file = dir.path("no-swt.csv");
-    let mut lines = oc_100_csv().lines();
-    let header = lines.next().unwrap().replace("swt_nm,", "steer_tq,");
-    let body: Vec<&str> = lines.take(200).collect();
-    fs::write(&file, format!("{header}\n{}\n", body.join("\n"))).unwrap();
-    let out = epas(&[
-        "measure".as_ref(),
-        "--csv".as_ref(),
-        file.as_os_str(),
-        "--manoeuvre".as_ref(),
-        "weave".as_ref(),
-    ]);
+    write_renamed_column(&file, ("swt_nm,", "steer_tq,"), 200);
+    let out = measure(&file, "weave", &[]);
     let name = file.display().to_string();
     assert_bad_input(
         &out,
@@ -97,18 +104,8 @@ fn measure_names_a_missing_column() {
     // An optional one (ay) missing: the run is measured and the metrics that need ay are
     // refused, naming it.
     let file = dir.path("no-ay.csv");
-    let mut lines = oc_100_csv().lines();
-    let header = lines.next().unwrap().replace("ay_g,", "lat_acc_g,");
-    let body: Vec<&str> = lines.collect();
-    fs::write(&file, format!("{header}\n{}\n", body.join("\n"))).unwrap();
-    let out = epas(&[
-        "measure".as_ref(),
-        "--csv".as_ref(),
-        file.as_os_str(),
-        "--manoeuvre".as_ref(),
-        "weave".as_ref(),
-        "--json".as_ref(),
-    ]);
+    write_renamed_column(&file, ("ay_g,", "lat_acc_g,"), usize::MAX);
+    let out = measure(&file, "weave", &["--json"]);
     assert_ok(&out, "optional column missing");
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
     let t1 = &v["metrics"][0];
@@ -129,13 +126,7 @@ fn measure_names_the_line_and_column_of_a_non_numeric_cell() {
     cells[2] = "n/a";
     lines[4] = cells.join(",");
     fs::write(&file, lines.join("\n") + "\n").unwrap();
-    let out = epas(&[
-        "measure".as_ref(),
-        "--csv".as_ref(),
-        file.as_os_str(),
-        "--manoeuvre".as_ref(),
-        "ramp".as_ref(),
-    ]);
+    let out = measure(&file, "ramp", &[]);
     let name = file.display().to_string();
     assert_bad_input(
         &out,
