@@ -191,6 +191,15 @@ fn bench_equilibrium_swt(s: &Setup, t_nm: f64, assist_force_n: f64) -> f64 {
     last(&trace, "swt_nm")
 }
 
+/// The bench settles at SWT `t_nm` (within 0.5 %) where the assist force is `assist_force_n`.
+fn assert_settles_at(s: &Setup, t_nm: f64, assist_force_n: f64, what: &str) {
+    let swt = bench_equilibrium_swt(s, t_nm, assist_force_n);
+    assert!(
+        (swt - t_nm).abs() < 0.005 * t_nm,
+        "{what}: settled SWT {swt} vs {t_nm}"
+    );
+}
+
 fn paper_bst(form: BstForm) -> Setup {
     let mut s = frictionless(sedan());
     s.ecu.active_return.gain = 0.0;
@@ -214,11 +223,7 @@ fn power_law_bst_is_the_seed_figure_6_assist_force_for_the_torque() {
             (force - approx_n).abs() < 0.03 * approx_n,
             "{force} N at {t_nm}"
         );
-        let swt = bench_equilibrium_swt(&s, t_nm, force);
-        assert!(
-            (swt - t_nm).abs() < 0.005 * t_nm,
-            "T {t_nm} N m: settled SWT {swt}"
-        );
+        assert_settles_at(&s, t_nm, force, &format!("T {t_nm} N m"));
     }
 }
 
@@ -234,11 +239,7 @@ fn power_law_total_bst_realises_seed_eq5_driver_torque() {
     for total_n in [960.0_f64, 4300.0] {
         let t_nm = 0.2864 * total_n.powf(0.3421);
         let assist_n = total_n - t_nm / r_p;
-        let swt = bench_equilibrium_swt(&s, t_nm, assist_n);
-        assert!(
-            (swt - t_nm).abs() < 0.005 * t_nm,
-            "F {total_n} N: SWT {swt} vs {t_nm}"
-        );
+        assert_settles_at(&s, t_nm, assist_n, &format!("F {total_n} N"));
     }
 }
 

@@ -1,12 +1,11 @@
 //! Friction and inertia compensation (docs/model.md §4.5 item 5): the sign, size and fading
 //! of each against the ECU ticked directly, and no limit cycle when there is no friction.
 
-use epas_tuner::manoeuvre::inputs::Hold;
 use epas_tuner::model::ecu::{EcuInputs, EcuOutput};
 use epas_tuner::setup::Setup;
 use epas_tuner::sim::engine::{Model, RunSpec, simulate};
 
-use crate::{col, frictionless, last_second_spread, sedan, weave};
+use crate::{col, frictionless, held_20_deg_spread, sedan, weave};
 
 /// Ticks a fresh ECU of `s` at 100 km/h for `n` ms with the steering-wheel estimate
 /// θ_s(t) = θ_p(t) (no twist change) and a constant torsion-bar torque; returns the last output.
@@ -109,13 +108,10 @@ fn compensation_cannot_limit_cycle_at_zero_rack_friction() {
     s.ecu.friction_compensation.gain = 2.0;
     s.ecu.inertia_compensation.gain = 2.0;
     let model = Model::new(&s, None).expect("model");
-    let trace =
-        simulate(&model, &RunSpec::at_speed(100.0), &mut Hold::new(20.0, 6.0)).expect("stable");
-    let spread = last_second_spread(&trace);
+    let spread = held_20_deg_spread(&model);
     assert!(
         spread < 0.01,
-        "held: SWT spread {:.4} N m in the last second",
-        spread
+        "held: SWT spread {spread:.4} N m in the last second"
     );
 
     let trace = simulate(&model, &RunSpec::at_speed(100.0), &mut weave(10.0)).expect("runs");

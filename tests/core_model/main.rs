@@ -9,10 +9,10 @@ mod linear;
 mod numerics;
 mod tir_tyres;
 
-use epas_tuner::manoeuvre::inputs::Weave;
+use epas_tuner::manoeuvre::inputs::{Hold, Weave};
 use epas_tuner::setup::Setup;
 use epas_tuner::sim::Trace;
-use epas_tuner::sim::engine::{RackLoad, RunSpec};
+use epas_tuner::sim::engine::{Model, RackLoad, RunSpec, simulate};
 
 fn sedan() -> Setup {
     epas_tuner::setup::load::default_setup().expect("embedded preset is valid")
@@ -26,10 +26,12 @@ fn last(trace: &Trace, name: &str) -> f64 {
     *col(trace, name).last().expect("samples")
 }
 
-/// The spread (max − min) of the steering-wheel torque over the last second of a run, which
-/// is ~0 once the run has settled.
-fn last_second_spread(trace: &Trace) -> f64 {
-    let swt = col(trace, "swt_nm");
+/// Holds 20° at 100 km/h on `model` for 6 s, which must not diverge, and returns the spread
+/// (max − min) of the steering-wheel torque over the last second: ~0 once the run has settled.
+fn held_20_deg_spread(model: &Model) -> f64 {
+    let trace =
+        simulate(model, &RunSpec::at_speed(100.0), &mut Hold::new(20.0, 6.0)).expect("stable");
+    let swt = col(&trace, "swt_nm");
     let tail = &swt[swt.len() - 1000..];
     let (lo, hi) = tail
         .iter()

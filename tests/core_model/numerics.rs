@@ -6,7 +6,7 @@ use epas_tuner::manoeuvre::inputs::Hold;
 use epas_tuner::sim::Trace;
 use epas_tuner::sim::engine::{Model, RunSpec, SimError, simulate};
 
-use crate::{col, last_second_spread, sedan, weave};
+use crate::{col, held_20_deg_spread, sedan, weave};
 
 #[test]
 fn assist_loop_diverges_without_compensator_and_is_stable_with_it() {
@@ -23,13 +23,10 @@ fn assist_loop_diverges_without_compensator_and_is_stable_with_it() {
 
     s.ecu.compensator.enabled = true;
     let model = Model::new(&s, None).expect("model");
-    let trace =
-        simulate(&model, &RunSpec::at_speed(100.0), &mut Hold::new(20.0, 6.0)).expect("stable");
-    let spread = last_second_spread(&trace);
+    let spread = held_20_deg_spread(&model);
     assert!(
         spread < 0.01,
-        "settled: SWT spread {:.4} N m in the last second",
-        spread
+        "settled: SWT spread {spread:.4} N m in the last second"
     );
 }
 
