@@ -4,6 +4,10 @@ use epas_tuner::metrics::freq::{F_MAX_HZ, F_REF_HZ};
 use epas_tuner::metrics::*;
 use std::f64::consts::{PI, SQRT_2};
 
+#[path = "common/chirp.rs"]
+mod chirp;
+use chirp::sweep_swa_deg;
+
 const FS: f64 = 1000.0;
 const DT: f64 = 1.0 / FS;
 
@@ -281,28 +285,9 @@ impl SecondOrder {
 
 /// docs/metrics.md §3.2 sweep: 3 s rest, 90 s log chirp 0.2→4 Hz with 2 s Tukey ramps, 7 s rest.
 fn chirp() -> (Vec<f64>, Vec<f64>) {
-    let (f0, f1, big_t, rest): (f64, f64, f64, f64) = (0.2, 4.0, 90.0, 3.0);
+    let rest = 3.0;
     let t = time(100_000);
-    let x = t
-        .iter()
-        .map(|&t| {
-            let tau = t - rest;
-            if !(0.0..=big_t).contains(&tau) {
-                return 0.0;
-            }
-            let ramp = 2.0;
-            let w = if tau < ramp {
-                0.5 * (1.0 - (PI * tau / ramp).cos())
-            } else if tau > big_t - ramp {
-                0.5 * (1.0 - (PI * (big_t - tau) / ramp).cos())
-            } else {
-                1.0
-            };
-            let ln = (f1 / f0).ln();
-            let phase = 2.0 * PI * f0 * big_t / ln * (((tau / big_t) * ln).exp() - 1.0);
-            20.0 * w * phase.sin()
-        })
-        .collect();
+    let x = t.iter().map(|&t| sweep_swa_deg(t - rest)).collect();
     (t, x)
 }
 
