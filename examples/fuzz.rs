@@ -1,6 +1,6 @@
 //! Fuzzing on stable Rust (issue 10 item 6): mutated presets, `.tir` files, measured CSVs,
 //! short simulations of mutated presets and random command lines against the real binary, all
-//! deterministic from a seed. The mutators and drivers live in `tests/common/fuzz.rs`, shared
+//! deterministic from a seed. The mutators and drivers live in `tests/common/fuzz/`, shared
 //! with the short slice that `cargo test` runs (`tests/fuzz_slice.rs`).
 //!
 //! ```text
@@ -12,7 +12,7 @@
 //! `--inputs` is per target (default: each target's full-run count). Exit code 1 if anything
 //! panicked or broke an invariant; each finding is written to `--out-dir` with its input.
 
-#[path = "../tests/common/fuzz.rs"]
+#[path = "../tests/common/fuzz/mod.rs"]
 mod fuzz;
 
 use std::path::PathBuf;

@@ -3,7 +3,7 @@
 //! panic or a broken invariant that the slice reaches, and on mutators that stopped reaching
 //! the outcomes they are meant to reach.
 
-#[path = "common/fuzz.rs"]
+#[path = "common/fuzz/mod.rs"]
 mod fuzz;
 
 use std::path::PathBuf;

@@ -1,9 +1,11 @@
-//! SplitMix64: one small deterministic random stream for the integration tests (mutations, kill
-//! moments, a logger's noise), the same on every run and every machine.
+//! SplitMix64: one small deterministic random stream for the integration tests and the fuzzer
+//! (mutations, kill moments, a logger's noise), tiny, fast, and the same on every run and
+//! every machine.
 
 // Each test binary that includes this uses a part of it.
 #![allow(dead_code)]
 
+#[derive(Debug, Clone)]
 pub struct Rng(pub u64);
 
 impl Rng {
@@ -20,9 +22,24 @@ impl Rng {
         (self.next() >> 11) as f64 / (1_u64 << 53) as f64
     }
 
-    /// Uniform on 0..n.
+    /// Uniform on 0..n (0 for n = 0).
     pub fn below(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
+        (self.next() % n.max(1) as u64) as usize
+    }
+
+    /// True with probability `p`.
+    pub fn chance(&mut self, p: f64) -> bool {
+        self.unit() < p
+    }
+
+    /// Uniform on [lo, hi).
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+
+    /// One element of `xs` (not empty), each as likely.
+    pub fn pick<'a, T>(&mut self, xs: &'a [T]) -> &'a T {
+        &xs[self.below(xs.len())]
     }
 
     /// Standard normal (Box–Muller).
