@@ -2,14 +2,17 @@
 //! an exit code outside 0/1/2, a panic message, a failure without an error, or `--json`
 //! output that is not JSON is a finding.
 
+use std::ffi::OsString;
+use std::os::unix::process::ExitStatusExt as _;
 use std::path::Path;
-use std::process::{Command, Stdio};
+use std::process::{Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
 use super::cli_args::{CliFiles, cli_args};
 use super::rng::Rng;
 use super::stats::{Config, Stats, Target};
 
+/// Runs one random command line and classifies how it ended.
 pub(super) fn run_cli(
     bin: &Path,
     files: &CliFiles,
@@ -18,7 +21,6 @@ pub(super) fn run_cli(
     cfg: &Config,
     index: u64,
 ) {
-    use std::os::unix::process::ExitStatusExt as _;
     let args = cli_args(rng, files, index);
     let shown: Vec<String> = args
         .iter()
@@ -27,13 +29,6 @@ pub(super) fn run_cli(
     let shown = format!("epas-tuner {}", shown.join(" "));
     let stdout_path = files.dir.join("stdout.txt");
     let stderr_path = files.dir.join("stderr.txt");
-    let (Ok(stdout), Ok(stderr)) = (
-        std::fs::File::create(&stdout_path),
-        std::fs::File::create(&stderr_path),
-    ) else {
-        stats.class("harness: cannot create output files");
-        return;
-    };
     let sub = args
         .first()
         .map(|a| a.to_string_lossy().into_owned())
@@ -43,38 +38,19 @@ pub(super) fn run_cli(
     } else {
         sub
     };
-    let mut child = match Command::new(bin)
-        .args(&args)
-        .current_dir(&files.dir)
-        .stdin(Stdio::null())
-        .stdout(stdout)
-        .stderr(stderr)
-        .spawn()
-    {
-        Ok(c) => c,
-        Err(e) => {
-            stats.class(format!("harness: cannot start the binary: {e}"));
+    let status = match run_with_timeout(bin, &args, files, cfg.cli_timeout) {
+        Ok(Some(status)) => status,
+        Ok(None) => {
+            stats.class(format!(
+                "{sub}: timeout (killed after {:?})",
+                cfg.cli_timeout
+            ));
             return;
         }
-    };
-    let deadline = Instant::now() + cfg.cli_timeout;
-    let status = loop {
-        match child.try_wait() {
-            Ok(Some(s)) => break Some(s),
-            Ok(None) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(5)),
-            _ => {
-                let _ = child.kill();
-                let _ = child.wait();
-                break None;
-            }
+        Err(harness) => {
+            stats.class(harness);
+            return;
         }
-    };
-    let Some(status) = status else {
-        stats.class(format!(
-            "{sub}: timeout (killed after {:?})",
-            cfg.cli_timeout
-        ));
-        return;
     };
     let err = std::fs::read_to_string(&stderr_path).unwrap_or_default();
     let out = std::fs::read_to_string(&stdout_path).unwrap_or_default();
@@ -82,44 +58,73 @@ pub(super) fn run_cli(
         "{shown}\n--- exit {status:?}\n--- stderr ---\n{err}\n--- stdout (start) ---\n{}",
         out.chars().take(2000).collect::<String>()
     );
+    let json = args.iter().any(|a| a == "--json");
+    let finding = |stats: &mut Stats, kind: &str, detail: &str| {
+        stats.finding(cfg, Target::Cli, index, kind, detail, &report);
+    };
     match (status.code(), status.signal()) {
-        (_, Some(sig)) => {
-            stats.finding(
-                cfg,
-                Target::Cli,
-                index,
-                "signal",
-                &format!("signal {sig}"),
-                &report,
-            );
-        }
+        (_, Some(sig)) => finding(stats, "signal", &format!("signal {sig}")),
         (Some(code), _) if !(0..=2).contains(&code) => {
-            stats.finding(
-                cfg,
-                Target::Cli,
-                index,
-                "exit-code",
-                &format!("exit {code}"),
-                &report,
-            );
+            finding(stats, "exit-code", &format!("exit {code}"));
         }
         (Some(code), _) => {
             if err.contains("panicked") || err.contains("RUST_BACKTRACE") {
-                stats.finding(cfg, Target::Cli, index, "panic", &err, &report);
+                finding(stats, "panic", &err);
             } else if code != 0 && !err.contains("error") {
-                stats.finding(cfg, Target::Cli, index, "silent-failure", &err, &report);
+                finding(stats, "silent-failure", &err);
             } else if code == 0
-                && args.iter().any(|a| a == "--json")
+                && json
                 && !out.trim().is_empty()
                 && serde_json::from_str::<serde_json::Value>(&out).is_err()
             {
-                stats.finding(cfg, Target::Cli, index, "json-not-json", "stdout", &report);
+                finding(stats, "json-not-json", "stdout");
             }
             stats.class(format!("{sub}: exit {code}"));
         }
         (None, None) => stats.class(format!("{sub}: no exit status")),
     }
-    // The run's own files: the folder stays small over thousands of runs.
+    remove_input_files(files, index);
+}
+
+/// Runs the binary in the scratch folder with stdout and stderr to its two files: the exit
+/// status, `None` when it was killed at `timeout`, or the harness's own failure as a class.
+fn run_with_timeout(
+    bin: &Path,
+    args: &[OsString],
+    files: &CliFiles,
+    timeout: Duration,
+) -> Result<Option<ExitStatus>, String> {
+    let (Ok(stdout), Ok(stderr)) = (
+        std::fs::File::create(files.dir.join("stdout.txt")),
+        std::fs::File::create(files.dir.join("stderr.txt")),
+    ) else {
+        return Err("harness: cannot create output files".to_owned());
+    };
+    let mut child = Command::new(bin)
+        .args(args)
+        .current_dir(&files.dir)
+        .stdin(Stdio::null())
+        .stdout(stdout)
+        .stderr(stderr)
+        .spawn()
+        .map_err(|e| format!("harness: cannot start the binary: {e}"))?;
+    let deadline = Instant::now() + timeout;
+    loop {
+        match child.try_wait() {
+            Ok(Some(s)) => return Ok(Some(s)),
+            Ok(None) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(5)),
+            _ => {
+                let _ = child.kill();
+                let _ = child.wait();
+                return Ok(None);
+            }
+        }
+    }
+}
+
+/// The files of one input (its mutated inputs and what it wrote): the folder stays small over
+/// thousands of runs.
+fn remove_input_files(files: &CliFiles, index: u64) {
     for name in [
         format!("preset-{index}.json"),
         format!("trace-{index}.csv"),

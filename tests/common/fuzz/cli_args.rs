@@ -1,6 +1,7 @@
 //! Random command lines for the cli target: the scratch files they point at, and argument
 //! vectors that mix each subcommand's options with edge-case numbers, mutated files and noise.
 
+use std::ffi::OsString;
 use std::path::PathBuf;
 
 use epas_tuner::setup::load::DEFAULT_PRESET_JSON;
@@ -133,180 +134,100 @@ fn numeric_options(rng: &mut Rng, a: &mut Vec<String>, table: &[(&str, f64, &[&s
     }
 }
 
-/// One random argument vector and the files it needs; `None` arguments are non-UTF-8.
-pub(super) fn cli_args(rng: &mut Rng, files: &CliFiles, index: u64) -> Vec<std::ffi::OsString> {
-    use std::ffi::OsString;
-    let out = |rng: &mut Rng| -> String {
+/// The files one argument vector points at: the scratch files, and this input's own mutated
+/// ones (named after its index, so a run removes them after it).
+struct ArgFiles<'a> {
+    files: &'a CliFiles,
+    index: u64,
+}
+
+impl ArgFiles<'_> {
+    /// An output path: mostly this input's own, sometimes one that cannot be written.
+    fn out(&self, rng: &mut Rng) -> String {
         match rng.below(6) {
-            0 => files.path("a-directory"),
+            0 => self.files.path("a-directory"),
             1 => "/nonexistent/dir/out.json".to_owned(),
             2 => String::new(),
-            3 => files.path("a-directory/"),
-            _ => files.path(&format!("out-{index}.json")),
+            3 => self.files.path("a-directory/"),
+            _ => self.files.path(&format!("out-{}.json", self.index)),
         }
-    };
-    // The mutated input files of this run.
-    let mut_preset = files.path(&format!("preset-{index}.json"));
-    let mut_csv = files.path(&format!("trace-{index}.csv"));
-    let mutated = |rng: &mut Rng| -> String {
-        let _ = std::fs::write(files.dir.join("mutated.tir"), mutated_tir(rng));
+    }
+
+    /// A freshly mutated preset, whose rear tyre (`tir.json` points at mutated.tir) is a
+    /// freshly mutated `.tir` too.
+    fn mutated_preset(&self, rng: &mut Rng) -> String {
+        let path = self.files.path(&format!("preset-{}.json", self.index));
+        let _ = std::fs::write(self.files.dir.join("mutated.tir"), mutated_tir(rng));
         let mild = rng.chance(0.5);
-        let _ = std::fs::write(&mut_preset, mutated_preset(&preset_base(), rng, mild));
-        mut_preset.clone()
-    };
-    let preset = |rng: &mut Rng, heavy: bool| -> String {
+        let _ = std::fs::write(&path, mutated_preset(&preset_base(), rng, mild));
+        path
+    }
+
+    /// A preset for `--preset`: valid sometimes, else empty, a folder, missing, or mutated.
+    fn preset(&self, rng: &mut Rng, heavy: bool) -> String {
         // A command that runs whole evaluations gets a valid preset rarely: those time out.
         let valid = if heavy { 0.05 } else { 0.3 };
         if rng.chance(valid) {
-            return files.path(if rng.chance(0.5) {
+            return self.files.path(if rng.chance(0.5) {
                 "valid.json"
             } else {
                 "tir.json"
             });
         }
         match rng.below(6) {
-            0 => files.path("empty.json"),
-            1 => files.path("a-directory"),
-            2 => files.path("missing.json"),
+            0 => self.files.path("empty.json"),
+            1 => self.files.path("a-directory"),
+            2 => self.files.path("missing.json"),
             3 => "/dev/null".to_owned(),
-            _ => mutated(rng),
+            _ => self.mutated_preset(rng),
         }
-    };
-    // A spec or study file with one to three tree mutations.
-    let mutated_json = |rng: &mut Rng, base: &str, name: &str| -> String {
-        let mut tree = parse_tree(base);
-        for _ in 0..1 + rng.below(3) {
-            mutate_tree(&mut tree, rng);
+    }
+
+    /// A spec or study file: one of the three `named` scratch files, or `base` with one to
+    /// three tree mutations, written as this input's `{name}-{index}.json`.
+    fn spec_or_study(&self, rng: &mut Rng, named: [&str; 3], base: &str, name: &str) -> String {
+        match rng.below(4) {
+            k @ 0..=2 => self.files.path(named[k]),
+            _ => {
+                let mut tree = parse_tree(base);
+                for _ in 0..1 + rng.below(3) {
+                    mutate_tree(&mut tree, rng);
+                }
+                let p = self.files.path(&format!("{name}-{}.json", self.index));
+                let _ = std::fs::write(&p, write_tree(&tree, false));
+                p
+            }
         }
-        let p = files.path(&format!("{name}-{index}.json"));
-        let _ = std::fs::write(&p, write_tree(&tree, false));
-        p
-    };
+    }
+
+    /// A CSV for `measure --csv`: mostly this input's freshly mutated run.
+    fn measured_csv(&self, rng: &mut Rng) -> String {
+        if rng.chance(0.85) {
+            let path = self.files.path(&format!("trace-{}.csv", self.index));
+            let _ = std::fs::write(&path, mutated_csv(rng));
+            path
+        } else {
+            self.out(rng)
+        }
+    }
+}
+
+/// One random argument vector and the files it needs; `None` arguments are non-UTF-8.
+pub(super) fn cli_args(rng: &mut Rng, files: &CliFiles, index: u64) -> Vec<OsString> {
+    let inputs = ArgFiles { files, index };
     let mut a: Vec<String> = Vec::new();
-    let sub = rng.below(12);
-    match sub {
-        0 => {
-            a.push("evaluate".into());
-            if rng.chance(0.9) {
-                a.extend(["--preset".into(), preset(rng, true)]);
-            }
-            if rng.chance(0.5) {
-                a.push("--json".into());
-            }
-            if rng.chance(0.5) {
-                a.extend(["--out".into(), out(rng)]);
-            }
-        }
+    match rng.below(12) {
+        0 => evaluate_args(rng, &inputs, &mut a),
         1 => {
             a.push("cases".into());
             if rng.chance(0.8) {
-                a.extend(["--preset".into(), preset(rng, false)]);
+                a.extend(["--preset".into(), inputs.preset(rng, false)]);
             }
         }
-        2..=4 => {
-            a.push("simulate".into());
-            if rng.chance(0.7) {
-                a.extend(["--preset".into(), preset(rng, false)]);
-            }
-            if rng.chance(0.2) {
-                let case = *rng.pick(&["OC-100-ay3", "RS-100-L", "SWD-80-L-1", "nope", ""]);
-                a.extend(["--case".into(), case.into()]);
-            }
-            if rng.chance(0.85) {
-                let m = *rng.pick(&["hold", "ramp", "weave", "HOLD", "sweep", ""]);
-                a.extend(["--manoeuvre".into(), m.into()]);
-            }
-            numeric_options(
-                rng,
-                &mut a,
-                &[
-                    ("--speed-kph", 0.9, &["100", "50", "0.5"][..]),
-                    ("--amplitude-deg", 0.9, &["10", "-30", "0"]),
-                    ("--freq-hz", 0.4, &["1", "0.5"]),
-                    ("--rate-dps", 0.4, &["100", "500"]),
-                    ("--duration-s", 0.7, &["2", "1.5", "4"]),
-                ],
-            );
-            if rng.chance(0.9) {
-                let csv = if rng.chance(0.8) {
-                    files.path(&format!("sim-{index}.csv"))
-                } else {
-                    out(rng)
-                };
-                a.extend(["--csv".into(), csv]);
-            }
-        }
-        5..=7 => {
-            a.push("measure".into());
-            if rng.chance(0.9) {
-                let csv = if rng.chance(0.85) {
-                    let _ = std::fs::write(&mut_csv, mutated_csv(rng));
-                    mut_csv.clone()
-                } else {
-                    out(rng)
-                };
-                a.extend(["--csv".into(), csv]);
-            }
-            if rng.chance(0.9) {
-                let m = *rng.pick(&["weave", "ramp", "sweep", "swd", "hold", ""]);
-                a.extend(["--manoeuvre".into(), m.into()]);
-            }
-            numeric_options(
-                rng,
-                &mut a,
-                &[
-                    ("--speed-kph", 0.4, &["100", "80"][..]),
-                    ("--freq-hz", 0.4, &["0.2", "1"]),
-                    ("--sweep-end-hz", 0.3, &["4"]),
-                    ("--deadband-torque-nm", 0.3, &["1"]),
-                ],
-            );
-            if rng.chance(0.5) {
-                a.push("--json".into());
-            }
-        }
-        8 => {
-            a.push("sensitivity".into());
-            if rng.chance(0.8) {
-                a.extend(["--preset".into(), preset(rng, true)]);
-            }
-            if rng.chance(0.7) {
-                let spec = match rng.below(4) {
-                    0 => files.path("spec.json"),
-                    1 => files.path("bad-study.json"),
-                    2 => files.path("missing.json"),
-                    _ => mutated_json(rng, CLI_SPEC, "spec"),
-                };
-                a.extend(["--spec".into(), spec]);
-            }
-            if rng.chance(0.6) {
-                a.extend(["--steps".into(), cli_number(rng)]);
-            }
-            if rng.chance(0.5) {
-                a.push("--json".into());
-            }
-        }
-        9 => {
-            a.push("optimise".into());
-            if rng.chance(0.6) {
-                a.extend(["--preset".into(), preset(rng, false)]);
-            }
-            if rng.chance(0.95) {
-                let study = match rng.below(4) {
-                    0 => files.path("study.json"),
-                    1 => files.path("bad-study.json"),
-                    2 => files.path("empty.json"),
-                    _ => mutated_json(rng, CLI_STUDY, "study"),
-                };
-                a.extend(["--study".into(), study]);
-            }
-            if rng.chance(0.9) {
-                a.extend(["--out".into(), out(rng)]);
-            }
-            if rng.chance(0.5) {
-                a.push("--json".into());
-            }
-        }
+        2..=4 => simulate_args(rng, &inputs, &mut a),
+        5..=7 => measure_args(rng, &inputs, &mut a),
+        8 => sensitivity_args(rng, &inputs, &mut a),
+        9 => optimise_args(rng, &inputs, &mut a),
         10 => {
             let words = [
                 "gui",
@@ -329,7 +250,124 @@ pub(super) fn cli_args(rng: &mut Rng, files: &CliFiles, index: u64) -> Vec<std::
         }
         _ => {}
     }
-    // Noise: an unknown option, a repeated one, a stray positional, `--opt=value` forms.
+    add_noise(rng, &mut a);
+    let mut args: Vec<OsString> = a.into_iter().map(OsString::from).collect();
+    if rng.chance(0.02) {
+        use std::os::unix::ffi::OsStringExt as _;
+        args.push(OsString::from_vec(vec![b'-', b'-', 0xff, 0xfe]));
+    }
+    args
+}
+
+fn evaluate_args(rng: &mut Rng, inputs: &ArgFiles, a: &mut Vec<String>) {
+    a.push("evaluate".into());
+    if rng.chance(0.9) {
+        a.extend(["--preset".into(), inputs.preset(rng, true)]);
+    }
+    if rng.chance(0.5) {
+        a.push("--json".into());
+    }
+    if rng.chance(0.5) {
+        a.extend(["--out".into(), inputs.out(rng)]);
+    }
+}
+
+fn simulate_args(rng: &mut Rng, inputs: &ArgFiles, a: &mut Vec<String>) {
+    a.push("simulate".into());
+    if rng.chance(0.7) {
+        a.extend(["--preset".into(), inputs.preset(rng, false)]);
+    }
+    if rng.chance(0.2) {
+        let case = *rng.pick(&["OC-100-ay3", "RS-100-L", "SWD-80-L-1", "nope", ""]);
+        a.extend(["--case".into(), case.into()]);
+    }
+    if rng.chance(0.85) {
+        let m = *rng.pick(&["hold", "ramp", "weave", "HOLD", "sweep", ""]);
+        a.extend(["--manoeuvre".into(), m.into()]);
+    }
+    numeric_options(
+        rng,
+        a,
+        &[
+            ("--speed-kph", 0.9, &["100", "50", "0.5"][..]),
+            ("--amplitude-deg", 0.9, &["10", "-30", "0"]),
+            ("--freq-hz", 0.4, &["1", "0.5"]),
+            ("--rate-dps", 0.4, &["100", "500"]),
+            ("--duration-s", 0.7, &["2", "1.5", "4"]),
+        ],
+    );
+    if rng.chance(0.9) {
+        let csv = if rng.chance(0.8) {
+            inputs.files.path(&format!("sim-{}.csv", inputs.index))
+        } else {
+            inputs.out(rng)
+        };
+        a.extend(["--csv".into(), csv]);
+    }
+}
+
+fn measure_args(rng: &mut Rng, inputs: &ArgFiles, a: &mut Vec<String>) {
+    a.push("measure".into());
+    if rng.chance(0.9) {
+        a.extend(["--csv".into(), inputs.measured_csv(rng)]);
+    }
+    if rng.chance(0.9) {
+        let m = *rng.pick(&["weave", "ramp", "sweep", "swd", "hold", ""]);
+        a.extend(["--manoeuvre".into(), m.into()]);
+    }
+    numeric_options(
+        rng,
+        a,
+        &[
+            ("--speed-kph", 0.4, &["100", "80"][..]),
+            ("--freq-hz", 0.4, &["0.2", "1"]),
+            ("--sweep-end-hz", 0.3, &["4"]),
+            ("--deadband-torque-nm", 0.3, &["1"]),
+        ],
+    );
+    if rng.chance(0.5) {
+        a.push("--json".into());
+    }
+}
+
+fn sensitivity_args(rng: &mut Rng, inputs: &ArgFiles, a: &mut Vec<String>) {
+    a.push("sensitivity".into());
+    if rng.chance(0.8) {
+        a.extend(["--preset".into(), inputs.preset(rng, true)]);
+    }
+    if rng.chance(0.7) {
+        let named = ["spec.json", "bad-study.json", "missing.json"];
+        let spec = inputs.spec_or_study(rng, named, CLI_SPEC, "spec");
+        a.extend(["--spec".into(), spec]);
+    }
+    if rng.chance(0.6) {
+        a.extend(["--steps".into(), cli_number(rng)]);
+    }
+    if rng.chance(0.5) {
+        a.push("--json".into());
+    }
+}
+
+fn optimise_args(rng: &mut Rng, inputs: &ArgFiles, a: &mut Vec<String>) {
+    a.push("optimise".into());
+    if rng.chance(0.6) {
+        a.extend(["--preset".into(), inputs.preset(rng, false)]);
+    }
+    if rng.chance(0.95) {
+        let named = ["study.json", "bad-study.json", "empty.json"];
+        let study = inputs.spec_or_study(rng, named, CLI_STUDY, "study");
+        a.extend(["--study".into(), study]);
+    }
+    if rng.chance(0.9) {
+        a.extend(["--out".into(), inputs.out(rng)]);
+    }
+    if rng.chance(0.5) {
+        a.push("--json".into());
+    }
+}
+
+/// Noise: an unknown option, a repeated one, a stray positional, `--opt=value` forms.
+fn add_noise(rng: &mut Rng, a: &mut Vec<String>) {
     if rng.chance(0.15) && !a.is_empty() {
         let i = 1 + rng.below(a.len());
         let junk = *rng.pick(&[
@@ -341,10 +379,4 @@ pub(super) fn cli_args(rng: &mut Rng, files: &CliFiles, index: u64) -> Vec<std::
         let v = a.remove(2);
         a[1] = format!("{}={v}", a[1]);
     }
-    let mut args: Vec<OsString> = a.into_iter().map(OsString::from).collect();
-    if rng.chance(0.02) {
-        use std::os::unix::ffi::OsStringExt as _;
-        args.push(OsString::from_vec(vec![b'-', b'-', 0xff, 0xfe]));
-    }
-    args
 }

@@ -95,25 +95,27 @@ pub fn mutated_csv(rng: &mut Rng) -> String {
 /// that the extraction is mostly the one that fits.
 pub(super) fn mutated_csv_hinted(rng: &mut Rng) -> (String, Option<usize>) {
     let mut hint = None;
-    let shape = *rng.pick(&[
-        Shape::Weave,
-        Shape::Ramp,
-        Shape::Sweep,
-        Shape::Swd,
-        Shape::Noise,
-        Shape::Constant,
-    ]);
-    let rows = *rng.pick(&[0_usize, 1, 2, 9, 10, 11, 50, 400, 1000, 2000]);
-    let dt = *rng.pick(&[0.01, 0.01, 0.005, 0.001, 0.1, 1.0, 1e-9, 1e6]);
-    let t0 = *rng.pick(&[0.0, 0.0, 3.0, -5.0, 1e9]);
-    let freq = *rng.pick(&[0.2, 0.5, 1.0, 2.0]);
-    let amp = *rng.pick(&[5.0, 20.0, 90.0, 700.0, 1e300]);
-    let speed = *rng.pick(&[100.0, 80.0, 0.0, 300.0]);
+    let run = Synthetic {
+        shape: *rng.pick(&[
+            Shape::Weave,
+            Shape::Ramp,
+            Shape::Sweep,
+            Shape::Swd,
+            Shape::Noise,
+            Shape::Constant,
+        ]),
+        rows: *rng.pick(&[0_usize, 1, 2, 9, 10, 11, 50, 400, 1000, 2000]),
+        dt: *rng.pick(&[0.01, 0.01, 0.005, 0.001, 0.1, 1.0, 1e-9, 1e6]),
+        t0: *rng.pick(&[0.0, 0.0, 3.0, -5.0, 1e9]),
+        freq: *rng.pick(&[0.2, 0.5, 1.0, 2.0]),
+        amp: *rng.pick(&[5.0, 20.0, 90.0, 700.0, 1e300]),
+        speed: *rng.pick(&[100.0, 80.0, 0.0, 300.0]),
+    };
     let mut names: Vec<String> = ch::REQUIRED.iter().map(|s| s.to_string()).collect();
     if rng.chance(0.2) {
         names.push(ch::RIM_TORQUE_NM.to_owned());
     }
-    let mut data: Vec<Vec<f64>> = Vec::with_capacity(rows);
+    let mut data: Vec<Vec<f64>> = Vec::with_capacity(run.rows);
     let real = simulated_bases();
     let synthetic_rows = if !real.is_empty() && rng.chance(0.5) {
         let which = rng.below(real.len());
@@ -125,12 +127,42 @@ pub(super) fn mutated_csv_hinted(rng: &mut Rng) -> (String, Option<usize>) {
         data.extend(d.iter().take(keep).cloned());
         0
     } else {
-        rows
+        run.rows
     };
     for i in 0..synthetic_rows {
-        let t = t0 + i as f64 * dt;
+        data.push(run.row(i, rng, names.len()));
+    }
+    mutate_rows(&mut data, rng, hint.is_some());
+    let mut text = csv_text(&mut names, &data, rng);
+    if rng.chance(0.1) {
+        mutate_text(&mut text, rng);
+    }
+    if rng.chance(0.02) {
+        text.clear();
+    }
+    (text, hint)
+}
+
+/// A synthetic run: a steering-wheel angle of one shape, and the channels of a linear car
+/// with a friction-like torque that answer it.
+struct Synthetic {
+    shape: Shape,
+    rows: usize,
+    dt: f64,
+    t0: f64,
+    freq: f64,
+    amp: f64,
+    speed: f64,
+}
+
+impl Synthetic {
+    /// Row `i`: the channels of `ch::REQUIRED` in order, and the rim torque when `columns`
+    /// has room for it.
+    fn row(&self, i: usize, rng: &mut Rng, columns: usize) -> Vec<f64> {
+        let (amp, freq, dt) = (self.amp, self.freq, self.dt);
+        let t = self.t0 + i as f64 * dt;
         let tau = i as f64 * dt;
-        let (swa, rate) = match shape {
+        let (swa, rate) = match self.shape {
             Shape::Weave => {
                 let w = 2.0 * std::f64::consts::PI * freq;
                 (amp * (w * tau).sin(), amp * w * (w * tau).cos())
@@ -140,7 +172,7 @@ pub(super) fn mutated_csv_hinted(rng: &mut Rng) -> (String, Option<usize>) {
                 (amp.min(13.5 * s), if s > 0.0 { 13.5 } else { 0.0 })
             }
             Shape::Sweep => {
-                let f = 0.2 + 3.8 * tau / (rows as f64 * dt).max(1e-9);
+                let f = 0.2 + 3.8 * tau / (self.rows as f64 * dt).max(1e-9);
                 let ph = 2.0 * std::f64::consts::PI * f * tau;
                 (amp * ph.sin(), amp * ph.cos())
             }
@@ -169,19 +201,23 @@ pub(super) fn mutated_csv_hinted(rng: &mut Rng) -> (String, Option<usize>) {
             swt,
             ay,
             0.3 * swa,
-            speed,
+            self.speed,
             2.5 * ay,
             -0.5 * ay,
             0.15 * swa,
             3.0 * swt,
         ];
-        if names.len() > row.len() {
+        if columns > row.len() {
             row.push(swt * 1.01);
         }
-        data.push(row);
+        row
     }
-    // Structural mutations on the numbers.
-    let n = if hint.is_some() && rng.chance(0.6) {
+}
+
+/// Structural mutations on the numbers: a repeated time, rows swapped or dropped, an extreme
+/// value, the whole run reversed. A real run (`hinted`) is mostly left intact.
+fn mutate_rows(data: &mut Vec<Vec<f64>>, rng: &mut Rng, hinted: bool) {
+    let n = if hinted && rng.chance(0.6) {
         0
     } else {
         rng.below(3)
@@ -210,7 +246,11 @@ pub(super) fn mutated_csv_hinted(rng: &mut Rng) -> (String, Option<usize>) {
             _ => data.reverse(),
         }
     }
-    // Header mutations: a column renamed, dropped or given twice.
+}
+
+/// The run as CSV text, with header mutations (a column renamed, dropped or given twice), an
+/// odd separator or line ending, and now and then a cell that is not a number.
+fn csv_text(names: &mut [String], data: &[Vec<f64>], rng: &mut Rng) -> String {
     let mut drop_col = None;
     if rng.chance(0.15) {
         let c = rng.below(names.len());
@@ -234,7 +274,7 @@ pub(super) fn mutated_csv_hinted(rng: &mut Rng) -> (String, Option<usize>) {
     text.push_str(&header.join(sep));
     text.push_str(eol);
     let cell_bad = rng.chance(0.3);
-    for row in &data {
+    for row in data {
         let mut cells: Vec<String> = row
             .iter()
             .enumerate()
@@ -253,11 +293,5 @@ pub(super) fn mutated_csv_hinted(rng: &mut Rng) -> (String, Option<usize>) {
         text.push_str(&cells.join(sep));
         text.push_str(eol);
     }
-    if rng.chance(0.1) {
-        mutate_text(&mut text, rng);
-    }
-    if rng.chance(0.02) {
-        text.clear();
-    }
-    (text, hint)
+    text
 }
