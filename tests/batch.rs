@@ -47,6 +47,37 @@ fn expected(setup: &Setup) -> (Value, Value) {
     (serde_json::json!(eval.cost), Value::Object(metrics))
 }
 
+/// A batch record holds what the library's evaluation of its setup gives, bit for bit: no
+/// error, the same cost and metrics, and a reason for every metric without a value.
+fn assert_record_is_its_evaluation(id: &str, record: &Value, setup: &Setup) {
+    let (cost, metrics) = expected(setup);
+    assert_eq!(record["error"], Value::Null, "{id}: {record}");
+    // serde_json writes the shortest text that reads back to the same f64: equal Values
+    // are equal bits.
+    assert_eq!(record["cost"], cost, "{id}: cost");
+    assert_eq!(record["metrics"], metrics, "{id}: metrics");
+    assert!(
+        record["cost"].is_f64(),
+        "{id}: the weighted metrics have values"
+    );
+    let values = metrics.as_object().unwrap().values();
+    assert!(
+        values.filter(|v| v.is_f64()).count() >= 20,
+        "{id}: {metrics}"
+    );
+    let n_refused = metrics
+        .as_object()
+        .unwrap()
+        .values()
+        .filter(|v| v.is_null())
+        .count();
+    assert_eq!(
+        record["refused"].as_object().unwrap().len(),
+        n_refused,
+        "{id}: every missing value has its reason"
+    );
+}
+
 #[test]
 fn batch_records_equal_single_evaluations_and_bad_lines_do_not_stop_it() {
     let dir = TempDir::new("batch", "equal");
@@ -101,22 +132,10 @@ fn batch_records_equal_single_evaluations_and_bad_lines_do_not_stop_it() {
         ["base", "damped", "heavy", "light", "nopath"]
     );
     // Lines with an id but a problem get an error record naming it.
-    assert!(
-        got["nopath"]["error"]
-            .as_str()
-            .unwrap()
-            .contains("ecu.no_such_gain"),
-        "{}",
-        got["nopath"]
-    );
-    assert!(
-        got["heavy"]["error"]
-            .as_str()
-            .unwrap()
-            .contains("vehicle.mass_kg"),
-        "{}",
-        got["heavy"]
-    );
+    for (id, path) in [("nopath", "ecu.no_such_gain"), ("heavy", "vehicle.mass_kg")] {
+        let error = got[id]["error"].as_str().unwrap();
+        assert!(error.contains(path), "{}", got[id]);
+    }
 
     let base = load_setup(&preset).expect("the preset loads");
     let damped = set_params(
@@ -129,33 +148,7 @@ fn batch_records_equal_single_evaluations_and_bad_lines_do_not_stop_it() {
     .unwrap();
     let light = parse_setup(&whole.to_string(), "light").unwrap();
     for (id, setup) in [("base", &base), ("damped", &damped), ("light", &light)] {
-        let (cost, metrics) = expected(setup);
-        let record = &got[id];
-        assert_eq!(record["error"], Value::Null, "{id}: {record}");
-        // serde_json writes the shortest text that reads back to the same f64: equal Values
-        // are equal bits.
-        assert_eq!(record["cost"], cost, "{id}: cost");
-        assert_eq!(record["metrics"], metrics, "{id}: metrics");
-        assert!(
-            record["cost"].is_f64(),
-            "{id}: the weighted metrics have values"
-        );
-        let values = metrics.as_object().unwrap().values();
-        assert!(
-            values.filter(|v| v.is_f64()).count() >= 20,
-            "{id}: {metrics}"
-        );
-        let n_refused = metrics
-            .as_object()
-            .unwrap()
-            .values()
-            .filter(|v| v.is_null())
-            .count();
-        assert_eq!(
-            record["refused"].as_object().unwrap().len(),
-            n_refused,
-            "{id}: every missing value has its reason"
-        );
+        assert_record_is_its_evaluation(id, &got[id], setup);
     }
     assert_ne!(got["base"]["metrics"], got["damped"]["metrics"]);
     assert_ne!(got["base"]["metrics"], got["light"]["metrics"]);

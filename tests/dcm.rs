@@ -249,33 +249,41 @@ fn a_characteristic_of_the_wrong_type_or_unit_or_an_invalid_table_is_refused() {
         let file = parse_dcm(text.as_bytes(), "x.dcm")?;
         import_into(&base, &file, "x.dcm").map(|_| ())
     };
-    let e = import("KENNLINIE EPAS_Bst_Gain_C 1\n ST/X 0\n WERT 1\nEND\n").unwrap_err();
-    assert!(
-        e.to_string().contains(
-            "x.dcm: line 1: expected EPAS_Bst_Gain_C as a FESTWERT (the preset's `calibration.bst_gain`), found a KENNLINIE"
+    // (the file, what its refusal says)
+    for (text, says) in [
+        (
+            "KENNLINIE EPAS_Bst_Gain_C 1\n ST/X 0\n WERT 1\nEND\n",
+            "x.dcm: line 1: expected EPAS_Bst_Gain_C as a FESTWERT (the preset's `calibration.bst_gain`), found a KENNLINIE",
         ),
-        "{e}"
-    );
-    let e = import("FESTWERT EPAS_Bst_Gain_C\n EINHEIT_W \"%\"\n WERT 100\nEND\n").unwrap_err();
-    assert!(
-        e.to_string()
-            .contains("line 2: EPAS_Bst_Gain_C: expected EINHEIT_W \"-\""),
-        "{e}"
-    );
-    let e = import("KENNLINIE EPAS_ActRet_CUR 2\n EINHEIT_X \"m/s\"\n ST/X 0 1\n WERT 0 0\nEND\n")
-        .unwrap_err();
-    assert!(
-        e.to_string()
-            .contains("line 2: EPAS_ActRet_CUR: expected EINHEIT_X \"km/h\""),
-        "{e}"
-    );
-    let e =
-        import("KENNLINIE EPAS_ActRet_CUR 2\n EINHEIT_W \"Nm/rad\"\n ST/X 0 1\n WERT 0 0\nEND\n")
-            .unwrap_err();
-    assert!(
-        e.to_string().contains("expected EINHEIT_W \"Nm/deg\""),
-        "{e}"
-    );
+        (
+            "FESTWERT EPAS_Bst_Gain_C\n EINHEIT_W \"%\"\n WERT 100\nEND\n",
+            "line 2: EPAS_Bst_Gain_C: expected EINHEIT_W \"-\"",
+        ),
+        (
+            "KENNLINIE EPAS_ActRet_CUR 2\n EINHEIT_X \"m/s\"\n ST/X 0 1\n WERT 0 0\nEND\n",
+            "line 2: EPAS_ActRet_CUR: expected EINHEIT_X \"km/h\"",
+        ),
+        (
+            "KENNLINIE EPAS_ActRet_CUR 2\n EINHEIT_W \"Nm/rad\"\n ST/X 0 1\n WERT 0 0\nEND\n",
+            "expected EINHEIT_W \"Nm/deg\"",
+        ),
+        (
+            "FESTWERT EPAS_Bst_Gain_C\n WERT 1\nEND\nFESTWERT EPAS_Bst_Gain_C\n WERT 2\nEND\n",
+            "line 4: EPAS_Bst_Gain_C is given twice (first at line 1)",
+        ),
+        (
+            "FESTWERT EPAS_Bst_Gain_C\n TEXT \"on\"\nEND\n",
+            "line 2: expected numbers in FESTWERT EPAS_Bst_Gain_C, found text",
+        ),
+        // A map whose first breakpoint is not 0 N·m is not a valid BST table.
+        (
+            "KENNFELD EPAS_Bst_MAP 2 1\n ST/X 1 2\n ST/Y 0\n WERT 0 1\nEND\n",
+            "EPAS_Bst_MAP (line 1) gives an invalid setup: at `ecu.bst.curves[0].swt_nm[0]`",
+        ),
+    ] {
+        let e = import(text).unwrap_err();
+        assert!(e.to_string().contains(says), "{e}");
+    }
     // Speeds that go down: the preset's own validation, traced to the characteristic.
     let e = import("KENNLINIE EPAS_ActRet_CUR 3\n ST/X 0 50 40\n WERT 0 0 0\nEND\n").unwrap_err();
     assert!(matches!(e, CalibrationError::Invalid { .. }), "{e}");
@@ -285,31 +293,9 @@ fn a_characteristic_of_the_wrong_type_or_unit_or_an_invalid_table_is_refused() {
         ),
         "{e}"
     );
-    let e =
-        import("FESTWERT EPAS_Bst_Gain_C\n WERT 1\nEND\nFESTWERT EPAS_Bst_Gain_C\n WERT 2\nEND\n")
-            .unwrap_err();
-    assert!(
-        e.to_string()
-            .contains("line 4: EPAS_Bst_Gain_C is given twice (first at line 1)"),
-        "{e}"
-    );
-    let e = import("FESTWERT EPAS_Bst_Gain_C\n TEXT \"on\"\nEND\n").unwrap_err();
-    assert!(
-        e.to_string()
-            .contains("line 2: expected numbers in FESTWERT EPAS_Bst_Gain_C, found text"),
-        "{e}"
-    );
     let e = import("FESTWERT OTHER\n WERT 1\nEND\n").unwrap_err();
     assert!(matches!(e, CalibrationError::NothingKnown { .. }), "{e}");
     assert!(e.to_string().contains("(the file has: OTHER)"), "{e}");
-    // A map whose first breakpoint is not 0 N·m is not a valid BST table.
-    let e = import("KENNFELD EPAS_Bst_MAP 2 1\n ST/X 1 2\n ST/Y 0\n WERT 0 1\nEND\n").unwrap_err();
-    assert!(
-        e.to_string().contains(
-            "EPAS_Bst_MAP (line 1) gives an invalid setup: at `ecu.bst.curves[0].swt_nm[0]`"
-        ),
-        "{e}"
-    );
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -16,6 +16,7 @@ use std::fs;
 use bin::{TempDir, assert_bad_input, assert_ok, epas};
 use epas_tuner::correlation::simulate_cases;
 use epas_tuner::manoeuvre::plan::expand;
+use epas_tuner::setup::Setup;
 use epas_tuner::setup::load::{default_setup, get_param, save_setup_atomic, set_params};
 use epas_tuner::sim::engine::Model;
 use epas_tuner::sim::{Trace, ch};
@@ -56,10 +57,10 @@ fn logged(trace: &Trace, noise: &mut Rng) -> Trace {
     Trace::from_columns(columns)
 }
 
-#[test]
-fn fit_recovers_friction_cornering_stiffness_and_damping_from_noisy_logged_runs() {
-    let dir = TempDir::new("fit", "recovery");
-    let default = default_setup().unwrap();
+/// The "measured" car (the default with the three factors applied): writes each of its CASES
+/// as the logger records it (`{id}.csv`) and noise-free (`{id}_clean.csv`), and returns the
+/// `--measured FILE=ID` arguments of each set.
+fn write_true_car_runs(dir: &TempDir, default: &Setup) -> (Vec<String>, Vec<String>) {
     let paths = [
         ("steering.friction.coulomb_n", FRICTION),
         ("steering.friction.static_n", FRICTION),
@@ -68,9 +69,9 @@ fn fit_recovers_friction_cornering_stiffness_and_damping_from_noisy_logged_runs(
     ];
     let edits: Vec<(&str, f64)> = paths
         .iter()
-        .map(|(p, f)| (*p, get_param(&default, p).unwrap() * f))
+        .map(|(p, f)| (*p, get_param(default, p).unwrap() * f))
         .collect();
-    let truth = set_params(&default, &edits).unwrap();
+    let truth = set_params(default, &edits).unwrap();
     let cases: Vec<_> = expand(&truth.test_plan)
         .into_iter()
         .filter(|c| CASES.contains(&c.id.as_str()))
@@ -92,6 +93,14 @@ fn fit_recovers_friction_cornering_stiffness_and_damping_from_noisy_logged_runs(
         clean_args.push("--measured".to_owned());
         clean_args.push(format!("{}={id}", clean_path.display()));
     }
+    (measured_args, clean_args)
+}
+
+#[test]
+fn fit_recovers_friction_cornering_stiffness_and_damping_from_noisy_logged_runs() {
+    let dir = TempDir::new("fit", "recovery");
+    let default = default_setup().unwrap();
+    let (measured_args, clean_args) = write_true_car_runs(&dir, &default);
     let spec = dir.path("spec.json");
     fs::write(
         &spec,

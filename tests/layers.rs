@@ -72,26 +72,31 @@ fn no_lower_layer_imports_an_upper_one() {
     );
 }
 
+/// `cargo tree -p KRATE -e EDGES`, offline, one crate name a line.
+fn cargo_tree(krate: &str, edges: &str) -> std::process::Output {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_owned());
+    std::process::Command::new(cargo)
+        .args([
+            "tree",
+            "--offline",
+            "-p",
+            krate,
+            "-e",
+            edges,
+            "--prefix",
+            "none",
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("cargo tree runs")
+}
+
 /// The headless crates build without the GUI stack: `cargo tree` of each names no egui,
 /// eframe, wgpu or winit (docs/architecture.md §2). CI builds the core with nothing else.
 #[test]
 fn headless_crates_have_no_gui_in_their_tree() {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_owned());
     for krate in ["epas-core", "epas-optimise", "epas-io"] {
-        let out = std::process::Command::new(&cargo)
-            .args([
-                "tree",
-                "--offline",
-                "-p",
-                krate,
-                "-e",
-                "normal,build",
-                "--prefix",
-                "none",
-            ])
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .output()
-            .expect("cargo tree runs");
+        let out = cargo_tree(krate, "normal,build");
         assert!(
             out.status.success(),
             "cargo tree -p {krate}: {}",
@@ -105,20 +110,7 @@ fn headless_crates_have_no_gui_in_their_tree() {
         }
     }
     // The check can fail: the GUI crate's tree does hold egui.
-    let out = std::process::Command::new(&cargo)
-        .args([
-            "tree",
-            "--offline",
-            "-p",
-            "epas-gui",
-            "-e",
-            "normal",
-            "--prefix",
-            "none",
-        ])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("cargo tree runs");
+    let out = cargo_tree("epas-gui", "normal");
     assert!(
         String::from_utf8_lossy(&out.stdout)
             .lines()

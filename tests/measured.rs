@@ -151,8 +151,15 @@ fn missing_channels_refuse_only_the_metrics_that_need_them() {
 #[test]
 fn bad_files_and_mappings_are_exit_2_naming_what_is_wrong() {
     let logger = data("oc100_logger.mf4");
+    let csv = data("oc100.csv");
+    // `measure --mdf FILE --manoeuvre weave EXTRA…`
+    let weave = |file: &str, extra: &[&str]| {
+        let mut args = vec!["measure", "--mdf", file, "--manoeuvre", "weave"];
+        args.extend(extra);
+        epas(&args)
+    };
     bad_input(
-        &epas(&["measure", "--mdf", &logger, "--manoeuvre", "weave"]),
+        &weave(&logger, &[]),
         "unmapped",
         &[
             "oc100_logger.mf4",
@@ -161,50 +168,22 @@ fn bad_files_and_mappings_are_exit_2_naming_what_is_wrong() {
         ],
     );
     bad_input(
-        &epas(&[
-            "measure",
-            "--mdf",
-            &logger,
-            "--manoeuvre",
-            "weave",
-            "--channel",
-            "swa_deg=SteerWhlAg*x",
-        ]),
+        &weave(&logger, &["--channel", "swa_deg=SteerWhlAg*x"]),
         "bad scale",
         &["--channel", "swa_deg=SteerWhlAg*x", "scale"],
     );
     bad_input(
-        &epas(&[
-            "measure",
-            "--mdf",
-            &logger,
-            "--manoeuvre",
-            "weave",
-            "--channel",
-            "t_s=Time*0.001",
-        ]),
+        &weave(&logger, &["--channel", "t_s=Time*0.001"]),
         "mapped MDF time",
         &["`t_s` cannot be mapped for an MDF4 file"],
     );
     bad_input(
-        &epas(&[
-            "measure",
-            "--mdf",
-            &data("oc100.csv"),
-            "--manoeuvre",
-            "weave",
-        ]),
+        &weave(&csv, &[]),
         "a CSV as MDF",
         &["oc100.csv", "cannot read as MDF4"],
     );
     bad_input(
-        &epas(&[
-            "measure",
-            "--mdf",
-            "/nonexistent/x.mf4",
-            "--manoeuvre",
-            "weave",
-        ]),
+        &weave("/nonexistent/x.mf4", &[]),
         "no file",
         &["x.mf4", "no such file"],
     );

@@ -267,6 +267,25 @@ fn the_lowpass_residual_passes_a_smooth_ramp_and_measures_a_10_hz_ripple() {
 
 // ---------------------------------------------------------------- verdicts per run
 
+/// Time and the five channels a run is driven and judged by, as trace columns.
+fn driven_channels(
+    t: Vec<f64>,
+    swa: Vec<f64>,
+    swt: Vec<f64>,
+    ay: Vec<f64>,
+    yaw: Vec<f64>,
+    speed: Vec<f64>,
+) -> Vec<(String, Vec<f64>)> {
+    vec![
+        (ch::T_S.into(), t),
+        (ch::SWA_DEG.into(), swa),
+        (ch::SWT_NM.into(), swt),
+        (ch::AY_G.into(), ay),
+        (ch::YAW_RATE_DPS.into(), yaw),
+        (ch::SPEED_KPH.into(), speed),
+    ]
+}
+
 /// A weave trace as the plan records it at 100 km/h: 6 cycles of SWA after 3 s at rest,
 /// ay 0.2 g peak lagging the SWA by 0.2 rad, SWT a friction loop (1 N·m, 0.1 N·m of friction)
 /// plus `ripple_nm` at 5 Hz.
@@ -294,18 +313,14 @@ fn weave_trace(ripple_nm: f64) -> Trace {
     });
     let speed = vec![100.0; t.len()];
     let zeros = vec![0.0; t.len()];
-    Trace::from_columns(vec![
-        (ch::T_S.into(), t),
-        (ch::SWA_DEG.into(), swa),
-        (ch::SWT_NM.into(), swt),
-        (ch::AY_G.into(), ay),
-        (ch::YAW_RATE_DPS.into(), yaw),
-        (ch::SPEED_KPH.into(), speed),
+    let mut columns = driven_channels(t, swa, swt, ay, yaw, speed);
+    columns.extend([
         (ch::ROLL_DEG.into(), zeros.clone()),
         (ch::SIDESLIP_DEG.into(), zeros.clone()),
         (ch::RACK_POS_MM.into(), zeros.clone()),
         (ch::ASSIST_TORQUE_NM.into(), zeros),
-    ])
+    ]);
+    Trace::from_columns(columns)
 }
 
 #[test]
@@ -531,14 +546,7 @@ fn swd_trace(spinning: bool, ripple_nm: f64) -> Trace {
         .collect();
     // 80 km/h throughout: the series refuses a run not at 80 ± 2 km/h at steer start.
     let speed = vec![80.0; t.len()];
-    Trace::from_columns(vec![
-        (ch::T_S.into(), t),
-        (ch::SWA_DEG.into(), swa),
-        (ch::SWT_NM.into(), swt),
-        (ch::AY_G.into(), ay),
-        (ch::YAW_RATE_DPS.into(), yaw),
-        (ch::SPEED_KPH.into(), speed),
-    ])
+    Trace::from_columns(driven_channels(t, swa, swt, ay, yaw, speed))
 }
 
 const SWD_SPEC: SmoothnessSpec = SmoothnessSpec::SineWithDwell {
