@@ -9,19 +9,13 @@ use std::fs;
 use std::path::Path;
 use std::process::Output;
 
-use bin::{TempDir, assert_bad_input, assert_ok, epas, text};
+use bin::{TempDir, assert_bad_input, assert_exit, assert_ok, epas, text};
 use epas_tuner::setup::load::{default_setup, save_setup_atomic};
 
 /// Exit 3, the verdict on stdout, nothing on stderr.
 fn assert_gate_failed(out: &Output, what: &str) -> String {
+    assert_exit(out, 3, what);
     let stdout = text(&out.stdout);
-    assert_eq!(
-        out.status.code(),
-        Some(3),
-        "{what}: exit {:?}\nstdout: {stdout}\nstderr: {}",
-        out.status.code(),
-        text(&out.stderr)
-    );
     assert!(stdout.contains("check FAILED"), "{what}: {stdout}");
     stdout
 }

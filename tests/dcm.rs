@@ -19,20 +19,7 @@ const HAND_WRITTEN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/hand
 
 #[path = "common/bin.rs"]
 mod bin;
-use bin::{assert_bad_input, assert_ok, epas};
-
-/// A temporary folder named after this test file.
-struct TempDir(bin::TempDir);
-
-impl TempDir {
-    fn new(name: &str) -> Self {
-        Self(bin::TempDir::new("dcm", name))
-    }
-
-    fn path(&self, file: &str) -> PathBuf {
-        self.0.path(file)
-    }
-}
+use bin::{TempDir, assert_bad_input, assert_ok, epas};
 
 /// The default car with its BST switched to the tables it carries, and gains whose decimal
 /// forms are long, so a lossy number format would show.
@@ -310,15 +297,7 @@ fn write_preset(dir: &TempDir, name: &str, setup: &Setup) -> PathBuf {
 /// `dcm export` of the default preset into `dir`; returns the file and its text.
 fn exported(dir: &TempDir) -> (PathBuf, String) {
     let dcm = dir.path("sedan.dcm");
-    let out = assert_ok(
-        &epas(&[
-            OsStr::new("dcm"),
-            "export".as_ref(),
-            "--out".as_ref(),
-            dcm.as_os_str(),
-        ]),
-        "export",
-    );
+    let out = assert_ok(&export_cli(None, &dcm), "export");
     assert!(
         out.contains("wrote ") && out.contains("10 characteristics"),
         "{out}"
@@ -328,6 +307,16 @@ fn exported(dir: &TempDir) -> (PathBuf, String) {
         "{out}"
     );
     (dcm.clone(), fs::read_to_string(&dcm).unwrap())
+}
+
+/// `dcm export [--preset PRESET] --out DCM`.
+fn export_cli(preset: Option<&Path>, dcm: &Path) -> Output {
+    let mut args: Vec<&OsStr> = vec!["dcm".as_ref(), "export".as_ref()];
+    if let Some(p) = preset {
+        args.extend([OsStr::new("--preset"), p.as_os_str()]);
+    }
+    args.extend([OsStr::new("--out"), dcm.as_os_str()]);
+    epas(&args)
 }
 
 fn import_cli(dir: &TempDir, dcm: &Path, preset: Option<&Path>) -> (Output, PathBuf) {
@@ -347,21 +336,11 @@ fn import_cli(dir: &TempDir, dcm: &Path, preset: Option<&Path>) -> (Output, Path
 
 #[test]
 fn the_binary_exports_and_imports_a_table_preset_unchanged() {
-    let dir = TempDir::new("cli-rt");
+    let dir = TempDir::new("dcm", "cli-rt");
     let original = table_car();
     let preset = write_preset(&dir, "table.json", &original);
     let dcm = dir.path("table.dcm");
-    let out = assert_ok(
-        &epas(&[
-            OsStr::new("dcm"),
-            "export".as_ref(),
-            "--preset".as_ref(),
-            preset.as_os_str(),
-            "--out".as_ref(),
-            dcm.as_os_str(),
-        ]),
-        "export",
-    );
+    let out = assert_ok(&export_cli(Some(&preset), &dcm), "export");
     assert!(!out.contains("is not a table"), "{out}");
     let text = fs::read_to_string(&dcm).unwrap();
     assert!(
@@ -386,7 +365,7 @@ fn the_binary_exports_and_imports_a_table_preset_unchanged() {
 
 #[test]
 fn the_binary_reports_the_unknown_and_skipped_parts_of_the_hand_written_file() {
-    let dir = TempDir::new("cli-hand");
+    let dir = TempDir::new("dcm", "cli-hand");
     let (result, imported) = import_cli(&dir, Path::new(HAND_WRITTEN), None);
     let stdout = assert_ok(&result, "import");
     for fragment in [
@@ -406,7 +385,7 @@ fn the_binary_reports_the_unknown_and_skipped_parts_of_the_hand_written_file() {
 
 #[test]
 fn the_binary_refuses_broken_files_with_the_file_and_line_and_exit_2() {
-    let dir = TempDir::new("cli-bad");
+    let dir = TempDir::new("dcm", "cli-bad");
     let (_, good) = exported(&dir);
     let lines: Vec<&str> = good.lines().collect();
     let line_of = |prefix: &str| 1 + lines.iter().position(|l| l.starts_with(prefix)).unwrap();
@@ -510,7 +489,7 @@ fn the_dcm_help_has_examples() {
 
 #[test]
 fn a_preset_with_bad_calibration_names_is_refused_before_any_file_is_written() {
-    let dir = TempDir::new("cli-names");
+    let dir = TempDir::new("dcm", "cli-names");
     let mut v: serde_json::Value =
         serde_json::from_str(epas_tuner::setup::DEFAULT_PRESET_JSON).unwrap();
     v["calibration"]["bst_gain"] = "EPAS Bst Gain".into();
@@ -518,14 +497,7 @@ fn a_preset_with_bad_calibration_names_is_refused_before_any_file_is_written() {
     fs::write(&preset, v.to_string()).unwrap();
     assert!(parse_setup(&v.to_string(), "p.json").is_err());
     let dcm = dir.path("x.dcm");
-    let out = epas(&[
-        OsStr::new("dcm"),
-        "export".as_ref(),
-        "--preset".as_ref(),
-        preset.as_os_str(),
-        "--out".as_ref(),
-        dcm.as_os_str(),
-    ]);
+    let out = export_cli(Some(&preset), &dcm);
     assert_bad_input(
         &out,
         "bad name",

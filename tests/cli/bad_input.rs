@@ -9,7 +9,7 @@ use crate::{TempDir, default_preset, simulate, write_preset};
 
 #[test]
 fn an_unknown_case_is_bad_input_and_lists_the_known_ids() {
-    let dir = TempDir::new("unknown-case");
+    let dir = TempDir::new("cli", "unknown-case");
     let (out, file) = simulate(&dir, "x.csv", &["--case", "OC-999"]);
     assert_bad_input(
         &out,
@@ -26,7 +26,7 @@ fn an_unknown_case_is_bad_input_and_lists_the_known_ids() {
 
 #[test]
 fn a_negative_mass_is_bad_input_naming_the_file_and_the_field() {
-    let dir = TempDir::new("neg-mass");
+    let dir = TempDir::new("cli", "neg-mass");
     let mut json = default_preset();
     json["vehicle"]["mass_kg"] = (-1800.0).into();
     let preset = write_preset(&dir, "negative-mass.json", &json);
@@ -40,7 +40,7 @@ fn a_negative_mass_is_bad_input_naming_the_file_and_the_field() {
 
 #[test]
 fn an_unknown_preset_key_is_bad_input_naming_the_key() {
-    let dir = TempDir::new("unknown-key");
+    let dir = TempDir::new("cli", "unknown-key");
     let mut json = default_preset();
     json["steering"]["friction"]["coulomb_nm"] = 250.0.into();
     let preset = write_preset(&dir, "unknown-key.json", &json);
@@ -59,7 +59,7 @@ fn an_unknown_preset_key_is_bad_input_naming_the_key() {
 
 #[test]
 fn a_missing_preset_file_is_bad_input_said_once() {
-    let dir = TempDir::new("missing-preset");
+    let dir = TempDir::new("cli", "missing-preset");
     let preset = dir.path("no-such-preset.json");
     let out = epas(&["cases".as_ref(), "--preset".as_ref(), preset.as_os_str()]);
     let name = preset.display().to_string();
@@ -74,7 +74,7 @@ fn a_missing_preset_file_is_bad_input_said_once() {
 
 #[test]
 fn a_negative_speed_is_bad_input_naming_the_option() {
-    let dir = TempDir::new("negative-speed");
+    let dir = TempDir::new("cli", "negative-speed");
     for speed in [["--speed-kph", "-5"], ["--speed-kph=-5", ""]] {
         let mut args = vec!["--manoeuvre", "hold"];
         args.extend(speed.iter().filter(|a| !a.is_empty()));
@@ -91,7 +91,7 @@ fn a_negative_speed_is_bad_input_naming_the_option() {
 
 #[test]
 fn other_negative_numbers_reach_the_range_check() {
-    let dir = TempDir::new("negative-options");
+    let dir = TempDir::new("cli", "negative-options");
     let cases = [
         ("ramp", "--rate-dps", "0.1 ≤ value ≤ 2000 deg/s"),
         ("weave", "--freq-hz", "0.01 ≤ value ≤ 20 Hz"),
@@ -117,7 +117,7 @@ fn other_negative_numbers_reach_the_range_check() {
 
 #[test]
 fn a_bad_manoeuvre_value_is_bad_input_listing_the_choices() {
-    let dir = TempDir::new("bad-manoeuvre");
+    let dir = TempDir::new("cli", "bad-manoeuvre");
     let (out, _) = simulate(
         &dir,
         "x.csv",
@@ -148,7 +148,7 @@ fn a_bad_manoeuvre_value_is_bad_input_listing_the_choices() {
 #[test]
 fn out_of_range_options_are_refused_before_anything_runs() {
     // Each of these once aborted in the allocator (exit 134), ran (exit 0) or "diverged" (1).
-    let dir = TempDir::new("limits");
+    let dir = TempDir::new("cli", "limits");
     let cases: [(&[&str], &str); 8] = [
         (
             &["--manoeuvre", "hold", "--duration-s", "1e7"],
@@ -206,7 +206,7 @@ fn out_of_range_options_are_refused_before_anything_runs() {
 
 #[test]
 fn a_preset_asking_for_an_endless_run_is_refused_with_its_field_path() {
-    let dir = TempDir::new("endless");
+    let dir = TempDir::new("cli", "endless");
     // (group index in the default plan, field, value, what the message names)
     let cases: [(usize, &str, Value, &[&str]); 5] = [
         (
@@ -270,7 +270,7 @@ fn a_preset_asking_for_an_endless_run_is_refused_with_its_field_path() {
 
 #[test]
 fn a_parameter_that_does_not_exist_or_that_the_model_ignores_is_bad_input() {
-    let dir = TempDir::new("ignored-param");
+    let dir = TempDir::new("cli", "ignored-param");
     let spec = |path: &str| {
         serde_json::json!({"params": [{"path": path, "label": "x", "min": 0.1, "max": 0.5}],
                            "steps": 3})
@@ -319,7 +319,7 @@ fn a_parameter_that_does_not_exist_or_that_the_model_ignores_is_bad_input() {
 
 #[test]
 fn a_plant_step_too_small_to_finish_is_refused() {
-    let dir = TempDir::new("tiny-step");
+    let dir = TempDir::new("cli", "tiny-step");
     let mut preset = default_preset();
     preset["options"]["step_s"] = Value::from(1e-9);
     let path = write_preset(&dir, "p.json", &preset);

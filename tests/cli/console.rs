@@ -67,7 +67,7 @@ fn every_command_s_help_shows_an_example_line() {
 
 #[test]
 fn sensitivity_progress_into_a_pipe_is_one_line_per_evaluation() {
-    let dir = TempDir::new("sensitivity-progress");
+    let dir = TempDir::new("cli", "sensitivity-progress");
     let spec = dir.path("spec.json");
     fs::write(
         &spec,

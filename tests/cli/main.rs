@@ -25,20 +25,7 @@ mod metric_ids;
 
 #[path = "../common/bin.rs"]
 mod bin;
-use bin::{assert_ok, epas, text};
-
-/// A temporary folder named after this test file.
-struct TempDir(bin::TempDir);
-
-impl TempDir {
-    fn new(name: &str) -> Self {
-        Self(bin::TempDir::new("cli", name))
-    }
-
-    fn path(&self, file: &str) -> PathBuf {
-        self.0.path(file)
-    }
-}
+use bin::{TempDir, assert_ok, epas, text};
 
 /// Writes `json` as a preset file in `dir`.
 fn write_preset(dir: &TempDir, name: &str, json: &Value) -> PathBuf {
@@ -55,7 +42,7 @@ fn default_preset() -> Value {
 fn evaluate_json() -> &'static (String, String) {
     static EVAL: OnceLock<(String, String)> = OnceLock::new();
     EVAL.get_or_init(|| {
-        let dir = TempDir::new("evaluate");
+        let dir = TempDir::new("cli", "evaluate");
         let file = dir.path("report.json");
         let out = epas(&[
             "evaluate".as_ref(),
@@ -73,7 +60,7 @@ fn evaluate_json() -> &'static (String, String) {
 fn oc_100_csv() -> &'static str {
     static CSV: OnceLock<String> = OnceLock::new();
     CSV.get_or_init(|| {
-        let dir = TempDir::new("simulate-case");
+        let dir = TempDir::new("cli", "simulate-case");
         let file = dir.path("oc.csv");
         let out = epas(&[
             "simulate".as_ref(),

@@ -36,7 +36,7 @@ fn write_renamed_column(file: &Path, (from, to): (&str, &str), rows: usize) {
 
 #[test]
 fn measure_on_the_simulated_weave_reproduces_evaluate() {
-    let dir = TempDir::new("measure");
+    let dir = TempDir::new("cli", "measure");
     let file = dir.path("oc.csv");
     fs::write(&file, oc_100_csv()).unwrap();
     let out = measure(&file, "weave", &["--speed-kph", "100", "--json"]);
@@ -85,7 +85,7 @@ fn measure_on_the_simulated_weave_reproduces_evaluate() {
 
 #[test]
 fn measure_names_a_missing_column() {
-    let dir = TempDir::new("missing-column");
+    let dir = TempDir::new("cli", "missing-column");
     // A required channel (the torque) missing: bad input naming it, the header and the fix.
     let file = dir.path("no-swt.csv");
     write_renamed_column(&file, ("swt_nm,", "steer_tq,"), 200);
@@ -118,7 +118,7 @@ fn measure_names_a_missing_column() {
 
 #[test]
 fn measure_names_the_line_and_column_of_a_non_numeric_cell() {
-    let dir = TempDir::new("bad-cell");
+    let dir = TempDir::new("cli", "bad-cell");
     let file = dir.path("bad-cell.csv");
     let mut lines: Vec<String> = oc_100_csv().lines().take(200).map(String::from).collect();
     // File line 5 (header is line 1), third column swt_nm.

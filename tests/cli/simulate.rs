@@ -119,7 +119,7 @@ fn first_move(x: &[f64], eps: f64) -> (usize, f64) {
 
 #[test]
 fn simulate_weave_with_a_negative_amplitude_steers_right_first() {
-    let dir = TempDir::new("weave");
+    let dir = TempDir::new("cli", "weave");
     let csv = simulated_csv(
         &dir,
         "weave.csv",
@@ -158,7 +158,7 @@ fn simulate_weave_with_a_negative_amplitude_steers_right_first() {
 
 #[test]
 fn simulate_hold_and_ramp_reach_the_requested_angle() {
-    let dir = TempDir::new("hold-ramp");
+    let dir = TempDir::new("cli", "hold-ramp");
     let csv = simulated_csv(
         &dir,
         "hold.csv",

@@ -50,28 +50,28 @@ pub fn text(bytes: &[u8]) -> String {
     String::from_utf8_lossy(bytes).into_owned()
 }
 
-/// Exit code 0; returns stdout.
-pub fn assert_ok(out: &Output, what: &str) -> String {
+/// Exit code `code`, or a failure that shows what the command printed.
+pub fn assert_exit(out: &Output, code: i32, what: &str) {
     assert_eq!(
         out.status.code(),
-        Some(0),
-        "{what}: exit {:?}\nstderr: {}",
+        Some(code),
+        "{what}: exit {:?}\nstdout: {}\nstderr: {}",
         out.status.code(),
+        text(&out.stdout),
         text(&out.stderr)
     );
+}
+
+/// Exit code 0; returns stdout.
+pub fn assert_ok(out: &Output, what: &str) -> String {
+    assert_exit(out, 0, what);
     text(&out.stdout)
 }
 
 /// Exit code 2, no panic, and stderr names every fragment; returns stderr.
 pub fn assert_bad_input(out: &Output, what: &str, fragments: &[&str]) -> String {
+    assert_exit(out, 2, what);
     let stderr = text(&out.stderr);
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "{what}: exit {:?}\nstdout: {}\nstderr: {stderr}",
-        out.status.code(),
-        text(&out.stdout)
-    );
     assert!(!stderr.contains("panicked"), "{what}: panicked\n{stderr}");
     assert!(stderr.starts_with("error:"), "{what}: {stderr}");
     for f in fragments {

@@ -47,18 +47,19 @@ fn ols_slope(x: &[f64], y: &[f64]) -> f64 {
     sxy / sxx
 }
 
+/// The bench (k_r = 30 kN/m, no assist) steered through the ±20° triangle at 2°/s.
+fn slow_triangle(model: &Model) -> Trace {
+    let mut input = Triangle {
+        amp_deg: 20.0,
+        rate_dps: 2.0,
+    };
+    simulate(model, &bench(30_000.0, false), &mut input).expect("runs")
+}
+
 #[test]
 fn bench_quasi_static_slope_is_the_series_stiffness() {
     let model = Model::new(&frictionless(sedan()), None).expect("model");
-    let trace = simulate(
-        &model,
-        &bench(30_000.0, false),
-        &mut Triangle {
-            amp_deg: 20.0,
-            rate_dps: 2.0,
-        },
-    )
-    .expect("runs");
+    let trace = slow_triangle(&model);
     let swa: Vec<f64> = col(&trace, "swa_deg")
         .iter()
         .map(|d| d.to_radians())
@@ -73,15 +74,7 @@ fn bench_hysteresis_width_is_twice_coulomb_times_pinion_radius() {
     let mut s = sedan();
     s.steering.friction.static_n = s.steering.friction.coulomb_n; // pure Coulomb level
     let model = Model::new(&s, None).expect("model");
-    let trace = simulate(
-        &model,
-        &bench(30_000.0, false),
-        &mut Triangle {
-            amp_deg: 20.0,
-            rate_dps: 2.0,
-        },
-    )
-    .expect("runs");
+    let trace = slow_triangle(&model);
     // Torque difference between loading and unloading branches at equal rack position x = 0:
     // T = r_p (k_r x ± F_c), so ΔT = 2 F_c r_p = 4.297 N m for 250 N.
     let x = col(&trace, "rack_pos_mm");
