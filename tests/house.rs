@@ -131,7 +131,7 @@ fn code_lines(text: &str) -> Vec<String> {
 
 /// The name of the function a line starts, if it does (`pub(crate) fn name`, `const fn`).
 fn fn_name(line: &str) -> Option<&str> {
-    let mut words = line.trim_start().split_whitespace().peekable();
+    let mut words = line.split_whitespace().peekable();
     while let Some(w) = words.next() {
         if w == "fn" {
             let name = words.next()?;
@@ -155,8 +155,8 @@ fn functions(text: &str) -> Vec<(usize, usize, String)> {
         .position(|l| l.trim_start().starts_with("#[cfg(test)]"))
         .unwrap_or(lines.len());
     let mut found = Vec::new();
-    for start in 0..stop {
-        let Some(name) = fn_name(lines[start]) else {
+    for (start, line) in lines.iter().enumerate().take(stop) {
+        let Some(name) = fn_name(line) else {
             continue;
         };
         let mut depth = 0i64;
