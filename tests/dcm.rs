@@ -19,20 +19,7 @@ const HAND_WRITTEN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/hand
 
 #[path = "common/bin.rs"]
 mod bin;
-use bin::{assert_bad_input, assert_ok, epas};
-
-/// A temporary folder named after this test file.
-struct TempDir(bin::TempDir);
-
-impl TempDir {
-    fn new(name: &str) -> Self {
-        Self(bin::TempDir::new("dcm", name))
-    }
-
-    fn path(&self, file: &str) -> PathBuf {
-        self.0.path(file)
-    }
-}
+use bin::{TempDir, assert_bad_input, assert_ok, epas};
 
 /// The default car with its BST switched to the tables it carries, and gains whose decimal
 /// forms are long, so a lossy number format would show.
@@ -249,33 +236,41 @@ fn a_characteristic_of_the_wrong_type_or_unit_or_an_invalid_table_is_refused() {
         let file = parse_dcm(text.as_bytes(), "x.dcm")?;
         import_into(&base, &file, "x.dcm").map(|_| ())
     };
-    let e = import("KENNLINIE EPAS_Bst_Gain_C 1\n ST/X 0\n WERT 1\nEND\n").unwrap_err();
-    assert!(
-        e.to_string().contains(
-            "x.dcm: line 1: expected EPAS_Bst_Gain_C as a FESTWERT (the preset's `calibration.bst_gain`), found a KENNLINIE"
+    // (the file, what its refusal says)
+    for (text, says) in [
+        (
+            "KENNLINIE EPAS_Bst_Gain_C 1\n ST/X 0\n WERT 1\nEND\n",
+            "x.dcm: line 1: expected EPAS_Bst_Gain_C as a FESTWERT (the preset's `calibration.bst_gain`), found a KENNLINIE",
         ),
-        "{e}"
-    );
-    let e = import("FESTWERT EPAS_Bst_Gain_C\n EINHEIT_W \"%\"\n WERT 100\nEND\n").unwrap_err();
-    assert!(
-        e.to_string()
-            .contains("line 2: EPAS_Bst_Gain_C: expected EINHEIT_W \"-\""),
-        "{e}"
-    );
-    let e = import("KENNLINIE EPAS_ActRet_CUR 2\n EINHEIT_X \"m/s\"\n ST/X 0 1\n WERT 0 0\nEND\n")
-        .unwrap_err();
-    assert!(
-        e.to_string()
-            .contains("line 2: EPAS_ActRet_CUR: expected EINHEIT_X \"km/h\""),
-        "{e}"
-    );
-    let e =
-        import("KENNLINIE EPAS_ActRet_CUR 2\n EINHEIT_W \"Nm/rad\"\n ST/X 0 1\n WERT 0 0\nEND\n")
-            .unwrap_err();
-    assert!(
-        e.to_string().contains("expected EINHEIT_W \"Nm/deg\""),
-        "{e}"
-    );
+        (
+            "FESTWERT EPAS_Bst_Gain_C\n EINHEIT_W \"%\"\n WERT 100\nEND\n",
+            "line 2: EPAS_Bst_Gain_C: expected EINHEIT_W \"-\"",
+        ),
+        (
+            "KENNLINIE EPAS_ActRet_CUR 2\n EINHEIT_X \"m/s\"\n ST/X 0 1\n WERT 0 0\nEND\n",
+            "line 2: EPAS_ActRet_CUR: expected EINHEIT_X \"km/h\"",
+        ),
+        (
+            "KENNLINIE EPAS_ActRet_CUR 2\n EINHEIT_W \"Nm/rad\"\n ST/X 0 1\n WERT 0 0\nEND\n",
+            "expected EINHEIT_W \"Nm/deg\"",
+        ),
+        (
+            "FESTWERT EPAS_Bst_Gain_C\n WERT 1\nEND\nFESTWERT EPAS_Bst_Gain_C\n WERT 2\nEND\n",
+            "line 4: EPAS_Bst_Gain_C is given twice (first at line 1)",
+        ),
+        (
+            "FESTWERT EPAS_Bst_Gain_C\n TEXT \"on\"\nEND\n",
+            "line 2: expected numbers in FESTWERT EPAS_Bst_Gain_C, found text",
+        ),
+        // A map whose first breakpoint is not 0 N·m is not a valid BST table.
+        (
+            "KENNFELD EPAS_Bst_MAP 2 1\n ST/X 1 2\n ST/Y 0\n WERT 0 1\nEND\n",
+            "EPAS_Bst_MAP (line 1) gives an invalid setup: at `ecu.bst.curves[0].swt_nm[0]`",
+        ),
+    ] {
+        let e = import(text).unwrap_err();
+        assert!(e.to_string().contains(says), "{e}");
+    }
     // Speeds that go down: the preset's own validation, traced to the characteristic.
     let e = import("KENNLINIE EPAS_ActRet_CUR 3\n ST/X 0 50 40\n WERT 0 0 0\nEND\n").unwrap_err();
     assert!(matches!(e, CalibrationError::Invalid { .. }), "{e}");
@@ -285,31 +280,9 @@ fn a_characteristic_of_the_wrong_type_or_unit_or_an_invalid_table_is_refused() {
         ),
         "{e}"
     );
-    let e =
-        import("FESTWERT EPAS_Bst_Gain_C\n WERT 1\nEND\nFESTWERT EPAS_Bst_Gain_C\n WERT 2\nEND\n")
-            .unwrap_err();
-    assert!(
-        e.to_string()
-            .contains("line 4: EPAS_Bst_Gain_C is given twice (first at line 1)"),
-        "{e}"
-    );
-    let e = import("FESTWERT EPAS_Bst_Gain_C\n TEXT \"on\"\nEND\n").unwrap_err();
-    assert!(
-        e.to_string()
-            .contains("line 2: expected numbers in FESTWERT EPAS_Bst_Gain_C, found text"),
-        "{e}"
-    );
     let e = import("FESTWERT OTHER\n WERT 1\nEND\n").unwrap_err();
     assert!(matches!(e, CalibrationError::NothingKnown { .. }), "{e}");
     assert!(e.to_string().contains("(the file has: OTHER)"), "{e}");
-    // A map whose first breakpoint is not 0 N·m is not a valid BST table.
-    let e = import("KENNFELD EPAS_Bst_MAP 2 1\n ST/X 1 2\n ST/Y 0\n WERT 0 1\nEND\n").unwrap_err();
-    assert!(
-        e.to_string().contains(
-            "EPAS_Bst_MAP (line 1) gives an invalid setup: at `ecu.bst.curves[0].swt_nm[0]`"
-        ),
-        "{e}"
-    );
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -324,15 +297,7 @@ fn write_preset(dir: &TempDir, name: &str, setup: &Setup) -> PathBuf {
 /// `dcm export` of the default preset into `dir`; returns the file and its text.
 fn exported(dir: &TempDir) -> (PathBuf, String) {
     let dcm = dir.path("sedan.dcm");
-    let out = assert_ok(
-        &epas(&[
-            OsStr::new("dcm"),
-            "export".as_ref(),
-            "--out".as_ref(),
-            dcm.as_os_str(),
-        ]),
-        "export",
-    );
+    let out = assert_ok(&export_cli(None, &dcm), "export");
     assert!(
         out.contains("wrote ") && out.contains("10 characteristics"),
         "{out}"
@@ -342,6 +307,16 @@ fn exported(dir: &TempDir) -> (PathBuf, String) {
         "{out}"
     );
     (dcm.clone(), fs::read_to_string(&dcm).unwrap())
+}
+
+/// `dcm export [--preset PRESET] --out DCM`.
+fn export_cli(preset: Option<&Path>, dcm: &Path) -> Output {
+    let mut args: Vec<&OsStr> = vec!["dcm".as_ref(), "export".as_ref()];
+    if let Some(p) = preset {
+        args.extend([OsStr::new("--preset"), p.as_os_str()]);
+    }
+    args.extend([OsStr::new("--out"), dcm.as_os_str()]);
+    epas(&args)
 }
 
 fn import_cli(dir: &TempDir, dcm: &Path, preset: Option<&Path>) -> (Output, PathBuf) {
@@ -361,21 +336,11 @@ fn import_cli(dir: &TempDir, dcm: &Path, preset: Option<&Path>) -> (Output, Path
 
 #[test]
 fn the_binary_exports_and_imports_a_table_preset_unchanged() {
-    let dir = TempDir::new("cli-rt");
+    let dir = TempDir::new("dcm", "cli-rt");
     let original = table_car();
     let preset = write_preset(&dir, "table.json", &original);
     let dcm = dir.path("table.dcm");
-    let out = assert_ok(
-        &epas(&[
-            OsStr::new("dcm"),
-            "export".as_ref(),
-            "--preset".as_ref(),
-            preset.as_os_str(),
-            "--out".as_ref(),
-            dcm.as_os_str(),
-        ]),
-        "export",
-    );
+    let out = assert_ok(&export_cli(Some(&preset), &dcm), "export");
     assert!(!out.contains("is not a table"), "{out}");
     let text = fs::read_to_string(&dcm).unwrap();
     assert!(
@@ -400,7 +365,7 @@ fn the_binary_exports_and_imports_a_table_preset_unchanged() {
 
 #[test]
 fn the_binary_reports_the_unknown_and_skipped_parts_of_the_hand_written_file() {
-    let dir = TempDir::new("cli-hand");
+    let dir = TempDir::new("dcm", "cli-hand");
     let (result, imported) = import_cli(&dir, Path::new(HAND_WRITTEN), None);
     let stdout = assert_ok(&result, "import");
     for fragment in [
@@ -420,7 +385,7 @@ fn the_binary_reports_the_unknown_and_skipped_parts_of_the_hand_written_file() {
 
 #[test]
 fn the_binary_refuses_broken_files_with_the_file_and_line_and_exit_2() {
-    let dir = TempDir::new("cli-bad");
+    let dir = TempDir::new("dcm", "cli-bad");
     let (_, good) = exported(&dir);
     let lines: Vec<&str> = good.lines().collect();
     let line_of = |prefix: &str| 1 + lines.iter().position(|l| l.starts_with(prefix)).unwrap();
@@ -524,7 +489,7 @@ fn the_dcm_help_has_examples() {
 
 #[test]
 fn a_preset_with_bad_calibration_names_is_refused_before_any_file_is_written() {
-    let dir = TempDir::new("cli-names");
+    let dir = TempDir::new("dcm", "cli-names");
     let mut v: serde_json::Value =
         serde_json::from_str(epas_tuner::setup::DEFAULT_PRESET_JSON).unwrap();
     v["calibration"]["bst_gain"] = "EPAS Bst Gain".into();
@@ -532,14 +497,7 @@ fn a_preset_with_bad_calibration_names_is_refused_before_any_file_is_written() {
     fs::write(&preset, v.to_string()).unwrap();
     assert!(parse_setup(&v.to_string(), "p.json").is_err());
     let dcm = dir.path("x.dcm");
-    let out = epas(&[
-        OsStr::new("dcm"),
-        "export".as_ref(),
-        "--preset".as_ref(),
-        preset.as_os_str(),
-        "--out".as_ref(),
-        dcm.as_os_str(),
-    ]);
+    let out = export_cli(Some(&preset), &dcm);
     assert_bad_input(
         &out,
         "bad name",
