@@ -243,14 +243,16 @@ fn the_readme_layout_names_every_crate_and_top_level_folder() {
     assert!(missing.is_empty(), "README.md's layout misses: {missing:?}");
 }
 
-/// The source files the docs name exist, so a doc does not send a reader to a file that a
+/// The source files the docs and the README name exist, so a doc does not send a reader to a file that a
 /// refactor moved.
 #[test]
 fn every_source_file_the_docs_name_exists() {
     let mut missing = Vec::new();
     let mut named = 0;
-    for entry in std::fs::read_dir(root().join("docs")).expect("docs/") {
-        let path = entry.expect("entry").path();
+    let docs = std::fs::read_dir(root().join("docs")).expect("docs/");
+    let mut paths: Vec<std::path::PathBuf> = docs.map(|e| e.expect("entry").path()).collect();
+    paths.push(root().join("README.md"));
+    for path in paths {
         let text = std::fs::read_to_string(&path).expect("readable doc");
         for word in text.split(|c: char| c.is_whitespace() || "`()[],;:'\"*|".contains(c)) {
             let word = word.trim_end_matches('.');
