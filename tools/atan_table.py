@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Writes src/model/atan_table.rs: the centres of model::trig::atan's reduction and their
+"""Writes crates/epas-core/src/model/atan_table.rs: the centres of model::trig::atan's reduction and their
 arctangents in two parts (the nearest double and the remainder), from exact rationals, so the
 table is the same on every machine and owes nothing to a libm.
 
@@ -7,7 +7,7 @@ Entry 0 is the centre 0 (|x| < 2^-6); entries 1..=96 are the midpoints of the ce
 exponent and the top three mantissa bits of |x| cut [2^-6, 2^6) into; entry 97 is infinity
 (|x| >= 2^6), stored as the direction (C, S) = (0, 1).
 
-    python3 tools/atan_table.py > src/model/atan_table.rs
+    python3 tools/atan_table.py > crates/epas-core/src/model/atan_table.rs
 """
 from fractions import Fraction as F
 

@@ -1,9 +1,9 @@
 #!/usr/bin/env python3
-"""Writes src/model/exp_table.rs: 2^(j/64) for j = 0..63 in two parts (the nearest double and
+"""Writes crates/epas-core/src/model/exp_table.rs: 2^(j/64) for j = 0..63 in two parts (the nearest double and
 the remainder), for model::exp::exp's reduction, from exact integer roots, so the table is the
 same on every machine and owes nothing to a libm.
 
-    python3 tools/exp_table.py > src/model/exp_table.rs
+    python3 tools/exp_table.py > crates/epas-core/src/model/exp_table.rs
 """
 from fractions import Fraction as F
 from math import isqrt
