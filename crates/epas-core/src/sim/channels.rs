@@ -25,8 +25,8 @@ pub(super) struct Sample<'a> {
 }
 
 /// A recorded channel: its name (unit in the name) and its value in a step.
-pub struct Channel {
-    pub name: &'static str,
+struct Channel {
+    name: &'static str,
     value: fn(&Sample) -> f64,
 }
 

@@ -19,16 +19,13 @@ pub(super) fn check_ecu(c: &mut Checker, setup: &Setup) {
     let r = &e.active_return;
     let p = "ecu.active_return";
     c.param(setup, "ecu.active_return.gain");
-    c.axis(&at(p, "speeds_kph"), &r.speeds_kph);
-    c.same_len(
-        &at(p, "stiffness_nm_per_deg"),
-        r.stiffness_nm_per_deg.len(),
-        "speeds_kph",
-        r.speeds_kph.len(),
+    speed_table(
+        c,
+        p,
+        &r.speeds_kph,
+        "stiffness_nm_per_deg",
+        &r.stiffness_nm_per_deg,
     );
-    for (i, &k) in r.stiffness_nm_per_deg.iter().enumerate() {
-        c.non_negative(&format!("{p}.stiffness_nm_per_deg[{i}]"), k);
-    }
     c.param(setup, "ecu.active_return.rate_damping_nms_per_rad");
     c.param(setup, "ecu.active_return.fade_torque_nm");
     c.param(setup, "ecu.active_return.max_torque_nm");
@@ -36,16 +33,13 @@ pub(super) fn check_ecu(c: &mut Checker, setup: &Setup) {
     let d = &e.active_damping;
     let p = "ecu.active_damping";
     c.param(setup, "ecu.active_damping.gain");
-    c.axis(&at(p, "speeds_kph"), &d.speeds_kph);
-    c.same_len(
-        &at(p, "damping_nms_per_rad"),
-        d.damping_nms_per_rad.len(),
-        "speeds_kph",
-        d.speeds_kph.len(),
+    speed_table(
+        c,
+        p,
+        &d.speeds_kph,
+        "damping_nms_per_rad",
+        &d.damping_nms_per_rad,
     );
-    for (i, &k) in d.damping_nms_per_rad.iter().enumerate() {
-        c.non_negative(&format!("{p}.damping_nms_per_rad[{i}]"), k);
-    }
     c.param(setup, "ecu.active_damping.fade_torque_nm");
 
     let f = &e.friction_compensation;
@@ -79,6 +73,7 @@ pub(super) fn check_ecu(c: &mut Checker, setup: &Setup) {
 }
 
 /// A per-speed table: a speed axis and non-negative values of the same length.
+/// A speed table of the ECU: its axis, a value per speed, each ≥ 0 within its bound.
 fn speed_table(c: &mut Checker, p: &str, speeds_kph: &[f64], name: &str, values: &[f64]) {
     c.axis(&at(p, "speeds_kph"), speeds_kph);
     c.same_len(&at(p, name), values.len(), "speeds_kph", speeds_kph.len());
